@@ -1,0 +1,238 @@
+//! Device and adapter selection, the features and limits the renderer relies on, readback.
+
+use anyhow::{Result, anyhow, bail};
+use std::fmt::Write as _;
+
+/// The features the renderer asks for when the adapter has them; none is required.
+const WANTED_FEATURES: wgpu::Features =
+    wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS);
+
+pub struct Gpu {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+    pub features: wgpu::Features,
+    pub limits: wgpu::Limits,
+}
+
+/// How to pick an adapter: by a case-insensitive substring of its name (`--adapter`,
+/// `SRRT_ADAPTER`), else the best kind: discrete GPU, integrated, virtual, then CPU (lavapipe).
+#[derive(Clone, Debug, Default)]
+pub struct AdapterChoice {
+    pub name: Option<String>,
+}
+
+impl AdapterChoice {
+    pub fn from_env_or(name: Option<String>) -> Self {
+        AdapterChoice {
+            name: name.or_else(|| std::env::var("SRRT_ADAPTER").ok().filter(|s| !s.is_empty())),
+        }
+    }
+}
+
+fn kind_rank(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    }
+}
+
+const NO_DEVICE_HELP: &str = "no usable Vulkan device found: install a GPU driver, or Mesa's software Vulkan \
+     (Debian/Ubuntu: `sudo apt-get install mesa-vulkan-drivers`), then run `srrt info`";
+
+impl Gpu {
+    pub fn new(choice: &AdapterChoice) -> Result<Gpu> {
+        pollster::block_on(Self::new_async(choice))
+    }
+
+    async fn new_async(choice: &AdapterChoice) -> Result<Gpu> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+        let instance = wgpu::Instance::new(desc);
+        let mut adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        if adapters.is_empty() {
+            bail!(NO_DEVICE_HELP);
+        }
+        adapters.sort_by_key(|a| {
+            let i = a.get_info();
+            (kind_rank(i.device_type), i.backend != wgpu::Backend::Vulkan)
+        });
+        let adapter = match &choice.name {
+            None => adapters.into_iter().next().expect("non-empty"),
+            Some(want) => {
+                let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+                let want_l = want.to_lowercase();
+                adapters
+                    .into_iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&want_l))
+                    .ok_or_else(|| anyhow!("no adapter matches '{want}'; available: {}", names.join(", ")))?
+            }
+        };
+        let info = adapter.get_info();
+        let features = adapter.features() & WANTED_FEATURES;
+        // Ask for everything the adapter offers; the renderer reads these limits, never assumes.
+        let limits = adapter.limits();
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("srrt"),
+                required_features: features,
+                required_limits: limits.clone(),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| anyhow!("cannot open adapter '{}': {e}", info.name))?;
+        Ok(Gpu {
+            device,
+            queue,
+            info,
+            features,
+            limits,
+        })
+    }
+
+    pub fn has_timestamps(&self) -> bool {
+        self.features.contains(WANTED_FEATURES)
+    }
+
+    /// Blocks until all submitted work is done.
+    pub fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| anyhow!("GPU wait failed: {e}"))?;
+        Ok(())
+    }
+
+    /// Copies `size` bytes of `buffer` (which needs `COPY_SRC`) back to the CPU.
+    pub fn read_buffer(&self, buffer: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>> {
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
+        self.queue.submit([enc.finish()]);
+        self.map_read(&staging)
+    }
+
+    fn map_read(&self, staging: &wgpu::Buffer) -> Result<Vec<u8>> {
+        let slice = staging.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        rx.recv()
+            .map_err(|_| anyhow!("readback was dropped"))?
+            .map_err(|e| anyhow!("readback failed: {e}"))?;
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| anyhow!("readback failed: {e}"))?
+            .to_vec();
+        staging.unmap();
+        Ok(data)
+    }
+
+    /// Reads mip 0 of a 2D texture (which needs `COPY_SRC`) as tightly packed rows.
+    pub fn read_texture(&self, texture: &wgpu::Texture) -> Result<Vec<u8>> {
+        let (w, h) = (texture.width(), texture.height());
+        let texel = texture
+            .format()
+            .block_copy_size(None)
+            .ok_or_else(|| anyhow!("cannot read back a {:?} texture", texture.format()))?;
+        let row = w * texel;
+        let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("texture readback"),
+            size: padded as u64 * h as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &staging,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(h),
+                },
+            },
+            texture.size(),
+        );
+        self.queue.submit([enc.finish()]);
+        let data = self.map_read(&staging)?;
+        let mut out = Vec::with_capacity((row * h) as usize);
+        for y in 0..h as usize {
+            out.extend_from_slice(&data[y * padded as usize..y * padded as usize + row as usize]);
+        }
+        Ok(out)
+    }
+
+    /// What `srrt info` prints.
+    pub fn describe(&self) -> String {
+        let i = &self.info;
+        let l = &self.limits;
+        let mut s = String::new();
+        let _ = writeln!(s, "adapter:  {} ({:?}, {:?} backend)", i.name, i.device_type, i.backend);
+        let _ = writeln!(s, "driver:   {} {}", i.driver, i.driver_info);
+        let _ = writeln!(s, "features used by srrt:");
+        for (f, name, what) in [
+            (
+                wgpu::Features::TIMESTAMP_QUERY,
+                "TIMESTAMP_QUERY",
+                "per-pass GPU timings",
+            ),
+            (
+                wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS,
+                "TIMESTAMP_QUERY_INSIDE_ENCODERS",
+                "timestamps between passes",
+            ),
+        ] {
+            let mark = if self.features.contains(f) {
+                "yes"
+            } else {
+                "no (wall-clock timings instead)"
+            };
+            let _ = writeln!(s, "  {name}: {mark} — {what}");
+        }
+        let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+        let _ = writeln!(s, "limits the renderer depends on:");
+        let _ = writeln!(
+            s,
+            "  max storage buffer binding:  {:.0} MiB",
+            mib(l.max_storage_buffer_binding_size)
+        );
+        let _ = writeln!(s, "  max buffer size:             {:.0} MiB", mib(l.max_buffer_size));
+        let _ = writeln!(
+            s,
+            "  storage buffers per stage:   {}",
+            l.max_storage_buffers_per_shader_stage
+        );
+        let _ = writeln!(s, "  max 2D texture:              {}", l.max_texture_dimension_2d);
+        let _ = writeln!(
+            s,
+            "  color attachments:           {} ({} bytes/sample)",
+            l.max_color_attachments, l.max_color_attachment_bytes_per_sample
+        );
+        let _ = writeln!(
+            s,
+            "  compute workgroups per dim:  {}",
+            l.max_compute_workgroups_per_dimension
+        );
+        let _ = write!(
+            s,
+            "  compute invocations/group:   {}",
+            l.max_compute_invocations_per_workgroup
+        );
+        s
+    }
+}

@@ -1,0 +1,11 @@
+//! srrt — real-time reflections by selective rasterized ray tracing (Frid Kastrati & Goswami,
+//! STAG 2016). See DESIGN.md in the shared folder and README.md.
+
+pub mod gpu;
+pub mod profiler;
+pub mod render;
+pub mod scene;
+
+pub use gpu::{AdapterChoice, Gpu};
+pub use render::{FrameStats, Renderer, Scenario};
+pub use scene::{Camera, Scene, View};

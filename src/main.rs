@@ -1,0 +1,156 @@
+//! The `srrt` command line: see `srrt --help`.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use srrt::{AdapterChoice, Camera, Gpu, Renderer, Scenario};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "srrt",
+    version,
+    about = "Real-time reflections by selective rasterized ray tracing (Frid Kastrati & Goswami, STAG 2016)",
+    long_about = "Renders a scene with deferred shading and ray-traced reflections through a scene \
+                  representation that the GPU rasterizer rebuilds every frame. Runs headless on any \
+                  Vulkan device; without a GPU it uses Mesa's software Vulkan (lavapipe).\n\n\
+                  SCENE is a built-in name (sphere, teapot, sponza, or sponza:PATH), a scene file \
+                  (.toml) or a mesh (.obj, .gltf, .glb)."
+)]
+struct Cli {
+    /// Use the adapter whose name contains this text (also: SRRT_ADAPTER). Default: the best
+    /// GPU, else lavapipe.
+    #[arg(long, global = true)]
+    adapter: Option<String>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render one image of a scene.
+    Render(RenderArgs),
+    /// Print the adapter, the features the renderer uses and the limits it depends on.
+    Info,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Scene: sphere, teapot, sponza, sponza:PATH, a .toml scene file or an .obj/.gltf/.glb mesh.
+    #[arg(long, default_value = "sphere")]
+    scene: String,
+    /// Named view of the scene (default: its first).
+    #[arg(long)]
+    view: Option<String>,
+    /// none: deferred shading only; full: Hu et al. 2014, every pixel traced; selective: the
+    /// paper, reflective pixels only.
+    #[arg(long, value_enum, default_value_t = Scenario::None)]
+    scenario: Scenario,
+    #[arg(long, default_value_t = 1920)]
+    width: u32,
+    #[arg(long, default_value_t = 1080)]
+    height: u32,
+    /// Frames rendered and discarded first, so timings exclude shader compilation.
+    #[arg(long, default_value_t = 1)]
+    warmup: u32,
+    /// Output image (PNG).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the frame's statistics (timings, memory, pixel counts) as JSON.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+}
+
+fn main() {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("srrt=info,warn"))
+        .format_timestamp(None)
+        .init();
+    if let Err(e) = run(Cli::parse()) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    let choice = AdapterChoice::from_env_or(cli.adapter);
+    match cli.command {
+        Command::Info => {
+            let gpu = Gpu::new(&choice)?;
+            println!("{}", gpu.describe());
+            Ok(())
+        }
+        Command::Render(args) => render(&choice, args),
+    }
+}
+
+fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let scene = srrt::scene::load(&args.scene)?;
+    log::info!(
+        "scene '{}': {} triangles, {} materials, {} textures, {} lights (loaded in {:.1} s)",
+        scene.name,
+        scene.triangle_count(),
+        scene.materials.len(),
+        scene.textures.len(),
+        scene.lights.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    if scene.report.degenerate_triangles > 0 {
+        log::info!("skipped {} degenerate triangles", scene.report.degenerate_triangles);
+    }
+    let view = scene.view(args.view.as_deref())?;
+    let gpu = Gpu::new(choice)?;
+    log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
+    let camera = Camera::new(view, args.width, args.height, scene.bounds());
+    let mut renderer = Renderer::new(&gpu, &scene, args.width, args.height)?;
+    for _ in 0..args.warmup {
+        renderer.render(&camera, &view.name, args.scenario)?;
+    }
+    let stats = renderer.render(&camera, &view.name, args.scenario)?;
+    let image = renderer.read_output()?;
+    write_atomically(&args.out, |tmp| {
+        image
+            .save_with_format(tmp, image::ImageFormat::Png)
+            .with_context(|| format!("cannot write {}", args.out.display()))
+    })?;
+    if let Some(path) = &args.stats {
+        let json = serde_json::to_string_pretty(&stats)?;
+        write_atomically(path, |tmp| {
+            std::fs::write(tmp, &json).with_context(|| format!("cannot write {}", path.display()))
+        })?;
+    }
+    let coverage = 100.0 * stats.reflective_pixels as f64 / (stats.width as f64 * stats.height as f64);
+    println!(
+        "{}: {} {}×{} scenario {}, reflective pixels {:.1}%",
+        args.out.display(),
+        stats.scene,
+        stats.width,
+        stats.height,
+        stats.scenario,
+        coverage
+    );
+    let passes: Vec<String> = stats
+        .timings_ms
+        .passes
+        .iter()
+        .map(|(n, ms)| format!("{n} {ms:.2}"))
+        .collect();
+    println!(
+        "ms ({:?}): {} | total {:.2}",
+        stats.timing_source,
+        passes.join(" | "),
+        stats.timings_ms.total
+    );
+    Ok(())
+}
+
+/// Writes through a temporary file beside `path`, so a failure never leaves a half-written file.
+fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = path.with_file_name(format!(".{name}.partial"));
+    write(&tmp)?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))
+}

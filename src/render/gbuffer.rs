@@ -1,0 +1,239 @@
+//! The deferred geometry step (paper §3.2.2, Figure 3): rasterizes the scene once from the eye
+//! into four render targets. Every pixel with a surface gets its triangle id (≥ 0); pixels
+//! without one keep the clear value −1.
+
+use super::scene_gpu::{GpuVertex, SceneGpu};
+use super::shading;
+use crate::gpu::Gpu;
+use crate::scene::Camera;
+use bytemuck::{Pod, Zeroable};
+
+/// Render-target formats, in the order of `GBufferOut` in `gbuffer.wgsl`. Position, normal and
+/// ray origin are full floats: the trace starts rays from them, and 16-bit normals would turn
+/// reflected rays by ~10⁻³ rad, about one A-buffer texel across Sponza. Diffuse colour and
+/// reflectivity are fine in half floats.
+pub const TARGETS: [(&str, wgpu::TextureFormat); 4] = [
+    ("position + triangle id", wgpu::TextureFormat::Rgba32Float),
+    ("normal + material id", wgpu::TextureFormat::Rgba32Float),
+    ("diffuse + reflectivity", wgpu::TextureFormat::Rgba16Float),
+    ("ray origin + ray power", wgpu::TextureFormat::Rgba32Float),
+];
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+pub struct GBuffer {
+    pub width: u32,
+    pub height: u32,
+    /// In the order of [`TARGETS`].
+    pub targets: Vec<wgpu::Texture>,
+    pub views: Vec<wgpu::TextureView>,
+    pub depth: wgpu::TextureView,
+}
+
+impl GBuffer {
+    pub fn new(gpu: &Gpu, width: u32, height: u32) -> GBuffer {
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let make = |label: &str, format, usage| {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC;
+        let targets: Vec<wgpu::Texture> = TARGETS
+            .iter()
+            .map(|(label, format)| make(label, *format, usage))
+            .collect();
+        let views = targets.iter().map(|t| t.create_view(&Default::default())).collect();
+        let depth =
+            make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+        GBuffer {
+            width,
+            height,
+            targets,
+            views,
+            depth,
+        }
+    }
+
+    /// Bytes of all targets and the depth buffer.
+    pub fn bytes(&self) -> u64 {
+        let px = self.width as u64 * self.height as u64;
+        let per_px: u64 = TARGETS
+            .iter()
+            .chain([&("depth", DEPTH_FORMAT)])
+            .map(|(_, f)| f.block_copy_size(None).unwrap_or(4) as u64)
+            .sum();
+        px * per_px
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct CameraUniform {
+    view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+}
+
+pub struct GBufferPass {
+    pipeline: wgpu::RenderPipeline,
+    camera: wgpu::Buffer,
+    camera_group: wgpu::BindGroup,
+}
+
+impl GBufferPass {
+    pub fn new(gpu: &Gpu, scene: &SceneGpu) -> GBufferPass {
+        let device = &gpu.device;
+        let source = format!("{}\n{}", shading::WGSL, include_str!("gbuffer.wgsl"));
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("gbuffer.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let camera_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("camera"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let camera = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("camera"),
+            size: std::mem::size_of::<CameraUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let camera_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("camera"),
+            layout: &camera_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: camera.as_entire_binding(),
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("gbuffer"),
+            bind_group_layouts: &[
+                Some(&scene.scene_layout),
+                Some(&camera_layout),
+                Some(&scene.material_layout),
+            ],
+            immediate_size: 0,
+        });
+        let targets: Vec<Option<wgpu::ColorTargetState>> = TARGETS
+            .iter()
+            .map(|(_, format)| {
+                Some(wgpu::ColorTargetState {
+                    format: *format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })
+            })
+            .collect();
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("gbuffer"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(GpuVertex::layout())],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: None, // two-sided surfaces; see fs_main
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &targets,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        GBufferPass {
+            pipeline,
+            camera,
+            camera_group,
+        }
+    }
+
+    /// Uploads the camera for the next `record`.
+    pub fn prepare(&self, gpu: &Gpu, camera: &Camera) {
+        let u = CameraUniform {
+            view_proj: camera.view_proj().to_cols_array_2d(),
+            eye: camera.eye.extend(1.0).into(),
+        };
+        gpu.queue.write_buffer(&self.camera, 0, bytemuck::bytes_of(&u));
+    }
+
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, gbuffer: &GBuffer) {
+        let clear = |view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 0.0,
+                        g: 0.0,
+                        b: 0.0,
+                        a: -1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
+        let attachments: Vec<_> = gbuffer.views.iter().map(clear).collect();
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("gbuffer"),
+            color_attachments: &attachments,
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &gbuffer.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &scene.scene_group, &[]);
+        pass.set_bind_group(1, &self.camera_group, &[]);
+        pass.set_vertex_buffer(0, scene.vertices.slice(..));
+        for draw in &scene.draws {
+            pass.set_bind_group(2, &scene.material_groups[draw.material], &[]);
+            pass.draw(draw.vertices.clone(), 0..1);
+        }
+    }
+}

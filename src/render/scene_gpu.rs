@@ -1,0 +1,313 @@
+//! The scene on the GPU: one triangle-soup vertex buffer (three vertices per triangle, grouped
+//! by material so that each material is one draw), mip-mapped textures, and bind group 0 of
+//! `shading.wgsl` (lights, materials, global terms).
+
+use super::shading::{GpuLight, GpuLighting, GpuMaterial};
+use crate::gpu::Gpu;
+use crate::scene::{Scene, Texture};
+use bytemuck::{Pod, Zeroable};
+use std::ops::Range;
+use wgpu::util::DeviceExt;
+
+/// One vertex of the triangle soup. `triangle_id` is the scene-wide id of its triangle (equal
+/// on all three vertices); WGSL reads the same layout from a storage buffer for vertex pulling.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
+pub struct GpuVertex {
+    pub position: [f32; 3],
+    pub triangle_id: u32,
+    pub normal: [f32; 3],
+    pub material: u32,
+    pub uv: [f32; 2],
+    pub _pad: [u32; 2],
+}
+
+impl GpuVertex {
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32, 2 => Float32x3, 3 => Uint32, 4 => Float32x2];
+
+    pub fn layout() -> wgpu::VertexBufferLayout<'static> {
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<GpuVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &Self::ATTRIBUTES,
+        }
+    }
+}
+
+/// One material's triangles in the vertex buffer.
+pub struct Draw {
+    pub material: usize,
+    pub vertices: Range<u32>,
+}
+
+pub struct SceneGpu {
+    pub vertices: wgpu::Buffer,
+    pub vertex_count: u32,
+    pub draws: Vec<Draw>,
+    /// Bind group 0 of `shading.wgsl`.
+    pub scene_layout: wgpu::BindGroupLayout,
+    pub scene_group: wgpu::BindGroup,
+    /// Per material: its diffuse texture, alpha mask and sampler (white where absent).
+    pub material_layout: wgpu::BindGroupLayout,
+    pub material_groups: Vec<wgpu::BindGroup>,
+    pub texture_bytes: u64,
+}
+
+/// Flattens the scene into the soup, grouped by material; returns the vertices and the draws.
+pub fn build_vertices(scene: &Scene) -> (Vec<GpuVertex>, Vec<Draw>) {
+    let mut per_material: Vec<Vec<GpuVertex>> = vec![Vec::new(); scene.materials.len()];
+    for t in scene.triangles() {
+        let mesh = t.mesh;
+        let material = mesh.triangle_materials[t.local];
+        for &i in &mesh.triangles[t.local] {
+            let i = i as usize;
+            per_material[material as usize].push(GpuVertex {
+                position: mesh.positions[i].into(),
+                triangle_id: t.id,
+                normal: mesh.normals[i].into(),
+                material,
+                uv: mesh.uvs[i].into(),
+                _pad: [0; 2],
+            });
+        }
+    }
+    let mut vertices = Vec::with_capacity(scene.triangle_count() * 3);
+    let mut draws = Vec::new();
+    for (material, verts) in per_material.into_iter().enumerate() {
+        if verts.is_empty() {
+            continue;
+        }
+        let start = vertices.len() as u32;
+        vertices.extend(verts);
+        draws.push(Draw {
+            material,
+            vertices: start..vertices.len() as u32,
+        });
+    }
+    (vertices, draws)
+}
+
+fn upload_texture(gpu: &Gpu, t: &Texture) -> wgpu::Texture {
+    let format = if t.srgb {
+        wgpu::TextureFormat::Rgba8UnormSrgb
+    } else {
+        wgpu::TextureFormat::Rgba8Unorm
+    };
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(&t.name),
+        size: wgpu::Extent3d {
+            width: t.width(),
+            height: t.height(),
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: t.levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for (level, mip) in t.levels.iter().enumerate() {
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            &mip.rgba,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(mip.width * 4),
+                rows_per_image: Some(mip.height),
+            },
+            wgpu::Extent3d {
+                width: mip.width,
+                height: mip.height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+    texture
+}
+
+fn storage_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+impl SceneGpu {
+    pub fn new(gpu: &Gpu, scene: &Scene) -> anyhow::Result<SceneGpu> {
+        let device = &gpu.device;
+        let (vertices, draws) = build_vertices(scene);
+        let vertex_bytes = std::mem::size_of_val(vertices.as_slice()) as u64;
+        if vertex_bytes > gpu.limits.max_buffer_size {
+            anyhow::bail!(
+                "scene '{}' needs a {} MiB vertex buffer; this adapter allows {} MiB",
+                scene.name,
+                vertex_bytes >> 20,
+                gpu.limits.max_buffer_size >> 20
+            );
+        }
+        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("scene vertices"),
+            contents: bytemuck::cast_slice(&vertices),
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+
+        let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene (shading.wgsl group 0)"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: all,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage_entry(1, all),
+                storage_entry(2, all),
+            ],
+        });
+        let lighting = GpuLighting {
+            ambient: scene.ambient.into(),
+            light_count: scene.lights.len() as u32,
+            background: scene.background.into(),
+            _pad: 0,
+        };
+        // Storage buffers may not be empty: keep one unused light when there are none.
+        let mut lights: Vec<GpuLight> = scene.lights.iter().map(GpuLight::from).collect();
+        if lights.is_empty() {
+            lights.push(GpuLight::zeroed());
+        }
+        let materials: Vec<GpuMaterial> = scene.materials.iter().map(GpuMaterial::from).collect();
+        let buffer = |label: &str, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let lighting_buf = buffer("lighting", bytemuck::bytes_of(&lighting), wgpu::BufferUsages::UNIFORM);
+        let lights_buf = buffer("lights", bytemuck::cast_slice(&lights), wgpu::BufferUsages::STORAGE);
+        let materials_buf = buffer(
+            "materials",
+            bytemuck::cast_slice(&materials),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let scene_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene"),
+            layout: &scene_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: lighting_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: lights_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: materials_buf.as_entire_binding(),
+                },
+            ],
+        });
+
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("material textures"),
+            entries: &[
+                texture_entry(0),
+                texture_entry(1),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("material sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        let white = upload_texture(gpu, &Texture::from_rgba("white", 1, 1, vec![255; 4], false));
+        let textures: Vec<wgpu::Texture> = scene.textures.iter().map(|t| upload_texture(gpu, t)).collect();
+        let texture_bytes = scene
+            .textures
+            .iter()
+            .flat_map(|t| &t.levels)
+            .map(|l| l.rgba.len() as u64)
+            .sum();
+        let white_view = white.create_view(&Default::default());
+        let views: Vec<wgpu::TextureView> = textures.iter().map(|t| t.create_view(&Default::default())).collect();
+        let view_of = |slot: Option<usize>| slot.map(|i| &views[i]).unwrap_or(&white_view);
+        let material_groups = scene
+            .materials
+            .iter()
+            .map(|m| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(&m.name),
+                    layout: &material_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(view_of(m.diffuse_texture)),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(view_of(m.alpha_texture)),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::Sampler(&sampler),
+                        },
+                    ],
+                })
+            })
+            .collect();
+
+        Ok(SceneGpu {
+            vertices: vertex_buffer,
+            vertex_count: vertices.len() as u32,
+            draws,
+            scene_layout,
+            scene_group,
+            material_layout,
+            material_groups,
+            texture_bytes,
+        })
+    }
+}

@@ -1,0 +1,49 @@
+// Deferred shading (the paper's §3.2.3): every pixel is lit with the shared model; pixels
+// without a surface get the background. Output is sRGB-encoded 8-bit. Also counts the
+// reflective pixels (reflectivity > 0), the ones the selective scenario ray-traces.
+// Prepended by shading.wgsl (group 0).
+
+struct ShadeParams {
+    eye: vec3<f32>,
+    _pad: u32,
+    size: vec2<u32>,
+    _pad2: vec2<u32>,
+}
+
+@group(1) @binding(0) var g_position_id: texture_2d<f32>;
+@group(1) @binding(1) var g_normal_material: texture_2d<f32>;
+@group(1) @binding(2) var g_diffuse_reflectivity: texture_2d<f32>;
+@group(1) @binding(3) var output: texture_storage_2d<rgba8unorm, write>;
+@group(1) @binding(4) var<uniform> params: ShadeParams;
+@group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
+
+var<workgroup> reflective_in_group: atomic<u32>;
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    let inside = all(id.xy < params.size);
+    var reflective = false;
+    if inside {
+        let pid = textureLoad(g_position_id, id.xy, 0);
+        var color = lighting.background;
+        if pid.w >= 0.0 {
+            let nm = textureLoad(g_normal_material, id.xy, 0);
+            let dr = textureLoad(g_diffuse_reflectivity, id.xy, 0);
+            let to_eye = normalize(params.eye - pid.xyz);
+            color = shade_surface(pid.xyz, nm.xyz, to_eye, dr.rgb, u32(nm.w));
+            reflective = dr.a > 0.0;
+        }
+        textureStore(output, id.xy, vec4<f32>(linear_to_srgb(color), 1.0));
+    }
+    // One global atomic per workgroup rather than per pixel.
+    if reflective {
+        atomicAdd(&reflective_in_group, 1u);
+    }
+    workgroupBarrier();
+    if local == 0u {
+        let n = atomicLoad(&reflective_in_group);
+        if n > 0u {
+            atomicAdd(&counters[0], n);
+        }
+    }
+}

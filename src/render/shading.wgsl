@@ -1,0 +1,67 @@
+// The shading model, shared by the deferred pass and (later) the ray-traced hit shading, and
+// mirrored once in Rust (`shading.rs`) for the reference tracer: the minimal deferred model of
+// Wolff 2013 that the paper uses (§3.2.3) — point lights with distance attenuation, Lambert
+// diffuse, Blinn-Phong specular, an ambient term. No shadows, as in the paper.
+//
+// This module owns bind group 0 ("the scene"): lights, materials and the global terms.
+
+struct PointLight {
+    position: vec3<f32>,
+    range: f32,
+    color: vec3<f32>,
+    intensity: f32,
+}
+
+struct Material {
+    diffuse: vec3<f32>,
+    reflectivity: f32,
+    specular: vec3<f32>,
+    shininess: f32,
+    alpha_cutoff: f32,
+    // 1 when the separate alpha mask is bound; otherwise the diffuse texture's alpha is used.
+    has_alpha_texture: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+struct Lighting {
+    ambient: vec3<f32>,
+    light_count: u32,
+    background: vec3<f32>,
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> lighting: Lighting;
+@group(0) @binding(1) var<storage, read> lights: array<PointLight>;
+@group(0) @binding(2) var<storage, read> materials: array<Material>;
+
+// Linear radiance leaving point `p` with unit normal `n` towards the unit direction `to_eye`.
+fn shade_surface(p: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, diffuse: vec3<f32>, material: u32) -> vec3<f32> {
+    let m = materials[material];
+    var c = lighting.ambient * diffuse;
+    for (var i = 0u; i < lighting.light_count; i++) {
+        let light = lights[i];
+        let d = light.position - p;
+        let dist = length(d);
+        let s = d / max(dist, 1e-20);
+        let n_dot_s = dot(n, s);
+        if n_dot_s <= 0.0 {
+            continue;
+        }
+        let x = dist / light.range;
+        let radiance = light.color * (light.intensity / (1.0 + x * x));
+        var specular = vec3<f32>(0.0);
+        let h = s + to_eye;
+        let h_len = length(h);
+        if h_len > 1e-6 {
+            specular = m.specular * pow(max(dot(n, h / h_len), 0.0), m.shininess);
+        }
+        c += radiance * (diffuse * n_dot_s + specular);
+    }
+    return c;
+}
+
+fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
+    let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
+    return select(1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055, 12.92 * x, x <= vec3<f32>(0.0031308));
+}

@@ -1,0 +1,71 @@
+//! The built-in scenes after the paper's figures. `sphere` and `teapot` are embedded and work
+//! anywhere; `sponza` reads Crytek Sponza from disk (see [`sponza_dir`]).
+
+use super::Scene;
+use super::description;
+use anyhow::{Result, bail};
+use std::path::{Path, PathBuf};
+
+pub const NAMES: [&str; 3] = ["sphere", "teapot", "sponza"];
+
+const ROOM: &str = include_str!("builtin/room.toml");
+const SPHERE: &str = include_str!("builtin/sphere.toml");
+const TEAPOT: &str = include_str!("builtin/teapot.toml");
+const SPONZA: &str = include_str!("builtin/sponza.toml");
+
+/// Loads the built-in scene `spec` names, or returns `None` if it names none.
+/// `sponza:PATH` reads Sponza from PATH (its folder or its `sponza.obj`).
+pub fn load(spec: &str) -> Result<Option<Scene>> {
+    let in_room = |name: &str, text: &str| -> Result<Scene> {
+        let origin = PathBuf::from(format!("<built-in {name}>"));
+        let room = description::parse(ROOM, &origin.with_file_name("<built-in room>"))?;
+        room.merge(description::parse(text, &origin)?)
+            .build(Path::new("."), &origin, name)
+    };
+    Ok(Some(match spec {
+        "sphere" => in_room("sphere", SPHERE)?,
+        "teapot" => in_room("teapot", TEAPOT)?,
+        "sponza" => load_sponza(&sponza_dir(None)?)?,
+        _ => match spec.strip_prefix("sponza:") {
+            Some(path) => load_sponza(&sponza_dir(Some(Path::new(path)))?)?,
+            None => return Ok(None),
+        },
+    }))
+}
+
+fn load_sponza(dir: &Path) -> Result<Scene> {
+    description::load_str(SPONZA, dir, &dir.join("sponza.toml (built-in)"), "sponza")
+}
+
+/// Where Crytek Sponza is: an explicit path, else `$SRRT_SCENES/crytek-sponza`, else
+/// `../shared/scenes/crytek-sponza` beside the working directory or the source tree.
+pub fn sponza_dir(explicit: Option<&Path>) -> Result<PathBuf> {
+    let mut candidates: Vec<PathBuf> = Vec::new();
+    if let Some(p) = explicit {
+        candidates.push(if p.extension().is_some() {
+            p.parent().unwrap_or(Path::new(".")).into()
+        } else {
+            p.into()
+        });
+    } else {
+        if let Some(root) = std::env::var_os("SRRT_SCENES") {
+            candidates.push(PathBuf::from(&root).join("crytek-sponza"));
+            candidates.push(PathBuf::from(root));
+        }
+        candidates.push(PathBuf::from("../shared/scenes/crytek-sponza"));
+        candidates.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/crytek-sponza"));
+    }
+    for c in &candidates {
+        if c.join("sponza.obj").is_file() {
+            return Ok(c.clone());
+        }
+    }
+    let looked: Vec<String> = candidates
+        .iter()
+        .map(|c| c.join("sponza.obj").display().to_string())
+        .collect();
+    bail!(
+        "Crytek Sponza not found (looked for {}); set SRRT_SCENES to the folder holding crytek-sponza/, or use --scene sponza:PATH",
+        looked.join(", ")
+    )
+}

@@ -1,0 +1,516 @@
+//! Scenes: triangle meshes with per-triangle materials, textures, point lights, named views.
+//!
+//! Every loader (OBJ, glTF, scene TOML, built-ins) ends in [`SceneBuilder::finish`], which
+//! validates the geometry once for all of them: non-finite vertices are an error, degenerate
+//! triangles are dropped and counted, and each triangle is wound so that its geometric normal
+//! agrees with its vertex normals (front-facing then means "the side the normals point to", which
+//! the G-buffer and the reference tracer both rely on for two-sided shading).
+
+pub mod builtin;
+pub mod description;
+pub mod gltf;
+pub mod obj;
+pub mod shapes;
+pub mod teapot;
+pub mod texture;
+
+use anyhow::{Result, bail};
+use glam::{Mat4, Vec2, Vec3};
+use std::path::Path;
+
+pub use texture::{MipLevel, Texture};
+
+/// A surface description. Colours are linear RGB.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Diffuse colour, multiplied with the diffuse texture where there is one.
+    pub diffuse: Vec3,
+    pub diffuse_texture: Option<usize>,
+    /// Separate alpha mask (its red channel); without it the diffuse texture's alpha is used.
+    pub alpha_texture: Option<usize>,
+    /// Fragments with alpha below this are discarded; 0 disables the alpha test.
+    pub alpha_cutoff: f32,
+    /// Fraction of the reflected colour in the final pixel, in [0, 1]; > 0 marks a pixel for
+    /// ray tracing (the paper's §3.2.3).
+    pub reflectivity: f32,
+    pub specular: Vec3,
+    pub shininess: f32,
+}
+
+impl Material {
+    pub fn new(name: impl Into<String>, diffuse: Vec3) -> Self {
+        Material {
+            name: name.into(),
+            diffuse,
+            diffuse_texture: None,
+            alpha_texture: None,
+            alpha_cutoff: 0.0,
+            reflectivity: 0.0,
+            specular: Vec3::splat(0.2),
+            shininess: 32.0,
+        }
+    }
+}
+
+/// A point light with the distance attenuation `intensity / (1 + (d / range)²)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointLight {
+    pub position: Vec3,
+    pub color: Vec3,
+    pub intensity: f32,
+    /// Distance at which the light has fallen to half its intensity (scene units).
+    pub range: f32,
+}
+
+/// A named camera placement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct View {
+    pub name: String,
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Vec3,
+    /// Vertical field of view in degrees.
+    pub fov_y_deg: f32,
+}
+
+/// An indexed triangle mesh; `triangle_materials[i]` indexes [`Scene::materials`].
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub name: String,
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+    pub triangles: Vec<[u32; 3]>,
+    pub triangle_materials: Vec<u32>,
+}
+
+impl Mesh {
+    /// Applies an affine transform to positions and (inverse-transpose) normals.
+    pub fn transform(&mut self, m: Mat4) {
+        let normal_m = m.inverse().transpose();
+        for p in &mut self.positions {
+            *p = m.transform_point3(*p);
+        }
+        for n in &mut self.normals {
+            *n = normal_m.transform_vector3(*n).normalize_or_zero();
+        }
+        // A mirroring transform flips the winding; finish() re-winds from the normals anyway.
+    }
+}
+
+/// What a load found that the user should know about.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoadReport {
+    /// Zero-area triangles that were skipped.
+    pub degenerate_triangles: usize,
+    /// Textures that could not be read (a fallback colour is used instead).
+    pub missing_textures: Vec<String>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub meshes: Vec<Mesh>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub lights: Vec<PointLight>,
+    pub views: Vec<View>,
+    pub background: Vec3,
+    pub ambient: Vec3,
+    pub report: LoadReport,
+}
+
+/// Axis-aligned bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Bounds {
+    pub fn center(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+    pub fn diagonal(&self) -> f32 {
+        (self.max - self.min).length()
+    }
+}
+
+/// One triangle of the scene, resolved: what the shaders and the reference tracer see.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleRef<'a> {
+    pub mesh: &'a Mesh,
+    pub local: usize,
+    /// Scene-wide triangle id: meshes in order, triangles in order.
+    pub id: u32,
+}
+
+impl Scene {
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(|m| m.triangles.len()).sum()
+    }
+
+    pub fn triangles(&self) -> impl Iterator<Item = TriangleRef<'_>> {
+        let mut id = 0u32;
+        self.meshes.iter().flat_map(move |mesh| {
+            let base = id;
+            id += mesh.triangles.len() as u32;
+            (0..mesh.triangles.len()).map(move |local| TriangleRef {
+                mesh,
+                local,
+                id: base + local as u32,
+            })
+        })
+    }
+
+    pub fn bounds(&self) -> Bounds {
+        let mut min = Vec3::splat(f32::INFINITY);
+        let mut max = Vec3::splat(f32::NEG_INFINITY);
+        for mesh in &self.meshes {
+            for t in &mesh.triangles {
+                for &i in t {
+                    let p = mesh.positions[i as usize];
+                    min = min.min(p);
+                    max = max.max(p);
+                }
+            }
+        }
+        if min.x > max.x {
+            return Bounds {
+                min: Vec3::ZERO,
+                max: Vec3::ZERO,
+            };
+        }
+        Bounds { min, max }
+    }
+
+    /// The view named `name`, or the first view when `name` is `None`.
+    pub fn view(&self, name: Option<&str>) -> Result<&View> {
+        match name {
+            None => match self.views.first() {
+                Some(v) => Ok(v),
+                None => bail!("scene '{}' has no views", self.name),
+            },
+            Some(n) => self.views.iter().find(|v| v.name == n).ok_or_else(|| {
+                let known: Vec<&str> = self.views.iter().map(|v| v.name.as_str()).collect();
+                anyhow::anyhow!(
+                    "scene '{}' has no view '{}'; its views are: {}",
+                    self.name,
+                    n,
+                    known.join(", ")
+                )
+            }),
+        }
+    }
+
+    pub fn material_index(&self, name: &str) -> Option<usize> {
+        self.materials.iter().position(|m| m.name == name)
+    }
+
+    /// A view that frames the whole scene from the front, for meshes that come without one.
+    pub fn framing_view(&self) -> View {
+        let b = self.bounds();
+        let c = b.center();
+        let r = (b.diagonal() * 0.5).max(1e-3);
+        let fov = 45.0f32;
+        let dist = r / (fov.to_radians() * 0.5).sin();
+        View {
+            name: "default".into(),
+            eye: c + Vec3::new(0.35, 0.45, 1.0).normalize() * dist,
+            target: c,
+            up: Vec3::Y,
+            fov_y_deg: fov,
+        }
+    }
+}
+
+/// A pinhole camera for one view and image size. Pixel (x, y) has its centre at
+/// NDC ((x + ½)/w·2 − 1, 1 − (y + ½)/h·2), as the rasterizer samples it.
+#[derive(Clone, Copy, Debug)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub view: Mat4,
+    pub proj: Mat4,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Camera {
+    pub fn new(view: &View, width: u32, height: u32, bounds: Bounds) -> Camera {
+        let forward = (view.target - view.eye).normalize_or(Vec3::NEG_Z);
+        let up = if forward.cross(view.up).length_squared() < 1e-8 {
+            forward.any_orthonormal_vector()
+        } else {
+            view.up
+        };
+        let view_m = glam::camera::rh::view::look_at_mat4(view.eye, view.eye + forward, up);
+        // Near and far planes from the scene's extent seen from the eye.
+        let far_dist = (view.eye - bounds.center()).length() + bounds.diagonal() * 0.5;
+        let far = (far_dist * 1.05).max(1e-2);
+        let near = (far * 2e-5).max(1e-4);
+        let aspect = width as f32 / height.max(1) as f32;
+        // wgpu NDC: z in [0, 1], y up — glam's "directx" convention.
+        let proj = glam::camera::rh::proj::directx::perspective(view.fov_y_deg.to_radians(), aspect, near, far);
+        Camera {
+            eye: view.eye,
+            view: view_m,
+            proj,
+            width,
+            height,
+        }
+    }
+
+    pub fn view_proj(&self) -> Mat4 {
+        self.proj * self.view
+    }
+
+    /// The normalised direction of the primary ray through the centre of pixel (x, y).
+    pub fn ray_direction(&self, x: f32, y: f32) -> Vec3 {
+        let ndc = Vec2::new(
+            (x + 0.5) / self.width as f32 * 2.0 - 1.0,
+            1.0 - (y + 0.5) / self.height as f32 * 2.0,
+        );
+        let inv = self.view_proj().inverse();
+        let p = inv.project_point3(ndc.extend(0.5));
+        (p - self.eye).normalize()
+    }
+}
+
+/// Collects meshes and materials from a loader, then validates everything in [`finish`].
+///
+/// [`finish`]: SceneBuilder::finish
+#[derive(Default)]
+pub struct SceneBuilder {
+    pub meshes: Vec<Mesh>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub lights: Vec<PointLight>,
+    pub views: Vec<View>,
+    pub background: Option<Vec3>,
+    pub ambient: Option<Vec3>,
+    pub report: LoadReport,
+}
+
+impl SceneBuilder {
+    /// Adds a material and returns its index.
+    pub fn add_material(&mut self, m: Material) -> u32 {
+        self.materials.push(m);
+        (self.materials.len() - 1) as u32
+    }
+
+    pub fn add_texture(&mut self, t: Texture) -> usize {
+        self.textures.push(t);
+        self.textures.len() - 1
+    }
+
+    /// Appends another builder's contents, renumbering its materials and textures.
+    pub fn append(&mut self, other: SceneBuilder) {
+        let material_base = self.materials.len() as u32;
+        let texture_base = self.textures.len();
+        self.textures.extend(other.textures);
+        self.materials.extend(other.materials.into_iter().map(|mut m| {
+            m.diffuse_texture = m.diffuse_texture.map(|t| t + texture_base);
+            m.alpha_texture = m.alpha_texture.map(|t| t + texture_base);
+            m
+        }));
+        self.meshes.extend(other.meshes.into_iter().map(|mut mesh| {
+            for m in &mut mesh.triangle_materials {
+                *m += material_base;
+            }
+            mesh
+        }));
+        self.lights.extend(other.lights);
+        self.views.extend(other.views);
+        self.report.degenerate_triangles += other.report.degenerate_triangles;
+        self.report.missing_textures.extend(other.report.missing_textures);
+        self.background = self.background.or(other.background);
+        self.ambient = self.ambient.or(other.ambient);
+    }
+
+    /// Validates and finalises the scene. `origin` names the source in error messages.
+    pub fn finish(mut self, name: &str, origin: &Path) -> Result<Scene> {
+        if self.materials.is_empty() {
+            self.materials.push(Material::new("default", Vec3::splat(0.8)));
+        }
+        let mut degenerate = 0usize;
+        for mesh in &mut self.meshes {
+            validate_mesh(mesh, self.materials.len(), origin)?;
+            degenerate += drop_degenerate_and_orient(mesh);
+        }
+        self.meshes.retain(|m| !m.triangles.is_empty());
+        self.report.degenerate_triangles += degenerate;
+        if degenerate > 0 {
+            log::warn!(
+                "{}: skipped {degenerate} degenerate (zero-area) triangles",
+                origin.display()
+            );
+        }
+        let count: usize = self.meshes.iter().map(|m| m.triangles.len()).sum();
+        if count == 0 {
+            bail!("{}: the scene has no triangles", origin.display());
+        }
+        // Triangle ids travel through f32 G-buffer channels: exact up to 2^24.
+        if count >= 1 << 24 {
+            bail!(
+                "{}: {count} triangles is more than the 16,777,215 this renderer can number",
+                origin.display()
+            );
+        }
+        let mut scene = Scene {
+            name: name.to_string(),
+            meshes: self.meshes,
+            materials: self.materials,
+            textures: self.textures,
+            lights: self.lights,
+            views: self.views,
+            background: self.background.unwrap_or(Vec3::new(0.05, 0.06, 0.09)),
+            ambient: self.ambient.unwrap_or(Vec3::splat(0.08)),
+            report: self.report,
+        };
+        if scene.views.is_empty() {
+            scene.views.push(scene.framing_view());
+        }
+        if scene.lights.is_empty() {
+            let b = scene.bounds();
+            scene.lights.push(PointLight {
+                position: b.center() + Vec3::new(0.3, 1.0, 0.6) * b.diagonal(),
+                color: Vec3::ONE,
+                intensity: 1.0,
+                range: b.diagonal() * 2.0,
+            });
+        }
+        Ok(scene)
+    }
+}
+
+fn validate_mesh(mesh: &Mesh, material_count: usize, origin: &Path) -> Result<()> {
+    let n = mesh.positions.len();
+    if mesh.normals.len() != n || mesh.uvs.len() != n {
+        bail!(
+            "{}: mesh '{}' has {} positions but {} normals and {} uvs",
+            origin.display(),
+            mesh.name,
+            n,
+            mesh.normals.len(),
+            mesh.uvs.len()
+        );
+    }
+    if mesh.triangle_materials.len() != mesh.triangles.len() {
+        bail!(
+            "{}: mesh '{}' lacks per-triangle materials",
+            origin.display(),
+            mesh.name
+        );
+    }
+    let bad_vertex =
+        (0..n).find(|&i| !(mesh.positions[i].is_finite() && mesh.normals[i].is_finite() && mesh.uvs[i].is_finite()));
+    if let Some(i) = bad_vertex {
+        bail!(
+            "{}: mesh '{}' vertex {} is not finite (position {:?}, normal {:?}, uv {:?}): NaN or inf in the input",
+            origin.display(),
+            mesh.name,
+            i,
+            mesh.positions[i],
+            mesh.normals[i],
+            mesh.uvs[i]
+        );
+    }
+    if let Some((t, tri)) = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .find(|(_, t)| t.iter().any(|&i| i as usize >= n))
+    {
+        bail!(
+            "{}: mesh '{}' triangle {} indexes vertex {:?}, but there are only {} vertices",
+            origin.display(),
+            mesh.name,
+            t,
+            tri,
+            n
+        );
+    }
+    if let Some(&m) = mesh.triangle_materials.iter().find(|&&m| m as usize >= material_count) {
+        bail!(
+            "{}: mesh '{}' uses material {} of {}",
+            origin.display(),
+            mesh.name,
+            m,
+            material_count
+        );
+    }
+    Ok(())
+}
+
+/// Drops zero-area triangles, winds the rest to agree with their vertex normals, and gives
+/// vertices without a usable normal the face normal. Returns the number dropped.
+fn drop_degenerate_and_orient(mesh: &mut Mesh) -> usize {
+    let before = mesh.triangles.len();
+    let mut keep_tris = Vec::with_capacity(before);
+    let mut keep_mats = Vec::with_capacity(before);
+    for (t, &m) in mesh.triangles.iter().zip(&mesh.triangle_materials) {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        let face = (b - a).cross(c - a);
+        if face.length_squared() == 0.0 || !face.is_finite() {
+            continue;
+        }
+        let normal_sum: Vec3 = t.iter().map(|&i| mesh.normals[i as usize]).sum();
+        let tri = if face.dot(normal_sum) < 0.0 {
+            [t[0], t[2], t[1]]
+        } else {
+            *t
+        };
+        keep_tris.push(tri);
+        keep_mats.push(m);
+    }
+    // Vertices whose normal is zero get the (area-weighted) normal of their faces.
+    let mut fallback = vec![Vec3::ZERO; mesh.positions.len()];
+    let mut needs = false;
+    for t in &keep_tris {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        let face = (b - a).cross(c - a);
+        for &i in t {
+            if mesh.normals[i as usize].length_squared() < 1e-12 {
+                fallback[i as usize] += face;
+                needs = true;
+            }
+        }
+    }
+    if needs {
+        for (n, f) in mesh.normals.iter_mut().zip(&fallback) {
+            if n.length_squared() < 1e-12 {
+                *n = f.normalize_or(Vec3::Y);
+            }
+        }
+    }
+    for n in &mut mesh.normals {
+        *n = n.normalize_or(Vec3::Y);
+    }
+    mesh.triangles = keep_tris;
+    mesh.triangle_materials = keep_mats;
+    before - mesh.triangles.len()
+}
+
+/// Loads a scene by built-in name (`sphere`, `teapot`, `sponza`) or from a file (`.toml`,
+/// `.obj`, `.gltf`, `.glb`).
+pub fn load(spec: &str) -> Result<Scene> {
+    if let Some(scene) = builtin::load(spec)? {
+        return Ok(scene);
+    }
+    let path = Path::new(spec);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or(spec).to_string();
+    match ext.as_deref() {
+        Some("toml") => description::load_file(path),
+        Some("obj") => obj::load(path)?.finish(&name, path),
+        Some("gltf") | Some("glb") => gltf::load(path)?.finish(&name, path),
+        _ => bail!(
+            "unknown scene '{spec}': expected a built-in name ({}) or a .toml, .obj, .gltf or .glb file",
+            builtin::NAMES.join(", ")
+        ),
+    }
+}
