@@ -451,10 +451,12 @@ fn drop_degenerate_and_orient(mesh: &mut Mesh) -> usize {
     let mut keep_mats = Vec::with_capacity(before);
     for (t, &m) in mesh.triangles.iter().zip(&mesh.triangle_materials) {
         let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
-        let face = (b - a).cross(c - a);
-        if face.length_squared() == 0.0 || !face.is_finite() {
+        // In f64 the edge vectors and their products are exact, so this is an exact zero test.
+        let face = (b.as_dvec3() - a.as_dvec3()).cross(c.as_dvec3() - a.as_dvec3());
+        if face == glam::DVec3::ZERO {
             continue;
         }
+        let face = face.as_vec3();
         let normal_sum: Vec3 = t.iter().map(|&i| mesh.normals[i as usize]).sum();
         let tri = if face.dot(normal_sum) < 0.0 {
             [t[0], t[2], t[1]]

@@ -61,7 +61,11 @@ impl Texture {
         let mut rgba = Vec::with_capacity((size * size * 4) as usize);
         for y in 0..size {
             for x in 0..size {
-                let c = if ((x / cell) + (y / cell)).is_multiple_of(2) { a } else { b };
+                let c = if ((x / cell) + (y / cell)).is_multiple_of(2) {
+                    a
+                } else {
+                    b
+                };
                 rgba.extend_from_slice(&[c[0], c[1], c[2], 255]);
             }
         }

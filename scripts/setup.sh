@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs what srrt needs and is missing: a Vulkan loader and, when no Vulkan driver is
+# installed at all, Mesa's software Vulkan (lavapipe). Debian/Ubuntu; run as root or with sudo.
+set -euo pipefail
+
+need=()
+ldconfig -p 2>/dev/null | grep -q 'libvulkan\.so\.1' || need+=(libvulkan1)
+icds=$(ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json /usr/local/share/vulkan/icd.d/*.json 2>/dev/null || true)
+[ -n "$icds" ] || need+=(mesa-vulkan-drivers)
+
+if [ ${#need[@]} -gt 0 ]; then
+    echo "setup: installing ${need[*]}"
+    sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    export DEBIAN_FRONTEND=noninteractive
+    $sudo apt-get update -qq
+    $sudo apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+fi
+command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust (https://rustup.rs)" >&2; exit 1; }
+echo "setup: ok"

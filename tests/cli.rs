@@ -1,0 +1,118 @@
+//! The command line as a user runs it: the contract of DESIGN.md.
+
+use std::process::Command;
+
+fn srrt(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_srrt"))
+        .args(args)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .expect("srrt runs")
+}
+
+#[test]
+fn render_writes_image_and_stats() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, json) = (dir.path().join("out/sphere.png"), dir.path().join("sphere.json"));
+    let out = srrt(&[
+        "render",
+        "--width",
+        "160",
+        "--height",
+        "90",
+        "--out",
+        png.to_str().unwrap(),
+        "--stats",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (160, 90));
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(stats["scenario"], "none");
+    assert_eq!(stats["scene"], "sphere", "the default scene");
+    assert_eq!(
+        (stats["width"].as_u64(), stats["height"].as_u64()),
+        (Some(160), Some(90))
+    );
+    for pass in ["gbuffer", "shade", "total"] {
+        assert!(stats["timings_ms"][pass].as_f64().unwrap() >= 0.0, "timings_ms.{pass}");
+    }
+    for axis in ["x", "y", "z"] {
+        for key in ["entries", "used_bytes", "allocated_bytes", "waste_bytes"] {
+            assert!(stats["abuffer"][axis][key].is_u64(), "abuffer.{axis}.{key}");
+        }
+    }
+    assert!(stats["abuffer"]["overflow"].is_u64());
+    assert!(stats["voxels"]["resolution"].is_u64() && stats["voxels"]["filled"].is_u64());
+    assert!(stats["reflective_pixels"].as_u64().unwrap() > 0);
+    assert_eq!(stats["traced_pixels"], 0, "scenario none traces nothing");
+}
+
+#[test]
+fn unimplemented_scenarios_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("x.png");
+    let out = srrt(&[
+        "render",
+        "--scenario",
+        "selective",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        err.contains("not implemented yet") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert!(!png.exists(), "no image is written for a frame that did not render");
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[[object]]\nshape = 3\n").unwrap();
+    let png = dir.path().join("x.png");
+    for args in [
+        vec![
+            "render",
+            "--scene",
+            bad.to_str().unwrap(),
+            "--out",
+            png.to_str().unwrap(),
+        ],
+        vec![
+            "render",
+            "--scene",
+            "sphere",
+            "--view",
+            "nowhere",
+            "--out",
+            png.to_str().unwrap(),
+        ],
+        vec!["render", "--width", "0", "--out", png.to_str().unwrap()],
+        vec!["--adapter", "no such adapter", "info"],
+    ] {
+        let out = srrt(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("error: ") && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn info_names_the_adapter_and_limits() {
+    let out = srrt(&["info"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("adapter:") && text.contains("TIMESTAMP_QUERY") && text.contains("max storage buffer binding"),
+        "{text}"
+    );
+}

@@ -1,0 +1,286 @@
+//! Scene loaders: OBJ + MTL with textures, glTF, scene TOML, and every kind of bad input.
+
+use glam::{Vec2, Vec3};
+use srrt::scene;
+use std::path::Path;
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn write_png(dir: &Path, name: &str, w: u32, h: u32, rgba: [u8; 4]) {
+    let img = image::RgbaImage::from_pixel(w, h, image::Rgba(rgba));
+    img.save(dir.join(name)).unwrap();
+}
+
+const MTL: &str = "newmtl painted\nKd 1 1 1\nKs 0.5 0.5 0.5\nNs 20\nmap_Kd tex.png\nmap_d mask.png\n\
+                   newmtl plain\nKd 0.2 0.4 0.6\nrefl 0.3\n";
+const OBJ: &str = "mtllib model.mtl\n\
+    v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\n\
+    vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+    vn 0 0 1\n\
+    o square\nusemtl painted\nf 1/1/1 2/2/1 3/3/1 4/4/1\n\
+    o tri\nusemtl plain\nf 1/1/1 2/2/1 5/3/1\n";
+
+fn obj_fixture(dir: &Path) -> std::path::PathBuf {
+    write_png(dir, "tex.png", 4, 4, [255, 0, 0, 255]);
+    write_png(dir, "mask.png", 4, 4, [128, 128, 128, 255]);
+    write(dir, "model.mtl", MTL);
+    write(dir, "model.obj", OBJ)
+}
+
+fn error_of(result: anyhow::Result<scene::Scene>) -> String {
+    match result {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => format!("{e:#}"),
+    }
+}
+
+#[test]
+fn obj_with_mtl_and_textures() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = obj_fixture(dir.path());
+    let s = scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(s.triangle_count(), 3, "a quad (two triangles) and a triangle");
+    let painted = &s.materials[s.material_index("painted").unwrap()];
+    let plain = &s.materials[s.material_index("plain").unwrap()];
+    let tex = &s.textures[painted.diffuse_texture.expect("diffuse texture loaded")];
+    assert_eq!(
+        (tex.width(), tex.height(), tex.levels.len()),
+        (4, 4, 3),
+        "4×4 with mips 2×2 and 1×1"
+    );
+    assert!(tex.srgb);
+    assert_eq!(
+        &tex.levels[2].rgba,
+        &[255, 0, 0, 255],
+        "a uniform texture stays uniform down the chain"
+    );
+    let mask = &s.textures[painted.alpha_texture.expect("alpha mask loaded")];
+    assert!(!mask.srgb);
+    assert_eq!(painted.alpha_cutoff, 0.5);
+    assert_eq!(painted.specular, Vec3::splat(0.5));
+    assert_eq!(painted.shininess, 20.0);
+    assert_eq!(plain.diffuse, Vec3::new(0.2, 0.4, 0.6));
+    assert_eq!(plain.reflectivity, 0.3);
+    assert_eq!(plain.diffuse_texture, None);
+    // OBJ's v is bottom-up: vt (0, 0) is the image's bottom-left, uv (0, 1).
+    let square = s.meshes.iter().find(|m| m.name == "square").unwrap();
+    let corner = square.positions.iter().position(|p| *p == Vec3::ZERO).unwrap();
+    assert_eq!(square.uvs[corner], Vec2::new(0.0, 1.0));
+    assert!(s.report.missing_textures.is_empty());
+    assert_eq!(s.views.len(), 1, "a framing view is made for meshes without one");
+    assert_eq!(s.lights.len(), 1, "a default light is made for meshes without one");
+}
+
+#[test]
+fn gltf_with_transform_material_and_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let positions: [f32; 9] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    std::fs::write(dir.path().join("tri.bin"), bytemuck::cast_slice(&positions)).unwrap();
+    let gltf = r#"{
+      "asset": {"version": "2.0"},
+      "scene": 0,
+      "scenes": [{"nodes": [0, 1]}],
+      "nodes": [
+        {"mesh": 0, "translation": [10.0, 0.0, 0.0]},
+        {"camera": 0, "translation": [0.0, 0.0, 5.0], "name": "cam"}
+      ],
+      "cameras": [{"type": "perspective", "name": "cam", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}],
+      "materials": [{"name": "chrome", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1.0, 1.0], "metallicFactor": 0.75}}],
+      "buffers": [{"uri": "tri.bin", "byteLength": 36}],
+      "bufferViews": [{"buffer": 0, "byteLength": 36}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                     "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}]
+    }"#;
+    let path = write(dir.path(), "tri.gltf", gltf);
+    let s = scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(s.triangle_count(), 1);
+    let mesh = &s.meshes[0];
+    assert_eq!(mesh.positions[1], Vec3::new(11.0, 0.0, 0.0), "node translation applied");
+    assert!(
+        mesh.normals.iter().all(|n| n.z.abs() == 1.0),
+        "missing normals become the face normal"
+    );
+    let m = &s.materials[s.material_index("chrome").unwrap()];
+    assert_eq!(m.reflectivity, 0.75, "metallicFactor is the reflectivity");
+    assert_eq!(m.diffuse, Vec3::new(0.5, 0.25, 1.0));
+    let cam = s.view(Some("cam")).unwrap();
+    assert_eq!(cam.eye, Vec3::new(0.0, 0.0, 5.0));
+    assert!((cam.fov_y_deg - 0.8f32.to_degrees()).abs() < 1e-4);
+}
+
+#[test]
+fn scene_toml_places_meshes_and_overrides_materials() {
+    let dir = tempfile::tempdir().unwrap();
+    obj_fixture(dir.path());
+    let toml = r#"
+        name = "placed"
+        background = [0.1, 0.2, 0.3]
+        [[object]]
+        mesh = "model.obj"
+        [[object]]
+        mesh = "model.obj"
+        translate = [5.0, 0.0, 0.0]
+        scale = 2.0
+        [[object]]
+        shape = "sphere"
+        material = "ball"
+        subdivisions = 4
+        [material.plain]
+        reflectivity = 0.9
+        [material.ball]
+        diffuse = [1.0, 0.0, 0.0]
+        [[light]]
+        position = [0.0, 3.0, 0.0]
+        intensity = 2.0
+        range = 4.0
+        [[view]]
+        name = "side"
+        eye = [0.0, 0.0, 10.0]
+        target = [0.0, 0.0, 0.0]
+        fov = 40.0
+    "#;
+    let path = write(dir.path(), "scene.toml", toml);
+    let s = scene::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(s.name, "placed");
+    assert_eq!(s.triangle_count(), 3 + 3 + 8 * (2 * 4 - 2));
+    assert_eq!(s.background, Vec3::new(0.1, 0.2, 0.3));
+    let plains: Vec<_> = s.materials.iter().filter(|m| m.name == "plain").collect();
+    assert_eq!(plains.len(), 2);
+    assert!(
+        plains.iter().all(|m| m.reflectivity == 0.9),
+        "the override reaches every copy"
+    );
+    assert!(
+        s.meshes.iter().any(|m| m.positions.contains(&Vec3::new(7.0, 0.0, 0.0))),
+        "translate + scale"
+    );
+    assert_eq!(s.lights.len(), 1);
+    assert_eq!(s.lights[0].intensity, 2.0);
+    assert_eq!(s.view(Some("side")).unwrap().fov_y_deg, 40.0);
+}
+
+#[test]
+fn unreadable_file_is_named() {
+    let e = error_of(scene::load("/nonexistent/dir/model.obj"));
+    assert!(
+        e.contains("/nonexistent/dir/model.obj") && e.contains("cannot read"),
+        "{e}"
+    );
+    let e = error_of(scene::load("/nonexistent/scene.toml"));
+    assert!(e.contains("/nonexistent/scene.toml"), "{e}");
+}
+
+#[test]
+fn malformed_obj_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "bad.obj", "v 0 0 0\nv 1 0 0\nv 1 x 0\nf 1 2 3\n");
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(e.contains("bad.obj:3:") && e.contains("'x'"), "{e}");
+    let p = write(dir.path(), "oob.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n");
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(e.contains("oob.obj:4:") && e.contains("vertex 9"), "{e}");
+}
+
+#[test]
+fn non_finite_vertices_are_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, bad) in [("nan.obj", "nan"), ("inf.obj", "inf")] {
+        let p = write(dir.path(), name, &format!("v 0 0 0\nv 1 0 0\nv 1 {bad} 0\nf 1 2 3\n"));
+        let e = error_of(scene::load(p.to_str().unwrap()));
+        assert!(e.contains(&format!("{name}:3:")) && e.contains("non-finite"), "{e}");
+    }
+}
+
+#[test]
+fn malformed_gltf_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "broken.gltf", "{ \"asset\": ");
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(e.contains("broken.gltf") && e.contains("glTF"), "{e}");
+}
+
+#[test]
+fn malformed_toml_names_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "broken.toml", "name = \"x\"\n[[object]\nshape = \"cube\"\n");
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(e.contains("broken.toml") && e.contains("line 2"), "{e}");
+    let p = write(
+        dir.path(),
+        "typo.toml",
+        "[[object]]\nshape = \"cube\"\ntranslat = [0.0, 0.0, 0.0]\n",
+    );
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(e.contains("typo.toml") && e.contains("translat"), "{e}");
+}
+
+#[test]
+fn unknown_material_override_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    obj_fixture(dir.path());
+    let p = write(
+        dir.path(),
+        "s.toml",
+        "[[object]]\nmesh = \"model.obj\"\n[material.marble]\nreflectivity = 1.0\n",
+    );
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(
+        e.contains("s.toml") && e.contains("marble") && e.contains("painted"),
+        "{e}"
+    );
+    let p = write(
+        dir.path(),
+        "t.toml",
+        "[[object]]\nshape = \"cube\"\nmaterial = \"gold\"\n",
+    );
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(e.contains("t.toml") && e.contains("gold"), "{e}");
+}
+
+#[test]
+fn missing_texture_warns_and_falls_back() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "m.mtl", "newmtl lost\nKd 0.3 0.6 0.9\nmap_Kd nowhere.png\n");
+    let p = write(
+        dir.path(),
+        "m.obj",
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl lost\nf 1 2 3\n",
+    );
+    let s = scene::load(p.to_str().unwrap()).unwrap();
+    let m = &s.materials[s.material_index("lost").unwrap()];
+    assert_eq!(m.diffuse_texture, None);
+    assert_eq!(m.diffuse, Vec3::new(0.3, 0.6, 0.9), "the MTL colour is the fallback");
+    assert_eq!(s.report.missing_textures.len(), 1);
+    assert!(s.report.missing_textures[0].ends_with("nowhere.png"));
+}
+
+#[test]
+fn degenerate_triangles_are_skipped_and_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "d.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 2 4\nf 1 1 3\n",
+    );
+    let s = scene::load(p.to_str().unwrap()).unwrap();
+    assert_eq!(s.triangle_count(), 1);
+    assert_eq!(
+        s.report.degenerate_triangles, 2,
+        "a collinear and a repeated-vertex triangle"
+    );
+}
+
+#[test]
+fn unknown_scene_kinds_are_refused() {
+    let e = error_of(scene::load("model.fbx"));
+    assert!(e.contains("model.fbx") && e.contains("sphere"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "u.toml", "[[object]]\nshape = \"torus\"\n");
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(e.contains("torus"), "{e}");
+}
