@@ -72,7 +72,11 @@ impl Gpu {
             }
         };
         let info = adapter.get_info();
-        let features = adapter.features() & WANTED_FEATURES;
+        let mut features = adapter.features() & WANTED_FEATURES;
+        // SRRT_NO_TIMESTAMPS=1 forces the wall-clock profiler (to compare, or to test it).
+        if std::env::var_os("SRRT_NO_TIMESTAMPS").is_some_and(|v| v != "0") {
+            features = features.difference(WANTED_FEATURES);
+        }
         // Ask for everything the adapter offers; the renderer reads these limits, never assumes.
         let limits = adapter.limits();
         let (device, queue) = adapter

@@ -111,3 +111,53 @@ fn gbuffer_matches_cpu_ray_cast_at_pixel_centres() {
     assert!(faces.len() >= 4, "saw faces {faces:?}");
     assert!(background > 0);
 }
+
+/// An alpha-masked quad (left half masked out) seen from behind: the alpha test cuts exactly
+/// the masked half, and the back face gets the normal turned towards the viewer.
+#[test]
+fn alpha_test_and_two_sided_normals() {
+    let dir = tempfile::tempdir().unwrap();
+    // Mask texels B B W W: bilinear filtering crosses 0.5 at u = 0.5 (and at the wrap, u = 0).
+    let mut mask = image::RgbaImage::new(4, 1);
+    for (x, _, p) in mask.enumerate_pixels_mut() {
+        *p = image::Rgba(if x < 2 { [0, 0, 0, 255] } else { [255, 255, 255, 255] });
+    }
+    mask.save(dir.path().join("mask.png")).unwrap();
+    std::fs::write(dir.path().join("q.mtl"), "newmtl leaf\nKd 0.5 0.5 0.5\nmap_d mask.png\n").unwrap();
+    // A quad in z = 0 facing +z, u along x.
+    std::fs::write(
+        dir.path().join("q.obj"),
+        "mtllib q.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n\
+         usemtl leaf\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    let toml = "[[object]]\nmesh = \"q.obj\"\n[[view]]\nname = \"back\"\neye = [0.0, 0.0, -3.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 60.0\n";
+    let scene = common::scene_from_toml(toml, dir.path());
+    let view = scene.view(Some("back")).unwrap();
+    let (w, h) = (64, 64);
+    let camera = Camera::new(view, w, h, scene.bounds());
+    let gpu = common::gpu();
+    let mut renderer = Renderer::new(&gpu, &scene, w, h).unwrap();
+    renderer.render(&camera, "back", Scenario::None).unwrap();
+    let g = renderer.read_gbuffer().unwrap();
+    let (mut kept, mut cut) = (0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let Some(hit) = common::raycast(&scene, camera.eye, camera.ray_direction(x as f32, y as f32)) else {
+                continue;
+            };
+            let u = (hit.position.x + 1.0) / 2.0;
+            let i = (y * w + x) as usize;
+            let id = g.position_id[i][3];
+            if (0.05..0.45).contains(&u) {
+                assert_eq!(id, -1.0, "u = {u:.2} is masked out at ({x},{y})");
+                cut += 1;
+            } else if (0.55..0.95).contains(&u) {
+                assert!(id >= 0.0, "u = {u:.2} is kept at ({x},{y})");
+                assert_eq!(&g.normal_material[i][..3], &[0.0, 0.0, -1.0], "back face normal faces the eye");
+                kept += 1;
+            }
+        }
+    }
+    assert!(kept > 300 && cut > 300, "kept {kept}, cut {cut}");
+}

@@ -110,3 +110,16 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 pub fn encode_srgb8(c: Vec3) -> [u8; 3] {
     c.to_array().map(|v| (linear_to_srgb(v) * 255.0 + 0.5) as u8)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_round_trips_every_8_bit_value() {
+        for v in 0..=255u8 {
+            let linear = srgb_to_linear(v as f32 / 255.0);
+            assert_eq!(encode_srgb8(Vec3::splat(linear))[0], v);
+        }
+    }
+}

@@ -265,15 +265,17 @@ impl Camera {
         self.proj * self.view
     }
 
-    /// The normalised direction of the primary ray through the centre of pixel (x, y).
+    /// The normalised direction of the primary ray through the point (x, y) in pixels
+    /// (pixel centres at +½), from the camera basis (no matrix inverse: exact to rounding).
     pub fn ray_direction(&self, x: f32, y: f32) -> Vec3 {
-        let ndc = Vec2::new(
-            (x + 0.5) / self.width as f32 * 2.0 - 1.0,
-            1.0 - (y + 0.5) / self.height as f32 * 2.0,
-        );
-        let inv = self.view_proj().inverse();
-        let p = inv.project_point3(ndc.extend(0.5));
-        (p - self.eye).normalize()
+        let ndc_x = (x + 0.5) / self.width as f32 * 2.0 - 1.0;
+        let ndc_y = 1.0 - (y + 0.5) / self.height as f32 * 2.0;
+        // Rows of the view matrix are the camera's right, up and backward axes.
+        let right = self.view.row(0).truncate();
+        let up = self.view.row(1).truncate();
+        let back = self.view.row(2).truncate();
+        let (sx, sy) = (1.0 / self.proj.x_axis.x, 1.0 / self.proj.y_axis.y);
+        (right * (ndc_x * sx) + up * (ndc_y * sy) - back).normalize()
     }
 }
 
@@ -514,5 +516,36 @@ pub fn load(spec: &str) -> Result<Scene> {
             "unknown scene '{spec}': expected a built-in name ({}) or a .toml, .obj, .gltf or .glb file",
             builtin::NAMES.join(", ")
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centre_ray_looks_at_the_target_and_corners_span_the_fov() {
+        let view = View { name: "v".into(), eye: Vec3::new(1.0, 2.0, 3.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 60.0 };
+        let bounds = Bounds { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
+        let cam = Camera::new(&view, 101, 51, bounds);
+        let forward = (view.target - view.eye).normalize();
+        assert!(cam.ray_direction(50.0, 25.0).dot(forward) > 1.0 - 1e-6);
+        // The top and bottom pixel-row centres are half a pixel inside the vertical fov.
+        let (top, bottom) = (cam.ray_direction(50.0, -0.5), cam.ray_direction(50.0, 50.5));
+        assert!((top.angle_between(bottom).to_degrees() - 60.0).abs() < 1e-3);
+        assert!(top.y > bottom.y, "row 0 is the top of the image");
+    }
+
+    #[test]
+    fn winding_follows_the_normals() {
+        let mut mesh = shapes::quad("q", 0);
+        for n in &mut mesh.normals {
+            *n = Vec3::NEG_Y;
+        }
+        assert_eq!(drop_degenerate_and_orient(&mut mesh), 0);
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+            assert!((b - a).cross(c - a).dot(Vec3::NEG_Y) > 0.0);
+        }
     }
 }

@@ -151,3 +151,26 @@ impl TextureCache {
         slot
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mips_average_in_linear_space() {
+        // Black and white texels average to linear 0.5, which is sRGB 188, not 128.
+        let t = Texture::from_rgba("bw", 2, 1, vec![0, 0, 0, 255, 255, 255, 255, 255], true);
+        assert_eq!(t.levels.len(), 2);
+        assert_eq!(t.levels[1].rgba, vec![188, 188, 188, 255]);
+        let mask = Texture::from_rgba("mask", 2, 1, vec![0, 0, 0, 0, 255, 255, 255, 255], false);
+        assert_eq!(mask.levels[1].rgba, vec![128, 128, 128, 128], "masks average as stored");
+    }
+
+    #[test]
+    fn odd_sizes_go_down_to_one_texel() {
+        let t = Texture::from_rgba("odd", 5, 3, vec![7; 5 * 3 * 4], false);
+        let sizes: Vec<(u32, u32)> = t.levels.iter().map(|l| (l.width, l.height)).collect();
+        assert_eq!(sizes, vec![(5, 3), (2, 1), (1, 1)]);
+        assert!(t.levels.iter().all(|l| l.rgba.iter().all(|&v| v == 7)));
+    }
+}
