@@ -126,12 +126,29 @@ fn info_names_the_adapter_and_limits() {
 fn wall_clock_timings_without_timestamp_queries() {
     let dir = tempfile::tempdir().unwrap();
     let (png, json) = (dir.path().join("a.png"), dir.path().join("a.json"));
-    let args = ["render", "--width", "64", "--height", "64", "--out", png.to_str().unwrap(), "--stats", json.to_str().unwrap()];
+    let args = [
+        "render",
+        "--width",
+        "64",
+        "--height",
+        "64",
+        "--out",
+        png.to_str().unwrap(),
+        "--stats",
+        json.to_str().unwrap(),
+    ];
     let out = srrt_env(&args, &[("SRRT_NO_TIMESTAMPS", "1")]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(stats["timing_source"], "wall_clock");
-    let (g, s, total) = (&stats["timings_ms"]["gbuffer"], &stats["timings_ms"]["shade"], &stats["timings_ms"]["total"]);
+    let (g, s, total) = (
+        &stats["timings_ms"]["gbuffer"],
+        &stats["timings_ms"]["shade"],
+        &stats["timings_ms"]["total"],
+    );
     assert!(g.as_f64().unwrap() > 0.0 && s.as_f64().unwrap() > 0.0);
-    assert!((total.as_f64().unwrap() - g.as_f64().unwrap() - s.as_f64().unwrap()).abs() < 1e-9, "total = sum");
+    assert!(
+        (total.as_f64().unwrap() - g.as_f64().unwrap() - s.as_f64().unwrap()).abs() < 1e-9,
+        "total = sum"
+    );
 }

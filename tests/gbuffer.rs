@@ -123,7 +123,11 @@ fn alpha_test_and_two_sided_normals() {
         *p = image::Rgba(if x < 2 { [0, 0, 0, 255] } else { [255, 255, 255, 255] });
     }
     mask.save(dir.path().join("mask.png")).unwrap();
-    std::fs::write(dir.path().join("q.mtl"), "newmtl leaf\nKd 0.5 0.5 0.5\nmap_d mask.png\n").unwrap();
+    std::fs::write(
+        dir.path().join("q.mtl"),
+        "newmtl leaf\nKd 0.5 0.5 0.5\nmap_d mask.png\n",
+    )
+    .unwrap();
     // A quad in z = 0 facing +z, u along x.
     std::fs::write(
         dir.path().join("q.obj"),
@@ -154,7 +158,11 @@ fn alpha_test_and_two_sided_normals() {
                 cut += 1;
             } else if (0.55..0.95).contains(&u) {
                 assert!(id >= 0.0, "u = {u:.2} is kept at ({x},{y})");
-                assert_eq!(&g.normal_material[i][..3], &[0.0, 0.0, -1.0], "back face normal faces the eye");
+                assert_eq!(
+                    &g.normal_material[i][..3],
+                    &[0.0, 0.0, -1.0],
+                    "back face normal faces the eye"
+                );
                 kept += 1;
             }
         }

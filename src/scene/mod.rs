@@ -525,8 +525,17 @@ mod tests {
 
     #[test]
     fn centre_ray_looks_at_the_target_and_corners_span_the_fov() {
-        let view = View { name: "v".into(), eye: Vec3::new(1.0, 2.0, 3.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 60.0 };
-        let bounds = Bounds { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
+        let view = View {
+            name: "v".into(),
+            eye: Vec3::new(1.0, 2.0, 3.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 60.0,
+        };
+        let bounds = Bounds {
+            min: Vec3::splat(-1.0),
+            max: Vec3::splat(1.0),
+        };
         let cam = Camera::new(&view, 101, 51, bounds);
         let forward = (view.target - view.eye).normalize();
         assert!(cam.ray_direction(50.0, 25.0).dot(forward) > 1.0 - 1e-6);
