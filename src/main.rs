@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use srrt::render::RenderSettings;
 use srrt::{AdapterChoice, Camera, Gpu, Renderer, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -50,6 +51,16 @@ struct RenderArgs {
     width: u32,
     #[arg(long, default_value_t = 1080)]
     height: u32,
+    /// Voxel grid resolution N (default: the scene's; 64, or 256 for Sponza, as the paper).
+    #[arg(long)]
+    voxels: Option<u32>,
+    /// A-buffer resolution M (M² texels per axis).
+    #[arg(long, default_value_t = 1024)]
+    abuffer: u32,
+    /// Also write pictures of the representation: `voxels` (occupancy coloured by dominant
+    /// axis, seen down x, y and z) or `abuffer` (per-axis list-length heat maps), next to --out.
+    #[arg(long, value_enum)]
+    debug: Vec<DebugView>,
     /// Frames rendered and discarded first, so timings exclude shader compilation.
     #[arg(long, default_value_t = 1)]
     warmup: u32,
@@ -59,6 +70,12 @@ struct RenderArgs {
     /// Also write the frame's statistics (timings, memory, pixel counts) as JSON.
     #[arg(long)]
     stats: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum DebugView {
+    Voxels,
+    Abuffer,
 }
 
 fn main() {
@@ -102,7 +119,11 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     let gpu = Gpu::new(choice)?;
     log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
     let camera = Camera::new(view, args.width, args.height, scene.bounds());
-    let mut renderer = Renderer::new(&gpu, &scene, args.width, args.height)?;
+    let settings = RenderSettings { voxels: args.voxels, abuffer: args.abuffer, ..RenderSettings::new(args.width, args.height) };
+    let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;
+    if args.scenario != Scenario::None {
+        log::warn!("reflections are not traced yet: the representation is built and measured, the image is deferred shading only");
+    }
     for _ in 0..args.warmup {
         renderer.render(&camera, &view.name, args.scenario)?;
     }
@@ -113,6 +134,18 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
             .save_with_format(tmp, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", args.out.display()))
     })?;
+    for view in &args.debug {
+        let Some(rep) = renderer.last_representation() else {
+            anyhow::bail!("--debug needs a scenario that builds the representation (full or selective)");
+        };
+        let (suffix, picture) = match view {
+            DebugView::Voxels => ("voxels", srrt::render::debug::voxel_picture(&rep.voxels.read_states(&gpu)?, rep.voxels.resolution)),
+            DebugView::Abuffer => ("abuffer", srrt::render::debug::abuffer_picture(&rep.abuffers.pool.read_back(&gpu)?, rep.abuffers.resolution)),
+        };
+        let path = args.out.with_file_name(format!("{}_{suffix}.png", args.out.file_stem().and_then(|s| s.to_str()).unwrap_or("out")));
+        write_atomically(&path, |tmp| picture.save_with_format(tmp, image::ImageFormat::Png).with_context(|| format!("cannot write {}", path.display())))?;
+        println!("{}: {suffix} debug picture", path.display());
+    }
     if let Some(path) = &args.stats {
         let json = serde_json::to_string_pretty(&stats)?;
         write_atomically(path, |tmp| {
@@ -129,6 +162,22 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         stats.scenario,
         coverage
     );
+    if stats.abuffer.resolution > 0 {
+        let mb = |b: u64| b as f64 / 1e6;
+        let a = &stats.abuffer;
+        println!(
+            "A-buffers {}²: {} entries, {:.2} MB allocated (x {:.2} / y {:.2} / z {:.2}), {:.2} MB of it waste; voxels {}³: {} filled",
+            a.resolution,
+            a.entries(),
+            mb(a.allocated_bytes()),
+            mb(a.x.allocated_bytes),
+            mb(a.y.allocated_bytes),
+            mb(a.z.allocated_bytes),
+            mb(a.x.waste_bytes + a.y.waste_bytes + a.z.waste_bytes),
+            stats.voxels.resolution,
+            stats.voxels.filled
+        );
+    }
     let passes: Vec<String> = stats
         .timings_ms
         .passes

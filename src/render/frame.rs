@@ -10,21 +10,59 @@
 //!         final image
 //! ```
 //!
-//! Scenario `none` runs the left branch only. The voxel, A-buffer and trace passes come with
-//! their own issues; until then `full` and `selective` are refused.
+//! Scenario `none` runs the left branch only; `full` and `selective` also build the
+//! two-level representation (voxels, then A-buffers in all-axes or dominant mode). The trace
+//! pass comes with its own issue: until then the image of every scenario is the deferred one.
 
+use super::abuffer::{AbufferMode, Abuffers};
 use super::gbuffer::{GBuffer, GBufferPass};
+use super::grid::GridUniform;
+use super::pool::{self, PoolCounters};
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
-use super::stats::{AbufferStats, FrameStats, Scenario, VoxelStats};
+use super::stats::{AbufferStats, AxisStats, FrameStats, Scenario, VoxelStats};
+use super::voxels::Voxels;
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
-use crate::scene::{Camera, Scene};
+use crate::scene::{Camera, Scene, SceneBox};
 use anyhow::{Result, bail};
+
+/// How the representation is built; the defaults are the paper's.
+#[derive(Clone, Copy, Debug)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Voxel resolution N; `None`: the scene's own (64, or 256 for Sponza).
+    pub voxels: Option<u32>,
+    /// A-buffer resolution M.
+    pub abuffer: u32,
+    /// Pages the pool starts with; `None`: M²/2 (it grows as frames need).
+    pub initial_pool_pages: Option<u32>,
+    /// Tests only: pages past the pool's capacity that nothing may write.
+    pub guard_pages: u32,
+}
+
+impl RenderSettings {
+    pub fn new(width: u32, height: u32) -> Self {
+        RenderSettings { width, height, voxels: None, abuffer: 1024, initial_pool_pages: None, guard_pages: 0 }
+    }
+}
+
+/// Re-runs of an overflowing frame before giving up (each grows the pool to what was asked).
+const MAX_REGROWTHS: u32 = 4;
+
+/// The two-level scene representation (the paper's Figure 1, second row).
+pub struct Representation {
+    pub voxels: Voxels,
+    pub abuffers: Abuffers,
+}
 
 pub struct Renderer<'g> {
     gpu: &'g Gpu,
+    settings: RenderSettings,
     scene_name: String,
+    voxel_resolution: u32,
+    scene_box: SceneBox,
     triangles: usize,
     degenerate_triangles: usize,
     scene: SceneGpu,
@@ -32,6 +70,7 @@ pub struct Renderer<'g> {
     output: Output,
     gbuffer_pass: GBufferPass,
     shade_pass: ShadePass,
+    representation: Option<Representation>,
     profiler: Profiler,
 }
 
@@ -47,6 +86,11 @@ pub struct GBufferReadback {
 
 impl<'g> Renderer<'g> {
     pub fn new(gpu: &'g Gpu, scene: &Scene, width: u32, height: u32) -> Result<Renderer<'g>> {
+        Self::with_settings(gpu, scene, RenderSettings::new(width, height))
+    }
+
+    pub fn with_settings(gpu: &'g Gpu, scene: &Scene, settings: RenderSettings) -> Result<Renderer<'g>> {
+        let (width, height) = (settings.width, settings.height);
         let max = gpu.limits.max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
             bail!("image size {width}×{height} is outside what this adapter renders (1 to {max} per side)");
@@ -54,16 +98,32 @@ impl<'g> Renderer<'g> {
         let scene_gpu = SceneGpu::new(gpu, scene)?;
         Ok(Renderer {
             gpu,
+            settings,
             scene_name: scene.name.clone(),
+            voxel_resolution: settings.voxels.unwrap_or(scene.voxels),
+            scene_box: scene.bounds().enclosing_cube(),
             triangles: scene.triangle_count(),
             degenerate_triangles: scene.report.degenerate_triangles,
             gbuffer: GBuffer::new(gpu, width, height),
             output: Output::new(gpu, width, height),
             gbuffer_pass: GBufferPass::new(gpu, &scene_gpu),
             shade_pass: ShadePass::new(gpu, &scene_gpu),
+            representation: None,
             profiler: Profiler::new(gpu, 16),
             scene: scene_gpu,
         })
+    }
+
+    /// The representation, built on first use (scenario `none` never allocates it).
+    pub fn representation(&mut self) -> Result<&Representation> {
+        if self.representation.is_none() {
+            let m = self.settings.abuffer;
+            let voxels = Voxels::new(self.gpu, &self.scene, self.voxel_resolution)?;
+            let pages = self.settings.initial_pool_pages.unwrap_or(((m as u64 * m as u64) / 2) as u32);
+            let abuffers = Abuffers::new(self.gpu, &self.scene, &voxels, m, pages, self.settings.guard_pages)?;
+            self.representation = Some(Representation { voxels, abuffers });
+        }
+        Ok(self.representation.as_ref().expect("just built"))
     }
 
     pub fn width(&self) -> u32 {
@@ -73,37 +133,72 @@ impl<'g> Renderer<'g> {
         self.gbuffer.height
     }
 
-    /// Renders one frame seen by `camera` (whose size must be the renderer's).
+    /// Renders one frame seen by `camera` (whose size must be the renderer's). A frame whose
+    /// A-buffers overflowed the pool is re-run with a pool grown to what it asked for, so the
+    /// returned frame never misses fragments.
     pub fn render(&mut self, camera: &Camera, view_name: &str, scenario: Scenario) -> Result<FrameStats> {
         if (camera.width, camera.height) != (self.width(), self.height()) {
-            bail!(
-                "camera is {}×{} but the renderer is {}×{}",
-                camera.width,
-                camera.height,
-                self.width(),
-                self.height()
-            );
+            bail!("camera is {}×{} but the renderer is {}×{}", camera.width, camera.height, self.width(), self.height());
         }
-        if scenario != Scenario::None {
-            bail!(
-                "scenario '{scenario}' is not implemented yet (it needs the voxel, A-buffer and trace passes); use --scenario none"
-            );
+        let mode = match scenario {
+            Scenario::None => None,
+            Scenario::Full => Some(AbufferMode::AllAxes),
+            Scenario::Selective => Some(AbufferMode::Dominant),
+        };
+        let mut regrowths = 0;
+        loop {
+            let stats = self.render_once(camera, view_name, scenario, mode)?;
+            let Some(rep) = &mut self.representation else { return Ok(stats) };
+            if mode.is_none() || stats.abuffer.overflow == 0 {
+                return Ok(FrameStats { abuffer: AbufferStats { regrowths, ..stats.abuffer }, ..stats });
+            }
+            let pool = &mut rep.abuffers.pool;
+            if regrowths == MAX_REGROWTHS {
+                bail!("the A-buffer pool still overflowed after {MAX_REGROWTHS} regrowths ({} pages)", pool.capacity_pages);
+            }
+            // Ask for what the frame requested, with headroom for a GPU's racing allocations.
+            let wanted = (stats.abuffer.requested_pages as f64 * 1.15).ceil() as u64 + 1024;
+            let wanted = wanted.min(pool.max_pages()) as u32;
+            log::info!("A-buffer pool: {} → {wanted} pages; re-running the frame", pool.capacity_pages);
+            pool.resize(self.gpu, wanted)?;
+            regrowths += 1;
         }
+    }
+
+    fn render_once(&mut self, camera: &Camera, view_name: &str, scenario: Scenario, mode: Option<AbufferMode>) -> Result<FrameStats> {
         let gpu = self.gpu;
+        if mode.is_some() {
+            self.representation()?;
+        }
         self.gbuffer_pass.prepare(gpu, camera);
         self.shade_pass.prepare(gpu, camera);
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let representation = mode.and(self.representation.as_ref());
+        if let (Some(rep), Some(mode)) = (representation, mode) {
+            let grid = GridUniform::new(self.scene_box, rep.voxels.resolution, rep.abuffers.resolution, 0, mode == AbufferMode::AllAxes);
+            rep.voxels.prepare(gpu, grid);
+            rep.abuffers.prepare(gpu, grid, mode);
+        }
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
 
         // 1. Deferred geometry step: G-buffers (Figure 3).
         self.profiler.scope(gpu, &mut encoder, "gbuffer", |enc| {
             self.gbuffer_pass.record(enc, &self.scene, &self.gbuffer)
         });
-        // 2. Deferred shading of every pixel (§3.2.3).
+        if let Some(rep) = representation {
+            // 2. Coarse layer: conservative voxels with moving-average normals (§3.2.1).
+            self.profiler.scope(gpu, &mut encoder, "voxels", |enc| rep.voxels.record(enc));
+            // 3. Fine layer: three A-buffers, each fragment in its voxel's dominant axis only
+            //    (selective) or in all three (full, Hu et al.).
+            self.profiler.scope(gpu, &mut encoder, "abuffers", |enc| rep.abuffers.record(enc, &self.scene));
+            // Bookkeeping for the statistics (not part of the method).
+            self.profiler.scope(gpu, &mut encoder, "census", |enc| {
+                rep.voxels.record_census(enc);
+                rep.abuffers.pool.record_census(enc);
+            });
+        }
+        // 4. Deferred shading of every pixel (§3.2.3).
         self.profiler.scope(gpu, &mut encoder, "shade", |enc| {
-            self.shade_pass
-                .record(gpu, enc, &self.scene, &self.gbuffer, &self.output)
+            self.shade_pass.record(gpu, enc, &self.scene, &self.gbuffer, &self.output)
         });
 
         self.profiler.resolve(&mut encoder);
@@ -111,6 +206,10 @@ impl<'g> Renderer<'g> {
         let timings = self.profiler.finish(gpu)?;
         let counters = gpu.read_buffer(&self.shade_pass.counters, 0, 4)?;
         let reflective_pixels = u32::from_le_bytes(counters[0..4].try_into().expect("4 bytes")) as u64;
+        let (abuffer, voxels) = match representation {
+            Some(rep) => (abuffer_stats(&rep.abuffers, rep.abuffers.pool.read_counters(gpu)?), voxel_stats(gpu, &rep.voxels)?),
+            None => (AbufferStats::default(), VoxelStats::default()),
+        };
 
         Ok(FrameStats {
             scene: self.scene_name.clone(),
@@ -124,11 +223,20 @@ impl<'g> Renderer<'g> {
             timing_source: timings.source,
             timings_ms: timings,
             gbuffer_bytes: self.gbuffer.bytes(),
-            abuffer: AbufferStats::default(),
-            voxels: VoxelStats::default(),
+            abuffer,
+            voxels,
             reflective_pixels,
             traced_pixels: 0,
         })
+    }
+
+    /// The representation of the last frame, if its scenario built one.
+    pub fn last_representation(&self) -> Option<&Representation> {
+        self.representation.as_ref()
+    }
+
+    pub fn gpu(&self) -> &'g Gpu {
+        self.gpu
     }
 
     /// The last frame's image, sRGB RGBA8.
@@ -161,4 +269,30 @@ impl<'g> Renderer<'g> {
             ray_origin_power: read_f32(3)?,
         })
     }
+}
+
+fn abuffer_stats(abuffers: &Abuffers, c: PoolCounters) -> AbufferStats {
+    let axis = |a: usize| {
+        let entries = c.entries(a);
+        let used_bytes = entries * pool::ENTRY_BYTES;
+        let allocated_bytes = c.taken_pages[a] * pool::PAGE_BYTES;
+        AxisStats { entries, used_bytes, allocated_bytes, waste_bytes: allocated_bytes - used_bytes }
+    };
+    AbufferStats {
+        resolution: abuffers.resolution,
+        x: axis(0),
+        y: axis(1),
+        z: axis(2),
+        overflow: c.overflowed,
+        requested_pages: c.requested_pages,
+        lost_pages: c.lost_pages.iter().sum(),
+        gave_up: c.gave_up,
+        pool_bytes: abuffers.pool.capacity_bytes(),
+        regrowths: 0,
+    }
+}
+
+fn voxel_stats(gpu: &Gpu, voxels: &Voxels) -> Result<VoxelStats> {
+    let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&voxels.counters, 0, 8)?);
+    Ok(VoxelStats { resolution: voxels.resolution, filled: words[1] as u64, bytes: voxels.bytes(), gave_up: words[0] as u64 })
 }

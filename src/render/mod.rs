@@ -1,11 +1,16 @@
 //! The renderer: one pass per file, each with its shader beside it; `frame.rs` orders them.
 
+pub mod abuffer;
+pub mod debug;
 pub mod frame;
 pub mod gbuffer;
+pub mod grid;
+pub mod pool;
 pub mod scene_gpu;
 pub mod shade;
 pub mod shading;
 pub mod stats;
+pub mod voxels;
 
-pub use frame::{GBufferReadback, Renderer};
+pub use frame::{GBufferReadback, RenderSettings, Renderer};
 pub use stats::{FrameStats, Scenario};

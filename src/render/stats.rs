@@ -40,8 +40,28 @@ pub struct AbufferStats {
     pub x: AxisStats,
     pub y: AxisStats,
     pub z: AxisStats,
-    /// Fragments that found the pool full this frame.
+    /// Fragments that found the pool full in the returned frame (0: a frame that overflowed
+    /// is re-run with a grown pool).
     pub overflow: u64,
+    /// Pages the frame asked of the pool, including any past its capacity.
+    pub requested_pages: u64,
+    /// Pages taken but never linked, lost to a racing append (part of the waste).
+    pub lost_pages: u64,
+    /// Appends that hit their loop bound (must be 0).
+    pub gave_up: u64,
+    /// Bytes of entry storage the pool holds (its capacity).
+    pub pool_bytes: u64,
+    /// Times this frame was re-run because the pool overflowed.
+    pub regrowths: u32,
+}
+
+impl AbufferStats {
+    pub fn entries(&self) -> u64 {
+        self.x.entries + self.y.entries + self.z.entries
+    }
+    pub fn allocated_bytes(&self) -> u64 {
+        self.x.allocated_bytes + self.y.allocated_bytes + self.z.allocated_bytes
+    }
 }
 
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
@@ -50,6 +70,8 @@ pub struct VoxelStats {
     pub resolution: u32,
     pub filled: u64,
     pub bytes: u64,
+    /// Moving-average updates that hit their loop bound (must be 0).
+    pub gave_up: u64,
 }
 
 #[derive(Clone, Debug, Serialize)]

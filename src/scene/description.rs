@@ -16,6 +16,8 @@ pub struct Description {
     pub name: Option<String>,
     pub background: Option<[f32; 3]>,
     pub ambient: Option<[f32; 3]>,
+    /// Voxel grid resolution N to trace this scene with (default 64).
+    pub voxels: Option<u32>,
     #[serde(default)]
     pub object: Vec<ObjectDesc>,
     /// `[material.NAME]`: overrides the loaded material NAME, or defines it for shapes.
@@ -113,6 +115,7 @@ impl Description {
         self.name = other.name.or(self.name);
         self.background = other.background.or(self.background);
         self.ambient = other.ambient.or(self.ambient);
+        self.voxels = other.voxels.or(self.voxels);
         self.object.extend(other.object);
         self.material.extend(other.material);
         self.light.extend(other.light);
@@ -224,6 +227,7 @@ fn build(desc: Description, dir: &Path, origin: &Path, default_name: &str) -> Re
     }));
     builder.background = desc.background.map(Vec3::from);
     builder.ambient = desc.ambient.map(Vec3::from);
+    builder.voxels = desc.voxels;
     let name = desc.name.as_deref().unwrap_or(default_name);
     builder.finish(name, origin)
 }

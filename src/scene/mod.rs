@@ -118,8 +118,13 @@ pub struct Scene {
     pub views: Vec<View>,
     pub background: Vec3,
     pub ambient: Vec3,
+    /// Voxel grid resolution N the scene is meant to be traced with (the paper: 64 for the
+    /// sphere and the teapot, 256 for Sponza).
+    pub voxels: u32,
     pub report: LoadReport,
 }
+
+pub const DEFAULT_VOXELS: u32 = 64;
 
 /// Axis-aligned bounds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -135,6 +140,21 @@ impl Bounds {
     pub fn diagonal(&self) -> f32 {
         (self.max - self.min).length()
     }
+
+    /// The cube around these bounds, 1% larger on each side (so that no surface lies on its
+    /// faces), shared by the voxel grid and the three A-buffer projections.
+    pub fn enclosing_cube(&self) -> SceneBox {
+        let extent = (self.max - self.min).max_element().max(1e-6);
+        let size = extent * 1.02;
+        SceneBox { min: self.center() - Vec3::splat(size * 0.5), size }
+    }
+}
+
+/// An axis-aligned cube: the domain of the voxels and the A-buffers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneBox {
+    pub min: Vec3,
+    pub size: f32,
 }
 
 /// One triangle of the scene, resolved: what the shaders and the reference tracer see.
@@ -291,6 +311,7 @@ pub struct SceneBuilder {
     pub views: Vec<View>,
     pub background: Option<Vec3>,
     pub ambient: Option<Vec3>,
+    pub voxels: Option<u32>,
     pub report: LoadReport,
 }
 
@@ -328,6 +349,7 @@ impl SceneBuilder {
         self.report.missing_textures.extend(other.report.missing_textures);
         self.background = self.background.or(other.background);
         self.ambient = self.ambient.or(other.ambient);
+        self.voxels = self.voxels.or(other.voxels);
     }
 
     /// Validates and finalises the scene. `origin` names the source in error messages.
@@ -368,6 +390,7 @@ impl SceneBuilder {
             views: self.views,
             background: self.background.unwrap_or(Vec3::new(0.05, 0.06, 0.09)),
             ambient: self.ambient.unwrap_or(Vec3::splat(0.08)),
+            voxels: self.voxels.unwrap_or(DEFAULT_VOXELS),
             report: self.report,
         };
         if scene.views.is_empty() {

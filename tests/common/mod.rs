@@ -82,3 +82,40 @@ pub fn raycast(scene: &Scene, origin: Vec3, dir: Vec3) -> Option<Hit> {
         h
     })
 }
+
+/// Renders one frame of `scene` in `scenario` with the given representation sizes and returns
+/// the statistics, the voxel states and the pool's contents.
+pub fn build_representation(
+    gpu: &Gpu,
+    scene: &Scene,
+    scenario: srrt::Scenario,
+    voxels: u32,
+    abuffer: u32,
+) -> (srrt::FrameStats, Vec<u32>, srrt::render::pool::PoolReadback) {
+    let settings = srrt::RenderSettings { voxels: Some(voxels), abuffer, ..srrt::RenderSettings::new(16, 16) };
+    let mut r = srrt::Renderer::with_settings(gpu, scene, settings).unwrap();
+    let view = scene.view(None).unwrap();
+    let camera = srrt::Camera::new(view, 16, 16, scene.bounds());
+    let stats = r.render(&camera, &view.name, scenario).unwrap();
+    let rep = r.last_representation().unwrap();
+    (stats, rep.voxels.read_states(gpu).unwrap(), rep.abuffers.pool.read_back(gpu).unwrap())
+}
+
+/// Akenine-Möller's triangle/box overlap test (separating axes), in f64.
+pub fn triangle_overlaps_box(tri: [DVec3; 3], centre: DVec3, half: DVec3) -> bool {
+    let v = tri.map(|p| p - centre);
+    let e = [v[1] - v[0], v[2] - v[1], v[0] - v[2]];
+    let separated = |axis: DVec3| {
+        if axis.length_squared() < 1e-30 {
+            return false;
+        }
+        let p = v.map(|q| q.dot(axis));
+        let r = half.x * axis.x.abs() + half.y * axis.y.abs() + half.z * axis.z.abs();
+        p.iter().cloned().fold(f64::INFINITY, f64::min) > r || p.iter().cloned().fold(f64::NEG_INFINITY, f64::max) < -r
+    };
+    let units = [DVec3::X, DVec3::Y, DVec3::Z];
+    if units.iter().any(|&a| separated(a)) || separated(e[0].cross(e[1])) {
+        return false;
+    }
+    !units.iter().any(|&a| e.iter().any(|&ed| separated(a.cross(ed))))
+}

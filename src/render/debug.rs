@@ -1,0 +1,65 @@
+//! Pictures of the representation, so a user can look at what the rays will see.
+
+use super::grid::{dominant_axis, from_uvw, voxel_count, voxel_index};
+use super::pool::PoolReadback;
+use glam::UVec3;
+use image::{Rgb, RgbImage};
+
+/// Axis colours: x red, y green, z blue.
+const AXIS_COLOURS: [[f32; 3]; 3] = [[0.9, 0.25, 0.2], [0.3, 0.85, 0.3], [0.25, 0.45, 0.95]];
+
+/// The voxel grid seen down x, y and z side by side: each pixel shows the first filled voxel of
+/// its column, coloured by that voxel's dominant axis and darker with depth.
+pub fn voxel_picture(states: &[u32], n: u32) -> RgbImage {
+    let mut img = RgbImage::new(3 * n, n);
+    for axis in 0..3 {
+        for v in 0..n {
+            for u in 0..n {
+                let first = (0..n).find_map(|w| {
+                    let s = states[voxel_index(from_uvw(UVec3::new(u, v, w), axis), n)];
+                    (voxel_count(s) > 0).then_some((w, s))
+                });
+                let px = match first {
+                    None => Rgb([0, 0, 0]),
+                    Some((w, s)) => {
+                        let shade = 1.0 - 0.7 * w as f32 / n as f32;
+                        Rgb(AXIS_COLOURS[dominant_axis(s)].map(|c| (c * shade * 255.0) as u8))
+                    }
+                };
+                img.put_pixel(axis as u32 * n + u, v, px);
+            }
+        }
+    }
+    enlarge(img, n)
+}
+
+/// Nearest-neighbour enlargement of small grids, so that each view is at least 256 pixels.
+fn enlarge(img: RgbImage, n: u32) -> RgbImage {
+    let k = (256 / n.max(1)).max(1);
+    if k == 1 {
+        return img;
+    }
+    image::imageops::resize(&img, img.width() * k, img.height() * k, image::imageops::FilterType::Nearest)
+}
+
+/// Per-axis list lengths as heat maps side by side (black empty, then blue → red → yellow up to
+/// the longest list).
+pub fn abuffer_picture(pool: &PoolReadback, m: u32) -> RgbImage {
+    let texels = (m * m) as usize;
+    let lengths: Vec<u32> = (0..3 * texels).map(|t| pool.list(t).0.len() as u32).collect();
+    let longest = lengths.iter().copied().max().unwrap_or(0).max(1) as f32;
+    let mut img = RgbImage::new(3 * m, m);
+    for (t, &len) in lengths.iter().enumerate() {
+        let (axis, i) = (t / texels, t % texels);
+        let (u, v) = ((i % m as usize) as u32, (i / m as usize) as u32);
+        let px = if len == 0 {
+            Rgb([0, 0, 0])
+        } else {
+            let x = (len as f32 / longest).sqrt();
+            let c = [(2.0 * x).min(1.0), (2.0 * x - 1.0).clamp(0.0, 1.0), (1.0 - 2.0 * x).max(0.0)];
+            Rgb(c.map(|c| (c * 255.0) as u8))
+        };
+        img.put_pixel(axis as u32 * m + u, v, px);
+    }
+    img
+}

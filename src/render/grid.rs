@@ -1,0 +1,74 @@
+//! The scene box and axis conventions shared by the voxels and the A-buffers (`grid.wgsl`),
+//! mirrored for tests and debug images.
+
+use crate::scene::SceneBox;
+use bytemuck::{Pod, Zeroable};
+use glam::{UVec3, Vec3};
+
+pub const WGSL: &str = include_str!("grid.wgsl");
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable, Debug)]
+pub struct GridUniform {
+    pub box_min: [f32; 3],
+    pub box_size: f32,
+    pub voxels: u32,
+    pub abuffer: u32,
+    pub axis: u32,
+    pub all_axes: u32,
+}
+
+impl GridUniform {
+    pub fn zeroed_default() -> Self {
+        Zeroable::zeroed()
+    }
+
+    pub fn new(scene_box: SceneBox, voxels: u32, abuffer: u32, axis: u32, all_axes: bool) -> Self {
+        GridUniform {
+            box_min: scene_box.min.into(),
+            box_size: scene_box.size,
+            voxels,
+            abuffer,
+            axis,
+            all_axes: all_axes as u32,
+        }
+    }
+}
+
+/// (u, v, w) of `p` for the projection down `axis` (see `grid.wgsl`).
+pub fn to_uvw(p: Vec3, axis: usize) -> Vec3 {
+    match axis {
+        0 => Vec3::new(p.y, p.z, p.x),
+        1 => Vec3::new(p.z, p.x, p.y),
+        _ => p,
+    }
+}
+
+pub fn from_uvw(q: UVec3, axis: usize) -> UVec3 {
+    match axis {
+        0 => UVec3::new(q.z, q.x, q.y),
+        1 => UVec3::new(q.y, q.z, q.x),
+        _ => q,
+    }
+}
+
+pub fn voxel_index(cell: UVec3, n: u32) -> usize {
+    ((cell.z * n + cell.y) * n + cell.x) as usize
+}
+
+/// The dominant axis of a packed voxel state, as `dominant_axis` in `grid.wgsl`.
+pub fn dominant_axis(state: u32) -> usize {
+    let [x, y, z, _] = state.to_le_bytes();
+    if x >= y && x >= z {
+        0
+    } else if y >= z {
+        1
+    } else {
+        2
+    }
+}
+
+/// The voxel's fragment count (saturating at 255); 0 means empty.
+pub fn voxel_count(state: u32) -> u32 {
+    state >> 24
+}

@@ -1,0 +1,208 @@
+//! The coarse layer: conservative voxelization into an N³ grid of moving-average |normals|
+//! (the paper's §3.1.1 and §3.2.1; `voxels.wgsl`). Cleared and rebuilt every frame.
+
+use super::grid::{self, GridUniform};
+use super::scene_gpu::SceneGpu;
+use crate::gpu::Gpu;
+use anyhow::{Result, bail};
+use wgpu::util::DeviceExt;
+
+/// A small attachment for passes that only write storage buffers (a render pipeline needs at
+/// least one attachment): nothing is written to it.
+pub struct DummyTarget {
+    pub view: wgpu::TextureView,
+}
+
+pub const DUMMY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+
+impl DummyTarget {
+    pub fn new(gpu: &Gpu, size: u32) -> DummyTarget {
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("dummy target"),
+            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DUMMY_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        DummyTarget { view: texture.create_view(&Default::default()) }
+    }
+
+    pub fn attachment(&self) -> wgpu::RenderPassColorAttachment<'_> {
+        wgpu::RenderPassColorAttachment {
+            view: &self.view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Discard },
+        }
+    }
+
+    pub fn target_state() -> wgpu::ColorTargetState {
+        wgpu::ColorTargetState { format: DUMMY_FORMAT, blend: None, write_mask: wgpu::ColorWrites::empty() }
+    }
+}
+
+pub struct Voxels {
+    pub resolution: u32,
+    /// N³ packed states (see `grid.wgsl`).
+    pub states: wgpu::Buffer,
+    /// `[give-ups, filled]`.
+    pub counters: wgpu::Buffer,
+    pub grid: wgpu::Buffer,
+    pipeline: wgpu::RenderPipeline,
+    census: wgpu::ComputePipeline,
+    group: wgpu::BindGroup,
+    target: DummyTarget,
+    triangle_vertices: u32,
+}
+
+impl Voxels {
+    pub fn new(gpu: &Gpu, scene: &SceneGpu, resolution: u32) -> Result<Voxels> {
+        let device = &gpu.device;
+        let bytes = (resolution as u64).pow(3) * 4;
+        if resolution == 0 || bytes > gpu.limits.max_storage_buffer_binding_size {
+            bail!(
+                "a {resolution}³ voxel grid needs {} MiB in one storage binding; this adapter allows {} MiB",
+                bytes >> 20,
+                gpu.limits.max_storage_buffer_binding_size >> 20
+            );
+        }
+        let states = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("voxel states"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let counters = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("voxel counters"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let grid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("voxel grid"),
+            contents: bytemuck::bytes_of(&GridUniform::zeroed_default()),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            // Writable storage is not allowed in vertex shaders without an extra feature.
+            visibility: match ty {
+                wgpu::BufferBindingType::Storage { read_only: false } => {
+                    wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE
+                }
+                _ => wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+            },
+            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        };
+        let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("voxels"),
+            entries: &[
+                entry(0, storage(true)),
+                entry(1, wgpu::BufferBindingType::Uniform),
+                entry(2, storage(false)),
+                entry(3, storage(false)),
+            ],
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("voxels"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: scene.vertices.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: grid.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: states.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: counters.as_entire_binding() },
+            ],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("voxels.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(format!("{}\n{}", grid::WGSL, include_str!("voxels.wgsl")).into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("voxels"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("voxelize"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(DummyTarget::target_state())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let census = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("voxel census"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("count_filled"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Ok(Voxels {
+            resolution,
+            states,
+            counters,
+            grid,
+            pipeline,
+            census,
+            group,
+            target: DummyTarget::new(gpu, resolution),
+            triangle_vertices: scene.vertex_count,
+        })
+    }
+
+    pub fn prepare(&self, gpu: &Gpu, grid: GridUniform) {
+        gpu.queue.write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));
+    }
+
+    /// Clears the grid and voxelizes every triangle.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.clear_buffer(&self.states, 0, None);
+        encoder.clear_buffer(&self.counters, 0, None);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("voxelize"),
+            color_attachments: &[Some(self.target.attachment())],
+            ..Default::default()
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.group, &[]);
+        pass.draw(0..self.triangle_vertices, 0..1);
+    }
+
+    /// Counts the filled voxels into `counters[1]`.
+    pub fn record_census(&self, encoder: &mut wgpu::CommandEncoder) {
+        let groups = (self.resolution as u64).pow(3).div_ceil(256) as u32;
+        let (x, y) = (groups.min(65535), groups.div_ceil(65535));
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&self.census);
+        pass.set_bind_group(0, &self.group, &[]);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+
+    /// The packed states, for tests and debug images.
+    pub fn read_states(&self, gpu: &Gpu) -> Result<Vec<u32>> {
+        Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.states, 0, self.states.size())?))
+    }
+
+    pub fn bytes(&self) -> u64 {
+        self.states.size()
+    }
+}

@@ -1,0 +1,157 @@
+// The coarse layer (the paper's §3.1.1, §3.2.1): an N³ voxel grid over the scene box, each
+// voxel holding the moving average of the |normals| of the triangles that touch it.
+// One draw, three vertices per triangle, pulled from the scene's vertex buffer: each triangle
+// is projected along its dominant axis and rasterized *conservatively* by edge shifting
+// (Hasselgren et al. 2005) with the triangle's bounding box as the clip, so that every voxel a
+// triangle touches is updated once. Prepended by grid.wgsl.
+
+struct Vertex {
+    position: vec3<f32>,
+    triangle_id: u32,
+    normal: vec3<f32>,
+    material: u32,
+    uv: vec2<f32>,
+    _pad: vec2<u32>,
+}
+
+@group(0) @binding(0) var<storage, read> vertices: array<Vertex>;
+@group(0) @binding(1) var<uniform> grid: Grid;
+@group(0) @binding(2) var<storage, read_write> voxels: array<atomic<u32>>;
+// [0]: compare-exchange loops that gave up (must stay 0); [1]: filled voxels (census).
+@group(0) @binding(3) var<storage, read_write> counters: array<atomic<u32>>;
+
+struct Fragment {
+    @builtin(position) clip: vec4<f32>,
+    // The triangle's bounds in (u, v): min.xy, max.xy.
+    @location(0) @interpolate(flat) bounds_uv: vec4<f32>,
+    // Its plane, w = x·u + y·v + z, and its w range (min, max) in .w and below.
+    @location(1) @interpolate(flat) plane: vec3<f32>,
+    @location(2) @interpolate(flat) w_range: vec2<f32>,
+    @location(3) @interpolate(flat) abs_normal: vec3<f32>,
+    @location(4) @interpolate(flat) axis: u32,
+}
+
+// The line through a and b as (a, b, c) with a·u + b·v + c = 0, positive to the left.
+fn edge_line(a: vec2<f32>, b: vec2<f32>) -> vec3<f32> {
+    return cross(vec3<f32>(a, 1.0), vec3<f32>(b, 1.0));
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) vid: u32) -> Fragment {
+    let t = vid / 3u;
+    let k = vid % 3u;
+    let p0 = vertices[3u * t].position;
+    let p1 = vertices[3u * t + 1u].position;
+    let p2 = vertices[3u * t + 2u].position;
+    let n = cross(p1 - p0, p2 - p0);
+    let an = abs(n);
+    var axis = 2u;
+    if an.x >= an.y && an.x >= an.z {
+        axis = 0u;
+    } else if an.y >= an.z {
+        axis = 1u;
+    }
+    let scale = f32(grid.voxels) / grid.box_size;
+    var g = array<vec3<f32>, 3>(
+        to_uvw((p0 - grid.box_min) * scale, axis),
+        to_uvw((p1 - grid.box_min) * scale, axis),
+        to_uvw((p2 - grid.box_min) * scale, axis),
+    );
+    // Orient the edges so the interior is on their positive side.
+    let ng = cross(g[1] - g[0], g[2] - g[0]);
+    let orient = select(-1.0, 1.0, ng.z > 0.0);
+    let prev = g[(k + 2u) % 3u].xy;
+    let cur = g[k].xy;
+    let next = g[(k + 1u) % 3u].xy;
+    // Shift both edges at this vertex outwards by the half-pixel extent along their normal
+    // (the pixel square's support), then meet them: the vertex of the enlarged triangle.
+    var e_in = edge_line(prev, cur) * orient;
+    var e_out = edge_line(cur, next) * orient;
+    e_in.z += 0.5 * (abs(e_in.x) + abs(e_in.y)) * 1.001;
+    e_out.z += 0.5 * (abs(e_out.x) + abs(e_out.y)) * 1.001;
+    let m = cross(e_in, e_out);
+    let lo = min(min(g[0], g[1]), g[2]);
+    let hi = max(max(g[0], g[1]), g[2]);
+    // Nearly parallel edges put the vertex far away; the fragment stage clips to the bounds.
+    var q = cur;
+    if abs(m.z) > 1e-20 {
+        q = clamp(m.xy / m.z, lo.xy - 4.0, hi.xy + 4.0);
+    }
+
+    var out: Fragment;
+    let size = f32(grid.voxels);
+    out.clip = vec4<f32>(q.x / size * 2.0 - 1.0, 1.0 - q.y / size * 2.0, 0.5, 1.0);
+    out.bounds_uv = vec4<f32>(lo.xy, hi.xy);
+    let dw_du = -ng.x / ng.z;
+    let dw_dv = -ng.y / ng.z;
+    out.plane = vec3<f32>(dw_du, dw_dv, g[0].z - dw_du * g[0].x - dw_dv * g[0].y);
+    out.w_range = vec2<f32>(lo.z, hi.z);
+    out.abs_normal = an / max(length(an), 1e-30);
+    out.axis = axis;
+    return out;
+}
+
+// Crassin & Green 2012: a lock-free moving average, one compare-exchange loop per update.
+fn accumulate(index: u32, abs_normal: vec3<f32>) {
+    var old = atomicLoad(&voxels[index]);
+    for (var i = 0u; i < 256u; i++) {
+        let count = f32(old >> 24u);
+        let average = unpack4x8unorm(old).xyz;
+        let updated = (average * count + abs_normal) / (count + 1.0);
+        let new_count = min(old >> 24u, 254u) + 1u;
+        let packed = (pack4x8unorm(vec4<f32>(updated, 0.0)) & 0x00ffffffu) | (new_count << 24u);
+        let r = atomicCompareExchangeWeak(&voxels[index], old, packed);
+        if r.exchanged {
+            return;
+        }
+        old = r.old_value;
+    }
+    atomicAdd(&counters[0], 1u);
+}
+
+@fragment
+fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
+    let c = in.clip.xy; // the pixel centre, in voxel units
+    let eps = 1e-4;
+    let overlaps_bounds = c.x + 0.5 + eps >= in.bounds_uv.x && c.x - 0.5 - eps <= in.bounds_uv.z
+        && c.y + 0.5 + eps >= in.bounds_uv.y && c.y - 0.5 - eps <= in.bounds_uv.w;
+    if overlaps_bounds {
+        // The depths the triangle's plane takes over this pixel, within the triangle's own.
+        let w_centre = in.plane.x * c.x + in.plane.y * c.y + in.plane.z;
+        let half = 0.5 * (abs(in.plane.x) + abs(in.plane.y));
+        let w_lo = max(w_centre - half, in.w_range.x) - eps;
+        let w_hi = min(w_centre + half, in.w_range.y) + eps;
+        let last = f32(grid.voxels - 1u);
+        let u = u32(clamp(floor(c.x), 0.0, last));
+        let v = u32(clamp(floor(c.y), 0.0, last));
+        let w_first = u32(clamp(floor(w_lo), 0.0, last));
+        let w_last = u32(clamp(floor(w_hi), 0.0, last));
+        // Projected along its dominant axis a triangle's depth changes by at most 2 voxels
+        // across one pixel, so this touches at most 3 voxels (bound 4).
+        for (var w = w_first; w <= w_last && w < w_first + 4u; w++) {
+            let cell = from_uvw(vec3<u32>(u, v, w), in.axis);
+            accumulate(voxel_index(cell, grid.voxels), in.abs_normal);
+        }
+    }
+    return vec4<f32>(0.0);
+}
+
+var<workgroup> filled_in_group: atomic<u32>;
+
+// Census: how many voxels are filled (for the statistics).
+@compute @workgroup_size(256)
+fn count_filled(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
+                @builtin(num_workgroups) groups: vec3<u32>) {
+    let total = grid.voxels * grid.voxels * grid.voxels;
+    let index = id.x + id.y * groups.x * 256u;
+    if index < total && (atomicLoad(&voxels[index]) >> 24u) > 0u {
+        atomicAdd(&filled_in_group, 1u);
+    }
+    workgroupBarrier();
+    if local == 0u {
+        let n = atomicLoad(&filled_in_group);
+        if n > 0u {
+            atomicAdd(&counters[1], n);
+        }
+    }
+}

@@ -1,0 +1,307 @@
+//! The two-level representation against exact CPU expectations: conservative voxels (SAT),
+//! A-buffer lists (pixel-centre rasterization), the two storage modes, contention and overflow.
+
+mod common;
+use glam::{DVec3, UVec3, Vec3};
+use srrt::Scenario;
+use srrt::render::grid::{dominant_axis, from_uvw, to_uvw, voxel_count, voxel_index};
+use srrt::render::pool::PoolReadback;
+use srrt::scene::Scene;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Every voxel a triangle overlaps (SAT, against the voxel shrunk by 10⁻³) must be filled.
+fn check_conservative_voxels(name: &str) {
+    let gpu = common::gpu();
+    let scene = srrt::scene::load(name).unwrap();
+    let n = 64;
+    let (stats, states, _) = common::build_representation(&gpu, &scene, Scenario::Selective, n, 64);
+    let cube = scene.bounds().enclosing_cube();
+    let cell = cube.size as f64 / n as f64;
+    let min = cube.min.as_dvec3();
+    let mut overlapped = vec![false; (n * n * n) as usize];
+    for t in scene.triangles() {
+        let tri = t.mesh.triangles[t.local].map(|i| t.mesh.positions[i as usize].as_dvec3());
+        let lo = tri.iter().fold(DVec3::INFINITY, |a, &p| a.min(p));
+        let hi = tri.iter().fold(DVec3::NEG_INFINITY, |a, &p| a.max(p));
+        let first = ((lo - min) / cell).floor().max(DVec3::ZERO).as_uvec3();
+        let last = ((hi - min) / cell).floor().min(DVec3::splat(n as f64 - 1.0)).as_uvec3();
+        for z in first.z..=last.z {
+            for y in first.y..=last.y {
+                for x in first.x..=last.x {
+                    let centre = min + (DVec3::new(x as f64, y as f64, z as f64) + 0.5) * cell;
+                    if common::triangle_overlaps_box(tri, centre, DVec3::splat(cell * 0.5 * (1.0 - 1e-3))) {
+                        overlapped[voxel_index(UVec3::new(x, y, z), n)] = true;
+                    }
+                }
+            }
+        }
+    }
+    let (mut holes, mut extra, mut filled) = (0, 0, 0);
+    for (i, &s) in states.iter().enumerate() {
+        let is_filled = voxel_count(s) > 0;
+        filled += is_filled as u64;
+        holes += (overlapped[i] && !is_filled) as u64;
+        extra += (!overlapped[i] && is_filled) as u64;
+    }
+    let needed = overlapped.iter().filter(|&&o| o).count() as u64;
+    eprintln!("{name}: {needed} voxels overlapped, {filled} filled, {holes} holes, {extra} extra");
+    assert_eq!(holes, 0, "{name}: conservative voxelization left holes");
+    assert_eq!(stats.voxels.filled, filled, "{name}: census");
+    assert_eq!(stats.voxels.gave_up, 0);
+    // Edge shifting over-covers near sharp corners and along the depth of steep triangles.
+    assert!(extra * 4 < needed, "{name}: {extra} extra voxels for {needed} needed");
+}
+
+#[test]
+fn voxels_are_conservative_sphere() {
+    check_conservative_voxels("sphere");
+}
+
+#[test]
+fn voxels_are_conservative_teapot() {
+    check_conservative_voxels("teapot");
+}
+
+/// The stored fragments of a pool: (axis, texel) → sorted triangle ids, plus every entry.
+fn walk(pool: &PoolReadback) -> (BTreeMap<(usize, usize), Vec<u32>>, Vec<(usize, usize, srrt::render::pool::Entry)>, [u64; 3]) {
+    let texels = pool.texels_per_axis as usize;
+    let (mut lists, mut all, mut pages) = (BTreeMap::new(), Vec::new(), [0u64; 3]);
+    for t in 0..3 * texels {
+        let (entries, walked) = pool.list(t);
+        let axis = t / texels;
+        pages[axis] += walked.len() as u64;
+        if entries.is_empty() {
+            continue;
+        }
+        let mut ids: Vec<u32> = entries.iter().map(|e| e.triangle_id).collect();
+        ids.sort();
+        lists.insert((axis, t % texels), ids);
+        all.extend(entries.into_iter().map(|e| (axis, t % texels, e)));
+    }
+    (lists, all, pages)
+}
+
+/// Pixel-centre rasterization of every triangle down each axis at M², in f64: (axis, texel) →
+/// sorted triangle ids, and the depth and normal the rasterizer should interpolate there.
+fn cpu_abuffers(scene: &Scene, m: u32) -> BTreeMap<(usize, usize), Vec<(u32, f64, DVec3)>> {
+    let cube = scene.bounds().enclosing_cube();
+    let scale = m as f64 / cube.size as f64;
+    let mut out: BTreeMap<(usize, usize), Vec<(u32, f64, DVec3)>> = BTreeMap::new();
+    for t in scene.triangles() {
+        let idx = t.mesh.triangles[t.local];
+        let world = idx.map(|i| t.mesh.positions[i as usize]);
+        let normals = idx.map(|i| t.mesh.normals[i as usize].as_dvec3());
+        for axis in 0..3 {
+            let g = world.map(|p| to_uvw(p - cube.min, axis).as_dvec3() * scale);
+            let area = (g[1] - g[0]).truncate().perp_dot((g[2] - g[0]).truncate());
+            if area == 0.0 {
+                continue; // edge-on: no fragments
+            }
+            let lo = g.iter().fold(DVec3::INFINITY, |a, &p| a.min(p));
+            let hi = g.iter().fold(DVec3::NEG_INFINITY, |a, &p| a.max(p));
+            for v in (lo.y.floor() as u32)..=(hi.y.floor() as u32).min(m - 1) {
+                for u in (lo.x.floor() as u32)..=(hi.x.floor() as u32).min(m - 1) {
+                    let c = glam::DVec2::new(u as f64 + 0.5, v as f64 + 0.5);
+                    let edge = |a: DVec3, b: DVec3| (b - a).truncate().perp_dot(c - a.truncate()) / area;
+                    let w = [edge(g[1], g[2]), edge(g[2], g[0]), edge(g[0], g[1])];
+                    // Every centre must be clearly in or out (vertices snap to 1/256 texel).
+                    for (k, &wk) in w.iter().enumerate() {
+                        let (a, b) = (g[(k + 1) % 3], g[(k + 2) % 3]);
+                        let distance = (wk * area).abs() / (b - a).truncate().length();
+                        assert!(distance > 0.01, "texel ({u},{v}) of axis {axis} is on an edge: move the test geometry");
+                    }
+                    if w.iter().all(|&x| x > 0.0) {
+                        let depth = w[0] * g[0].z + w[1] * g[1].z + w[2] * g[2].z;
+                        let n = normals[0] * w[0] + normals[1] * w[1] + normals[2] * w[2];
+                        out.entry((axis, (v * m + u) as usize)).or_default().push((t.id, depth, n.normalize()));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+const BOXES: &str = r#"
+[[object]]
+name = "box"
+shape = "cube"
+material = "shiny"
+scale = [1.3, 0.9, 1.1]
+translate = [0.13, 0.07, -0.11]
+[[object]]
+name = "floor"
+shape = "quad"
+material = "matte"
+scale = [2.9, 1.0, 2.7]
+translate = [0.05, -0.83, 0.02]
+[[object]]
+name = "wall"
+shape = "quad"
+material = "matte"
+scale = [1.7, 1.0, 1.9]
+rotate = [0.0, 0.0, -90.0]
+translate = [-1.31, 0.1, 0.2]
+[[object]]
+name = "screen"
+shape = "quad"
+material = "shiny"
+scale = [0.7, 1.0, 0.6]
+rotate = [90.0, 0.0, 0.0]
+translate = [0.2, 0.2, 1.27]
+[material.shiny]
+diffuse = [0.75, 0.5, 0.25]
+reflectivity = 0.25
+[material.matte]
+diffuse = [0.5, 0.5, 0.5]
+[[view]]
+name = "v"
+eye = [0.0, 0.0, 5.0]
+target = [0.0, 0.0, 0.0]
+"#;
+
+/// All-axes mode on a cube and axis-aligned quads: the lists hold exactly the fragments of a
+/// pixel-centre rasterization of each projection, each once, with the right contents.
+#[test]
+fn abuffer_lists_equal_cpu_rasterization() {
+    let gpu = common::gpu();
+    let scene = common::scene_from_toml(BOXES, Path::new("."));
+    let m = 128;
+    let (stats, _, pool) = common::build_representation(&gpu, &scene, Scenario::Full, 16, m);
+    let expected = cpu_abuffers(&scene, m);
+    let (lists, entries, walked_pages) = walk(&pool);
+    let expected_ids: BTreeMap<(usize, usize), Vec<u32>> = expected
+        .iter()
+        .map(|(k, v)| {
+            let mut ids: Vec<u32> = v.iter().map(|e| e.0).collect();
+            ids.sort();
+            (*k, ids)
+        })
+        .collect();
+    assert_eq!(lists, expected_ids, "every fragment exactly once, in the right texel and axis");
+    let per_axis = |a: usize| expected.iter().filter(|((axis, _), _)| *axis == a).map(|(_, v)| v.len() as u64).sum::<u64>();
+    let axes = [&stats.abuffer.x, &stats.abuffer.y, &stats.abuffer.z];
+    for (a, s) in axes.iter().enumerate() {
+        assert_eq!(s.entries, per_axis(a), "axis {a} entry count");
+        assert!(s.entries > 1000, "axis {a} sees the geometry");
+        assert!(s.allocated_bytes >= s.used_bytes);
+        // Waste is the empty slots of the walked pages plus pages taken but never linked.
+        let taken = s.allocated_bytes / 128;
+        assert!(taken >= walked_pages[a]);
+        assert_eq!(s.waste_bytes, (walked_pages[a] * 4 - s.entries) * 32 + (taken - walked_pages[a]) * 128, "axis {a} waste");
+    }
+    assert_eq!(stats.abuffer.gave_up, 0);
+    // Contents: depth, normal (Equation 1's sign trick), diffuse, reflectivity.
+    for (axis, texel, e) in &entries {
+        let candidates = &expected[&(*axis, *texel)];
+        let (_, depth, normal) = candidates.iter().find(|c| c.0 == e.triangle_id).unwrap();
+        assert!((e.depth as f64 - depth).abs() < 1e-3, "depth {} vs {depth}", e.depth);
+        let n = Vec3::from(e.normal).as_dvec3();
+        assert!((n - *normal).length() < 1e-3, "normal {n} vs {normal}");
+        let material = &scene.materials[scene.triangles().nth(e.triangle_id as usize).unwrap().mesh.triangle_materials[0] as usize];
+        assert_eq!(Vec3::from(e.diffuse), material.diffuse);
+        assert_eq!(e.reflectivity, material.reflectivity);
+    }
+    assert!(entries.iter().any(|(_, _, e)| e.normal[0] < 0.0) && entries.iter().any(|(_, _, e)| e.normal[0] > 0.0));
+}
+
+/// Dominant mode stores exactly the all-axes fragments whose voxel names their projection.
+fn check_modes(name: &str) {
+    let gpu = common::gpu();
+    let scene = srrt::scene::load(name).unwrap();
+    let (n, m) = (64, 256);
+    let (full, _, all_pool) = common::build_representation(&gpu, &scene, Scenario::Full, n, m);
+    let (selective, states, dominant_pool) = common::build_representation(&gpu, &scene, Scenario::Selective, n, m);
+    let (_, all_entries, _) = walk(&all_pool);
+    let (_, dominant_entries, _) = walk(&dominant_pool);
+    let key = |axis: usize, texel: usize, id: u32| (axis, texel, id);
+    let mut expected: Vec<_> = all_entries
+        .iter()
+        .filter(|(axis, texel, e)| {
+            let (u, v) = ((texel % m as usize) as f32 + 0.5, (texel / m as usize) as f32 + 0.5);
+            let k = n as f32 / m as f32;
+            let cell = (Vec3::new(u, v, e.depth) * k).floor().clamp(Vec3::ZERO, Vec3::splat((n - 1) as f32)).as_uvec3();
+            dominant_axis(states[voxel_index(from_uvw(cell, *axis), n)]) == *axis
+        })
+        .map(|(a, t, e)| key(*a, *t, e.triangle_id))
+        .collect();
+    let mut got: Vec<_> = dominant_entries.iter().map(|(a, t, e)| key(*a, *t, e.triangle_id)).collect();
+    expected.sort();
+    got.sort();
+    assert_eq!(got.len(), expected.len(), "{name}: dominant entries");
+    assert!(got == expected, "{name}: dominant mode stores exactly the fragments its voxels name");
+    assert_eq!(full.abuffer.entries(), all_entries.len() as u64);
+    assert_eq!(selective.abuffer.entries(), got.len() as u64);
+}
+
+#[test]
+fn dominant_mode_keeps_the_fragments_its_voxels_name_sphere() {
+    check_modes("sphere");
+}
+
+#[test]
+fn dominant_mode_keeps_the_fragments_its_voxels_name_teapot() {
+    check_modes("teapot");
+}
+
+/// On a lone curved mesh the entry ratio dominant/all-axes is Σ A·max|nᵢ| / Σ A·Σ|nᵢ| — what a
+/// fragment costs in one projection against all three (0.554 for a sphere, not the 1/3 a
+/// naive count suggests: an oblique surface makes fewer fragments in its minor projections).
+fn check_ratio(shape: &str) {
+    let gpu = common::gpu();
+    let toml = format!("[[object]]\nshape = \"{shape}\"\nsubdivisions = 48\n");
+    let scene = common::scene_from_toml(&toml, Path::new("."));
+    let (full, _, _) = common::build_representation(&gpu, &scene, Scenario::Full, 64, 512);
+    let (selective, _, _) = common::build_representation(&gpu, &scene, Scenario::Selective, 64, 512);
+    let (mut dominant, mut all) = (0.0f64, 0.0f64);
+    for t in scene.triangles() {
+        let [a, b, c] = t.mesh.triangles[t.local].map(|i| t.mesh.positions[i as usize].as_dvec3());
+        let area_normal = (b - a).cross(c - a).abs() * 0.5;
+        dominant += area_normal.max_element();
+        all += area_normal.element_sum();
+    }
+    let expected = dominant / all;
+    let ratio = selective.abuffer.entries() as f64 / full.abuffer.entries() as f64;
+    eprintln!("{shape}: dominant/all-axes entries {ratio:.4}, expected {expected:.4}");
+    assert!((ratio - expected).abs() < 0.03, "{shape}: ratio {ratio:.4}, expected {expected:.4}");
+}
+
+#[test]
+fn entry_ratio_matches_the_geometry_sphere() {
+    check_ratio("sphere");
+}
+
+#[test]
+fn entry_ratio_matches_the_geometry_teapot() {
+    check_ratio("teapot");
+}
+
+/// A tiny pool overflows in the renderer: the frame is re-run with a grown pool and then holds
+/// every fragment that a large pool holds.
+#[test]
+fn overflowing_frame_is_rerun_with_a_grown_pool() {
+    let gpu = common::gpu();
+    let scene = srrt::scene::load("teapot").unwrap();
+    let view = scene.view(None).unwrap();
+    let camera = srrt::Camera::new(view, 16, 16, scene.bounds());
+    let run = |pages: u32| {
+        let settings = srrt::RenderSettings {
+            voxels: Some(32),
+            abuffer: 128,
+            initial_pool_pages: Some(pages),
+            ..srrt::RenderSettings::new(16, 16)
+        };
+        let mut r = srrt::Renderer::with_settings(&gpu, &scene, settings).unwrap();
+        let stats = r.render(&camera, "default", Scenario::Selective).unwrap();
+        let (lists, _, _) = walk(&r.last_representation().unwrap().abuffers.pool.read_back(&gpu).unwrap());
+        (stats, lists)
+    };
+    let (small, small_lists) = run(16);
+    let (large, large_lists) = run(1 << 20);
+    assert!(small.abuffer.regrowths >= 1, "the tiny pool must have overflowed");
+    assert_eq!(small.abuffer.overflow, 0);
+    assert_eq!(large.abuffer.regrowths, 0);
+    assert_eq!(small.abuffer.entries(), large.abuffer.entries());
+    assert_eq!(small_lists, large_lists);
+}
