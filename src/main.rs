@@ -119,10 +119,16 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     let gpu = Gpu::new(choice)?;
     log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
     let camera = Camera::new(view, args.width, args.height, scene.bounds());
-    let settings = RenderSettings { voxels: args.voxels, abuffer: args.abuffer, ..RenderSettings::new(args.width, args.height) };
+    let settings = RenderSettings {
+        voxels: args.voxels,
+        abuffer: args.abuffer,
+        ..RenderSettings::new(args.width, args.height)
+    };
     let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;
     if args.scenario != Scenario::None {
-        log::warn!("reflections are not traced yet: the representation is built and measured, the image is deferred shading only");
+        log::warn!(
+            "reflections are not traced yet: the representation is built and measured, the image is deferred shading only"
+        );
     }
     for _ in 0..args.warmup {
         renderer.render(&camera, &view.name, args.scenario)?;
@@ -139,11 +145,24 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
             anyhow::bail!("--debug needs a scenario that builds the representation (full or selective)");
         };
         let (suffix, picture) = match view {
-            DebugView::Voxels => ("voxels", srrt::render::debug::voxel_picture(&rep.voxels.read_states(&gpu)?, rep.voxels.resolution)),
-            DebugView::Abuffer => ("abuffer", srrt::render::debug::abuffer_picture(&rep.abuffers.pool.read_back(&gpu)?, rep.abuffers.resolution)),
+            DebugView::Voxels => (
+                "voxels",
+                srrt::render::debug::voxel_picture(&rep.voxels.read_states(&gpu)?, rep.voxels.resolution),
+            ),
+            DebugView::Abuffer => (
+                "abuffer",
+                srrt::render::debug::abuffer_picture(&rep.abuffers.pool.read_back(&gpu)?, rep.abuffers.resolution),
+            ),
         };
-        let path = args.out.with_file_name(format!("{}_{suffix}.png", args.out.file_stem().and_then(|s| s.to_str()).unwrap_or("out")));
-        write_atomically(&path, |tmp| picture.save_with_format(tmp, image::ImageFormat::Png).with_context(|| format!("cannot write {}", path.display())))?;
+        let path = args.out.with_file_name(format!(
+            "{}_{suffix}.png",
+            args.out.file_stem().and_then(|s| s.to_str()).unwrap_or("out")
+        ));
+        write_atomically(&path, |tmp| {
+            picture
+                .save_with_format(tmp, image::ImageFormat::Png)
+                .with_context(|| format!("cannot write {}", path.display()))
+        })?;
         println!("{}: {suffix} debug picture", path.display());
     }
     if let Some(path) = &args.stats {

@@ -55,27 +55,54 @@ fn render_writes_image_and_stats() {
 }
 
 #[test]
-fn unimplemented_scenarios_fail_cleanly() {
+fn selective_builds_and_measures_the_representation() {
     let dir = tempfile::tempdir().unwrap();
-    let png = dir.path().join("x.png");
+    let (png, json) = (dir.path().join("t.png"), dir.path().join("t.json"));
     let out = srrt(&[
         "render",
+        "--scene",
+        "teapot",
         "--scenario",
         "selective",
         "--width",
-        "32",
+        "64",
         "--height",
+        "36",
+        "--voxels",
         "32",
+        "--abuffer",
+        "256",
+        "--debug",
+        "voxels",
+        "--debug",
+        "abuffer",
         "--out",
         png.to_str().unwrap(),
+        "--stats",
+        json.to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1));
+    assert!(out.status.success(), "{err}");
     assert!(
-        err.contains("not implemented yet") && !err.contains("panicked"),
-        "{err}"
+        err.contains("not traced yet"),
+        "the missing trace is said, not hidden: {err}"
     );
-    assert!(!png.exists(), "no image is written for a frame that did not render");
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(stats["abuffer"]["resolution"], 256);
+    assert_eq!(stats["voxels"]["resolution"], 32);
+    assert!(stats["voxels"]["filled"].as_u64().unwrap() > 0);
+    for axis in ["x", "y", "z"] {
+        let a = &stats["abuffer"][axis];
+        assert!(a["entries"].as_u64().unwrap() > 0, "{axis}");
+        assert!(a["allocated_bytes"].as_u64().unwrap() >= a["used_bytes"].as_u64().unwrap());
+    }
+    for pass in ["voxels", "abuffers"] {
+        assert!(stats["timings_ms"][pass].as_f64().is_some(), "{pass} is timed");
+    }
+    for (name, w, h) in [("t_voxels.png", 3 * 256, 256), ("t_abuffer.png", 3 * 256, 256)] {
+        let img = image::open(dir.path().join(name)).unwrap();
+        assert_eq!((img.width(), img.height()), (w, h), "{name}");
+    }
 }
 
 #[test]

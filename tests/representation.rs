@@ -10,6 +10,13 @@ use srrt::scene::Scene;
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// (axis, texel index) of an A-buffer list.
+type Texel = (usize, usize);
+/// A stored fragment with where it is: (axis, texel, entry).
+type Placed = (usize, usize, srrt::render::pool::Entry);
+/// What the CPU rasterizer expects at a texel: (triangle id, depth, normal).
+type Expected = BTreeMap<Texel, Vec<(u32, f64, DVec3)>>;
+
 /// Every voxel a triangle overlaps (SAT, against the voxel shrunk by 10⁻³) must be filled.
 fn check_conservative_voxels(name: &str) {
     let gpu = common::gpu();
@@ -64,7 +71,7 @@ fn voxels_are_conservative_teapot() {
 }
 
 /// The stored fragments of a pool: (axis, texel) → sorted triangle ids, plus every entry.
-fn walk(pool: &PoolReadback) -> (BTreeMap<(usize, usize), Vec<u32>>, Vec<(usize, usize, srrt::render::pool::Entry)>, [u64; 3]) {
+fn walk(pool: &PoolReadback) -> (BTreeMap<Texel, Vec<u32>>, Vec<Placed>, [u64; 3]) {
     let texels = pool.texels_per_axis as usize;
     let (mut lists, mut all, mut pages) = (BTreeMap::new(), Vec::new(), [0u64; 3]);
     for t in 0..3 * texels {
@@ -83,11 +90,13 @@ fn walk(pool: &PoolReadback) -> (BTreeMap<(usize, usize), Vec<u32>>, Vec<(usize,
 }
 
 /// Pixel-centre rasterization of every triangle down each axis at M², in f64: (axis, texel) →
-/// sorted triangle ids, and the depth and normal the rasterizer should interpolate there.
-fn cpu_abuffers(scene: &Scene, m: u32) -> BTreeMap<(usize, usize), Vec<(u32, f64, DVec3)>> {
+/// (triangle id, depth, normal) of the fragments there. Scenes of quads and cubes only: each
+/// face is two consecutive triangles, and a centre on the diagonal they share may go to either
+/// (so compare faces, id / 2); a centre on any other edge is refused.
+fn cpu_abuffers(scene: &Scene, m: u32) -> Expected {
     let cube = scene.bounds().enclosing_cube();
     let scale = m as f64 / cube.size as f64;
-    let mut out: BTreeMap<(usize, usize), Vec<(u32, f64, DVec3)>> = BTreeMap::new();
+    let mut out = Expected::new();
     for t in scene.triangles() {
         let idx = t.mesh.triangles[t.local];
         let world = idx.map(|i| t.mesh.positions[i as usize]);
@@ -106,15 +115,25 @@ fn cpu_abuffers(scene: &Scene, m: u32) -> BTreeMap<(usize, usize), Vec<(u32, f64
                     let edge = |a: DVec3, b: DVec3| (b - a).truncate().perp_dot(c - a.truncate()) / area;
                     let w = [edge(g[1], g[2]), edge(g[2], g[0]), edge(g[0], g[1])];
                     // Every centre must be clearly in or out (vertices snap to 1/256 texel).
+                    let sibling = &t.mesh.triangles[t.local ^ 1];
                     for (k, &wk) in w.iter().enumerate() {
+                        let (ia, ib) = (idx[(k + 1) % 3], idx[(k + 2) % 3]);
+                        if sibling.contains(&ia) && sibling.contains(&ib) {
+                            continue; // the face's diagonal
+                        }
                         let (a, b) = (g[(k + 1) % 3], g[(k + 2) % 3]);
                         let distance = (wk * area).abs() / (b - a).truncate().length();
-                        assert!(distance > 0.01, "texel ({u},{v}) of axis {axis} is on an edge: move the test geometry");
+                        assert!(
+                            distance > 0.01,
+                            "texel ({u},{v}) of axis {axis} is on an edge: move the test geometry"
+                        );
                     }
                     if w.iter().all(|&x| x > 0.0) {
                         let depth = w[0] * g[0].z + w[1] * g[1].z + w[2] * g[2].z;
                         let n = normals[0] * w[0] + normals[1] * w[1] + normals[2] * w[2];
-                        out.entry((axis, (v * m + u) as usize)).or_default().push((t.id, depth, n.normalize()));
+                        out.entry((axis, (v * m + u) as usize))
+                            .or_default()
+                            .push((t.id, depth, n.normalize()));
                     }
                 }
             }
@@ -129,27 +148,27 @@ name = "box"
 shape = "cube"
 material = "shiny"
 scale = [1.3, 0.9, 1.1]
-translate = [0.13, 0.07, -0.11]
+translate = [0.1317, 0.0713, -0.1093]
 [[object]]
 name = "floor"
 shape = "quad"
 material = "matte"
 scale = [2.9, 1.0, 2.7]
-translate = [0.05, -0.83, 0.02]
+translate = [0.0519, -0.8317, 0.0213]
 [[object]]
 name = "wall"
 shape = "quad"
 material = "matte"
 scale = [1.7, 1.0, 1.9]
 rotate = [0.0, 0.0, -90.0]
-translate = [-1.31, 0.1, 0.2]
+translate = [-1.3107, 0.1031, 0.2043]
 [[object]]
 name = "screen"
 shape = "quad"
 material = "shiny"
 scale = [0.7, 1.0, 0.6]
 rotate = [90.0, 0.0, 0.0]
-translate = [0.2, 0.2, 1.27]
+translate = [0.2039, 0.2017, 1.2711]
 [material.shiny]
 diffuse = [0.75, 0.5, 0.25]
 reflectivity = 0.25
@@ -174,13 +193,30 @@ fn abuffer_lists_equal_cpu_rasterization() {
     let expected_ids: BTreeMap<(usize, usize), Vec<u32>> = expected
         .iter()
         .map(|(k, v)| {
-            let mut ids: Vec<u32> = v.iter().map(|e| e.0).collect();
+            let mut ids: Vec<u32> = v.iter().map(|e| e.0 / 2).collect();
             ids.sort();
             (*k, ids)
         })
         .collect();
-    assert_eq!(lists, expected_ids, "every fragment exactly once, in the right texel and axis");
-    let per_axis = |a: usize| expected.iter().filter(|((axis, _), _)| *axis == a).map(|(_, v)| v.len() as u64).sum::<u64>();
+    let faces: BTreeMap<(usize, usize), Vec<u32>> = lists
+        .iter()
+        .map(|(k, ids)| {
+            let mut f: Vec<u32> = ids.iter().map(|id| id / 2).collect();
+            f.sort();
+            (*k, f)
+        })
+        .collect();
+    assert_eq!(
+        faces, expected_ids,
+        "every fragment exactly once, in the right texel and axis (by face)"
+    );
+    let per_axis = |a: usize| {
+        expected
+            .iter()
+            .filter(|((axis, _), _)| *axis == a)
+            .map(|(_, v)| v.len() as u64)
+            .sum::<u64>()
+    };
     let axes = [&stats.abuffer.x, &stats.abuffer.y, &stats.abuffer.z];
     for (a, s) in axes.iter().enumerate() {
         assert_eq!(s.entries, per_axis(a), "axis {a} entry count");
@@ -189,17 +225,26 @@ fn abuffer_lists_equal_cpu_rasterization() {
         // Waste is the empty slots of the walked pages plus pages taken but never linked.
         let taken = s.allocated_bytes / 128;
         assert!(taken >= walked_pages[a]);
-        assert_eq!(s.waste_bytes, (walked_pages[a] * 4 - s.entries) * 32 + (taken - walked_pages[a]) * 128, "axis {a} waste");
+        assert_eq!(
+            s.waste_bytes,
+            (walked_pages[a] * 4 - s.entries) * 32 + (taken - walked_pages[a]) * 128,
+            "axis {a} waste"
+        );
     }
     assert_eq!(stats.abuffer.gave_up, 0);
     // Contents: depth, normal (Equation 1's sign trick), diffuse, reflectivity.
     for (axis, texel, e) in &entries {
         let candidates = &expected[&(*axis, *texel)];
-        let (_, depth, normal) = candidates.iter().find(|c| c.0 == e.triangle_id).unwrap();
+        let (_, depth, normal) = candidates.iter().find(|c| c.0 / 2 == e.triangle_id / 2).unwrap();
         assert!((e.depth as f64 - depth).abs() < 1e-3, "depth {} vs {depth}", e.depth);
         let n = Vec3::from(e.normal).as_dvec3();
         assert!((n - *normal).length() < 1e-3, "normal {n} vs {normal}");
-        let material = &scene.materials[scene.triangles().nth(e.triangle_id as usize).unwrap().mesh.triangle_materials[0] as usize];
+        let material = &scene.materials[scene
+            .triangles()
+            .nth(e.triangle_id as usize)
+            .unwrap()
+            .mesh
+            .triangle_materials[0] as usize];
         assert_eq!(Vec3::from(e.diffuse), material.diffuse);
         assert_eq!(e.reflectivity, material.reflectivity);
     }
@@ -221,16 +266,25 @@ fn check_modes(name: &str) {
         .filter(|(axis, texel, e)| {
             let (u, v) = ((texel % m as usize) as f32 + 0.5, (texel / m as usize) as f32 + 0.5);
             let k = n as f32 / m as f32;
-            let cell = (Vec3::new(u, v, e.depth) * k).floor().clamp(Vec3::ZERO, Vec3::splat((n - 1) as f32)).as_uvec3();
+            let cell = (Vec3::new(u, v, e.depth) * k)
+                .floor()
+                .clamp(Vec3::ZERO, Vec3::splat((n - 1) as f32))
+                .as_uvec3();
             dominant_axis(states[voxel_index(from_uvw(cell, *axis), n)]) == *axis
         })
         .map(|(a, t, e)| key(*a, *t, e.triangle_id))
         .collect();
-    let mut got: Vec<_> = dominant_entries.iter().map(|(a, t, e)| key(*a, *t, e.triangle_id)).collect();
+    let mut got: Vec<_> = dominant_entries
+        .iter()
+        .map(|(a, t, e)| key(*a, *t, e.triangle_id))
+        .collect();
     expected.sort();
     got.sort();
     assert_eq!(got.len(), expected.len(), "{name}: dominant entries");
-    assert!(got == expected, "{name}: dominant mode stores exactly the fragments its voxels name");
+    assert!(
+        got == expected,
+        "{name}: dominant mode stores exactly the fragments its voxels name"
+    );
     assert_eq!(full.abuffer.entries(), all_entries.len() as u64);
     assert_eq!(selective.abuffer.entries(), got.len() as u64);
 }
@@ -264,7 +318,10 @@ fn check_ratio(shape: &str) {
     let expected = dominant / all;
     let ratio = selective.abuffer.entries() as f64 / full.abuffer.entries() as f64;
     eprintln!("{shape}: dominant/all-axes entries {ratio:.4}, expected {expected:.4}");
-    assert!((ratio - expected).abs() < 0.03, "{shape}: ratio {ratio:.4}, expected {expected:.4}");
+    assert!(
+        (ratio - expected).abs() < 0.03,
+        "{shape}: ratio {ratio:.4}, expected {expected:.4}"
+    );
 }
 
 #[test]

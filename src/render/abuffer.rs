@@ -29,11 +29,21 @@ pub struct Abuffers {
 }
 
 impl Abuffers {
-    pub fn new(gpu: &Gpu, scene: &SceneGpu, voxels: &Voxels, resolution: u32, capacity_pages: u32, guard_pages: u32) -> Result<Abuffers> {
+    pub fn new(
+        gpu: &Gpu,
+        scene: &SceneGpu,
+        voxels: &Voxels,
+        resolution: u32,
+        capacity_pages: u32,
+        guard_pages: u32,
+    ) -> Result<Abuffers> {
         let device = &gpu.device;
         let texels = resolution as u64 * resolution as u64;
         if resolution == 0 || texels > u32::MAX as u64 / 3 || resolution > gpu.limits.max_texture_dimension_2d {
-            anyhow::bail!("A-buffer resolution {resolution} is outside what this adapter supports (1 to {})", gpu.limits.max_texture_dimension_2d);
+            anyhow::bail!(
+                "A-buffer resolution {resolution} is outside what this adapter supports (1 to {})",
+                gpu.limits.max_texture_dimension_2d
+            );
         }
         let pool = Pool::new(gpu, texels as u32, capacity_pages, guard_pages)?;
         let grid_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -42,13 +52,21 @@ impl Abuffers {
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
                     visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
             ],
@@ -64,21 +82,38 @@ impl Abuffers {
                     label: Some("abuffer grid"),
                     layout: &grid_layout,
                     entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: voxels.states.as_entire_binding() },
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: voxels.states.as_entire_binding(),
+                        },
                     ],
                 });
                 (buffer, group)
             })
             .collect();
-        let source = format!("{}\n{}\n{}\n{}", shading::WGSL, grid::WGSL, pool::WGSL, include_str!("abuffer.wgsl"));
+        let source = format!(
+            "{}\n{}\n{}\n{}",
+            shading::WGSL,
+            grid::WGSL,
+            pool::WGSL,
+            include_str!("abuffer.wgsl")
+        );
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("abuffer.wgsl"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("abuffer"),
-            bind_group_layouts: &[Some(&scene.scene_layout), Some(&pool.layout), Some(&scene.material_layout), Some(&grid_layout)],
+            bind_group_layouts: &[
+                Some(&scene.scene_layout),
+                Some(&pool.layout),
+                Some(&scene.material_layout),
+                Some(&grid_layout),
+            ],
             immediate_size: 0,
         });
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -90,7 +125,10 @@ impl Abuffers {
                 compilation_options: Default::default(),
                 buffers: &[Some(GpuVertex::layout())],
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
             depth_stencil: None,
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
@@ -102,12 +140,22 @@ impl Abuffers {
             multiview_mask: None,
             cache: None,
         });
-        Ok(Abuffers { resolution, pool, pipeline, grids, target: DummyTarget::new(gpu, resolution) })
+        Ok(Abuffers {
+            resolution,
+            pool,
+            pipeline,
+            grids,
+            target: DummyTarget::new(gpu, resolution),
+        })
     }
 
     pub fn prepare(&self, gpu: &Gpu, grid: GridUniform, mode: AbufferMode) {
         for (axis, (buffer, _)) in self.grids.iter().enumerate() {
-            let g = GridUniform { axis: axis as u32, all_axes: (mode == AbufferMode::AllAxes) as u32, ..grid };
+            let g = GridUniform {
+                axis: axis as u32,
+                all_axes: (mode == AbufferMode::AllAxes) as u32,
+                ..grid
+            };
             gpu.queue.write_buffer(buffer, 0, bytemuck::bytes_of(&g));
         }
     }

@@ -39,7 +39,12 @@ fn enlarge(img: RgbImage, n: u32) -> RgbImage {
     if k == 1 {
         return img;
     }
-    image::imageops::resize(&img, img.width() * k, img.height() * k, image::imageops::FilterType::Nearest)
+    image::imageops::resize(
+        &img,
+        img.width() * k,
+        img.height() * k,
+        image::imageops::FilterType::Nearest,
+    )
 }
 
 /// Per-axis list lengths as heat maps side by side (black empty, then blue → red → yellow up to
@@ -56,7 +61,11 @@ pub fn abuffer_picture(pool: &PoolReadback, m: u32) -> RgbImage {
             Rgb([0, 0, 0])
         } else {
             let x = (len as f32 / longest).sqrt();
-            let c = [(2.0 * x).min(1.0), (2.0 * x - 1.0).clamp(0.0, 1.0), (1.0 - 2.0 * x).max(0.0)];
+            let c = [
+                (2.0 * x).min(1.0),
+                (2.0 * x - 1.0).clamp(0.0, 1.0),
+                (1.0 - 2.0 * x).max(0.0),
+            ];
             Rgb(c.map(|c| (c * 255.0) as u8))
         };
         img.put_pixel(axis as u32 * m + u, v, px);

@@ -44,7 +44,14 @@ pub struct RenderSettings {
 
 impl RenderSettings {
     pub fn new(width: u32, height: u32) -> Self {
-        RenderSettings { width, height, voxels: None, abuffer: 1024, initial_pool_pages: None, guard_pages: 0 }
+        RenderSettings {
+            width,
+            height,
+            voxels: None,
+            abuffer: 1024,
+            initial_pool_pages: None,
+            guard_pages: 0,
+        }
     }
 }
 
@@ -119,7 +126,10 @@ impl<'g> Renderer<'g> {
         if self.representation.is_none() {
             let m = self.settings.abuffer;
             let voxels = Voxels::new(self.gpu, &self.scene, self.voxel_resolution)?;
-            let pages = self.settings.initial_pool_pages.unwrap_or(((m as u64 * m as u64) / 2) as u32);
+            let pages = self
+                .settings
+                .initial_pool_pages
+                .unwrap_or(((m as u64 * m as u64) / 2) as u32);
             let abuffers = Abuffers::new(self.gpu, &self.scene, &voxels, m, pages, self.settings.guard_pages)?;
             self.representation = Some(Representation { voxels, abuffers });
         }
@@ -138,7 +148,13 @@ impl<'g> Renderer<'g> {
     /// returned frame never misses fragments.
     pub fn render(&mut self, camera: &Camera, view_name: &str, scenario: Scenario) -> Result<FrameStats> {
         if (camera.width, camera.height) != (self.width(), self.height()) {
-            bail!("camera is {}×{} but the renderer is {}×{}", camera.width, camera.height, self.width(), self.height());
+            bail!(
+                "camera is {}×{} but the renderer is {}×{}",
+                camera.width,
+                camera.height,
+                self.width(),
+                self.height()
+            );
         }
         let mode = match scenario {
             Scenario::None => None,
@@ -148,24 +164,44 @@ impl<'g> Renderer<'g> {
         let mut regrowths = 0;
         loop {
             let stats = self.render_once(camera, view_name, scenario, mode)?;
-            let Some(rep) = &mut self.representation else { return Ok(stats) };
+            let Some(rep) = &mut self.representation else {
+                return Ok(stats);
+            };
             if mode.is_none() || stats.abuffer.overflow == 0 {
-                return Ok(FrameStats { abuffer: AbufferStats { regrowths, ..stats.abuffer }, ..stats });
+                return Ok(FrameStats {
+                    abuffer: AbufferStats {
+                        regrowths,
+                        ..stats.abuffer
+                    },
+                    ..stats
+                });
             }
             let pool = &mut rep.abuffers.pool;
             if regrowths == MAX_REGROWTHS {
-                bail!("the A-buffer pool still overflowed after {MAX_REGROWTHS} regrowths ({} pages)", pool.capacity_pages);
+                bail!(
+                    "the A-buffer pool still overflowed after {MAX_REGROWTHS} regrowths ({} pages)",
+                    pool.capacity_pages
+                );
             }
             // Ask for what the frame requested, with headroom for a GPU's racing allocations.
             let wanted = (stats.abuffer.requested_pages as f64 * 1.15).ceil() as u64 + 1024;
             let wanted = wanted.min(pool.max_pages()) as u32;
-            log::info!("A-buffer pool: {} → {wanted} pages; re-running the frame", pool.capacity_pages);
+            log::info!(
+                "A-buffer pool: {} → {wanted} pages; re-running the frame",
+                pool.capacity_pages
+            );
             pool.resize(self.gpu, wanted)?;
             regrowths += 1;
         }
     }
 
-    fn render_once(&mut self, camera: &Camera, view_name: &str, scenario: Scenario, mode: Option<AbufferMode>) -> Result<FrameStats> {
+    fn render_once(
+        &mut self,
+        camera: &Camera,
+        view_name: &str,
+        scenario: Scenario,
+        mode: Option<AbufferMode>,
+    ) -> Result<FrameStats> {
         let gpu = self.gpu;
         if mode.is_some() {
             self.representation()?;
@@ -174,11 +210,19 @@ impl<'g> Renderer<'g> {
         self.shade_pass.prepare(gpu, camera);
         let representation = mode.and(self.representation.as_ref());
         if let (Some(rep), Some(mode)) = (representation, mode) {
-            let grid = GridUniform::new(self.scene_box, rep.voxels.resolution, rep.abuffers.resolution, 0, mode == AbufferMode::AllAxes);
+            let grid = GridUniform::new(
+                self.scene_box,
+                rep.voxels.resolution,
+                rep.abuffers.resolution,
+                0,
+                mode == AbufferMode::AllAxes,
+            );
             rep.voxels.prepare(gpu, grid);
             rep.abuffers.prepare(gpu, grid, mode);
         }
-        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
 
         // 1. Deferred geometry step: G-buffers (Figure 3).
         self.profiler.scope(gpu, &mut encoder, "gbuffer", |enc| {
@@ -186,10 +230,13 @@ impl<'g> Renderer<'g> {
         });
         if let Some(rep) = representation {
             // 2. Coarse layer: conservative voxels with moving-average normals (§3.2.1).
-            self.profiler.scope(gpu, &mut encoder, "voxels", |enc| rep.voxels.record(enc));
+            self.profiler
+                .scope(gpu, &mut encoder, "voxels", |enc| rep.voxels.record(enc));
             // 3. Fine layer: three A-buffers, each fragment in its voxel's dominant axis only
             //    (selective) or in all three (full, Hu et al.).
-            self.profiler.scope(gpu, &mut encoder, "abuffers", |enc| rep.abuffers.record(enc, &self.scene));
+            self.profiler.scope(gpu, &mut encoder, "abuffers", |enc| {
+                rep.abuffers.record(enc, &self.scene)
+            });
             // Bookkeeping for the statistics (not part of the method).
             self.profiler.scope(gpu, &mut encoder, "census", |enc| {
                 rep.voxels.record_census(enc);
@@ -198,7 +245,8 @@ impl<'g> Renderer<'g> {
         }
         // 4. Deferred shading of every pixel (§3.2.3).
         self.profiler.scope(gpu, &mut encoder, "shade", |enc| {
-            self.shade_pass.record(gpu, enc, &self.scene, &self.gbuffer, &self.output)
+            self.shade_pass
+                .record(gpu, enc, &self.scene, &self.gbuffer, &self.output)
         });
 
         self.profiler.resolve(&mut encoder);
@@ -207,7 +255,10 @@ impl<'g> Renderer<'g> {
         let counters = gpu.read_buffer(&self.shade_pass.counters, 0, 4)?;
         let reflective_pixels = u32::from_le_bytes(counters[0..4].try_into().expect("4 bytes")) as u64;
         let (abuffer, voxels) = match representation {
-            Some(rep) => (abuffer_stats(&rep.abuffers, rep.abuffers.pool.read_counters(gpu)?), voxel_stats(gpu, &rep.voxels)?),
+            Some(rep) => (
+                abuffer_stats(&rep.abuffers, rep.abuffers.pool.read_counters(gpu)?),
+                voxel_stats(gpu, &rep.voxels)?,
+            ),
             None => (AbufferStats::default(), VoxelStats::default()),
         };
 
@@ -276,7 +327,12 @@ fn abuffer_stats(abuffers: &Abuffers, c: PoolCounters) -> AbufferStats {
         let entries = c.entries(a);
         let used_bytes = entries * pool::ENTRY_BYTES;
         let allocated_bytes = c.taken_pages[a] * pool::PAGE_BYTES;
-        AxisStats { entries, used_bytes, allocated_bytes, waste_bytes: allocated_bytes - used_bytes }
+        AxisStats {
+            entries,
+            used_bytes,
+            allocated_bytes,
+            waste_bytes: allocated_bytes - used_bytes,
+        }
     };
     AbufferStats {
         resolution: abuffers.resolution,
@@ -294,5 +350,10 @@ fn abuffer_stats(abuffers: &Abuffers, c: PoolCounters) -> AbufferStats {
 
 fn voxel_stats(gpu: &Gpu, voxels: &Voxels) -> Result<VoxelStats> {
     let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&voxels.counters, 0, 8)?);
-    Ok(VoxelStats { resolution: voxels.resolution, filled: words[1] as u64, bytes: voxels.bytes(), gave_up: words[0] as u64 })
+    Ok(VoxelStats {
+        resolution: voxels.resolution,
+        filled: words[1] as u64,
+        bytes: voxels.bytes(),
+        gave_up: words[0] as u64,
+    })
 }

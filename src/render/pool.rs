@@ -82,13 +82,25 @@ impl Pool {
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: stages,
-            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
             count: None,
         };
         let rw = wgpu::BufferBindingType::Storage { read_only: false };
-        let mut entries = vec![entry(0, wgpu::BufferBindingType::Uniform), entry(1, rw), entry(2, rw), entry(3, rw)];
+        let mut entries = vec![
+            entry(0, wgpu::BufferBindingType::Uniform),
+            entry(1, rw),
+            entry(2, rw),
+            entry(3, rw),
+        ];
         entries.extend((0..MAX_CHUNKS as u32).map(|i| entry(4 + i, rw)));
-        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("pool"), entries: &entries })
+        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("pool"),
+            entries: &entries,
+        })
     }
 
     /// A pool for three projections of `texels_per_axis` heads with room for `capacity_pages`.
@@ -113,11 +125,18 @@ impl Pool {
             compilation_options: Default::default(),
             cache: None,
         });
-        let binding = gpu.limits.max_storage_buffer_binding_size.min(gpu.limits.max_buffer_size);
+        let binding = gpu
+            .limits
+            .max_storage_buffer_binding_size
+            .min(gpu.limits.max_buffer_size);
         let chunk_pages = (binding / PAGE_BYTES).min(1 << 28) as u32;
         let heads_bytes = 3 * texels_per_axis as u64 * 4;
         if heads_bytes > binding {
-            bail!("three {texels_per_axis}-texel A-buffers need {} MiB of heads in one binding; the adapter allows {} MiB", heads_bytes >> 20, binding >> 20);
+            bail!(
+                "three {texels_per_axis}-texel A-buffers need {} MiB of heads in one binding; the adapter allows {} MiB",
+                heads_bytes >> 20,
+                binding >> 20
+            );
         }
         let mut pool = Pool {
             capacity_pages: 0,
@@ -180,17 +199,37 @@ impl Pool {
             .collect();
         self.next = storage("pool links", gpu, links_bytes);
         self.capacity_pages = capacity_pages;
-        let params = PoolParams { capacity_pages, chunk_pages: self.chunk_pages, texels_per_axis: self.texels_per_axis, _pad: 0 };
+        let params = PoolParams {
+            capacity_pages,
+            chunk_pages: self.chunk_pages,
+            texels_per_axis: self.texels_per_axis,
+            _pad: 0,
+        };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
         let mut entries = vec![
-            wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: self.heads.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: self.next.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 3, resource: self.counters.as_entire_binding() },
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: self.params.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: self.heads.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: self.next.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: self.counters.as_entire_binding(),
+            },
         ];
         for i in 0..MAX_CHUNKS {
             let buffer = self.chunks.get(i).unwrap_or(&self.dummy);
-            entries.push(wgpu::BindGroupEntry { binding: 4 + i as u32, resource: buffer.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 4 + i as u32,
+                resource: buffer.as_entire_binding(),
+            });
         }
         self.group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("pool"),
@@ -240,7 +279,9 @@ impl Pool {
 
     /// Everything, for tests and debug images.
     pub fn read_back(&self, gpu: &Gpu) -> Result<PoolReadback> {
-        let words = |b: &wgpu::Buffer| -> Result<Vec<u32>> { Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(b, 0, b.size())?)) };
+        let words = |b: &wgpu::Buffer| -> Result<Vec<u32>> {
+            Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(b, 0, b.size())?))
+        };
         let mut entries = Vec::new();
         for c in &self.chunks {
             entries.extend(words(c)?);

@@ -19,7 +19,11 @@ impl DummyTarget {
     pub fn new(gpu: &Gpu, size: u32) -> DummyTarget {
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("dummy target"),
-            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: 1,
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -27,7 +31,9 @@ impl DummyTarget {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             view_formats: &[],
         });
-        DummyTarget { view: texture.create_view(&Default::default()) }
+        DummyTarget {
+            view: texture.create_view(&Default::default()),
+        }
     }
 
     pub fn attachment(&self) -> wgpu::RenderPassColorAttachment<'_> {
@@ -35,12 +41,19 @@ impl DummyTarget {
             view: &self.view,
             depth_slice: None,
             resolve_target: None,
-            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Discard },
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                store: wgpu::StoreOp::Discard,
+            },
         }
     }
 
     pub fn target_state() -> wgpu::ColorTargetState {
-        wgpu::ColorTargetState { format: DUMMY_FORMAT, blend: None, write_mask: wgpu::ColorWrites::empty() }
+        wgpu::ColorTargetState {
+            format: DUMMY_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::empty(),
+        }
     }
 }
 
@@ -95,7 +108,11 @@ impl Voxels {
                 }
                 _ => wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
             },
-            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
             count: None,
         };
         let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
@@ -112,10 +129,22 @@ impl Voxels {
             label: Some("voxels"),
             layout: &layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: scene.vertices.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: grid.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: states.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: counters.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: scene.vertices.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: grid.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: states.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: counters.as_entire_binding(),
+                },
             ],
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -136,7 +165,10 @@ impl Voxels {
                 compilation_options: Default::default(),
                 buffers: &[],
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
             depth_stencil: None,
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
@@ -199,7 +231,11 @@ impl Voxels {
 
     /// The packed states, for tests and debug images.
     pub fn read_states(&self, gpu: &Gpu) -> Result<Vec<u32>> {
-        Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.states, 0, self.states.size())?))
+        Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(
+            &self.states,
+            0,
+            self.states.size(),
+        )?))
     }
 
     pub fn bytes(&self) -> u64 {

@@ -146,7 +146,10 @@ impl Bounds {
     pub fn enclosing_cube(&self) -> SceneBox {
         let extent = (self.max - self.min).max_element().max(1e-6);
         let size = extent * 1.02;
-        SceneBox { min: self.center() - Vec3::splat(size * 0.5), size }
+        SceneBox {
+            min: self.center() - Vec3::splat(size * 0.5),
+            size,
+        }
     }
 }
 

@@ -92,13 +92,21 @@ pub fn build_representation(
     voxels: u32,
     abuffer: u32,
 ) -> (srrt::FrameStats, Vec<u32>, srrt::render::pool::PoolReadback) {
-    let settings = srrt::RenderSettings { voxels: Some(voxels), abuffer, ..srrt::RenderSettings::new(16, 16) };
+    let settings = srrt::RenderSettings {
+        voxels: Some(voxels),
+        abuffer,
+        ..srrt::RenderSettings::new(16, 16)
+    };
     let mut r = srrt::Renderer::with_settings(gpu, scene, settings).unwrap();
     let view = scene.view(None).unwrap();
     let camera = srrt::Camera::new(view, 16, 16, scene.bounds());
     let stats = r.render(&camera, &view.name, scenario).unwrap();
     let rep = r.last_representation().unwrap();
-    (stats, rep.voxels.read_states(gpu).unwrap(), rep.abuffers.pool.read_back(gpu).unwrap())
+    (
+        stats,
+        rep.voxels.read_states(gpu).unwrap(),
+        rep.abuffers.pool.read_back(gpu).unwrap(),
+    )
 }
 
 /// Akenine-Möller's triangle/box overlap test (separating axes), in f64.
