@@ -181,6 +181,15 @@ impl Gpu {
         Ok(out)
     }
 
+    /// A shader module from WGSL parts joined in order (shared modules first: WGSL has no
+    /// imports).
+    pub fn shader(&self, label: &str, parts: &[&str]) -> wgpu::ShaderModule {
+        self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(parts.join("\n").into()),
+        })
+    }
+
     /// What `srrt info` prints.
     pub fn describe(&self) -> String {
         let i = &self.info;
@@ -238,5 +247,87 @@ impl Gpu {
             l.max_compute_invocations_per_workgroup
         );
         s
+    }
+}
+
+/// The attachment of a render pass that only writes storage buffers (a render pipeline needs
+/// at least one): a small R8 target that is never written (empty write mask, discarded).
+pub struct StorageOnlyTarget {
+    view: wgpu::TextureView,
+}
+
+impl StorageOnlyTarget {
+    const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+
+    /// A target of `size`² pixels: the viewport of the rasterization.
+    pub fn new(gpu: &Gpu, size: u32) -> StorageOnlyTarget {
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("storage-only target"),
+            size: wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: Self::FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        StorageOnlyTarget {
+            view: texture.create_view(&Default::default()),
+        }
+    }
+
+    pub fn attachment(&self) -> wgpu::RenderPassColorAttachment<'_> {
+        wgpu::RenderPassColorAttachment {
+            view: &self.view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                store: wgpu::StoreOp::Discard,
+            },
+        }
+    }
+
+    /// A two-sided, depth-less pipeline of `vs_main` and `fs_main` for such a pass.
+    pub fn pipeline(
+        gpu: &Gpu,
+        label: &str,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        buffers: &[Option<wgpu::VertexBufferLayout>],
+    ) -> wgpu::RenderPipeline {
+        let target = wgpu::ColorTargetState {
+            format: Self::FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::empty(),
+        };
+        gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(label),
+            layout: Some(layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(target)],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
     }
 }

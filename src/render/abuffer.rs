@@ -3,10 +3,11 @@
 
 use super::grid::{self, GridUniform};
 use super::pool::{self, Pool};
+use super::scene_gpu::MATERIAL_WGSL;
 use super::scene_gpu::{GpuVertex, SceneGpu};
 use super::shading;
-use super::voxels::{DummyTarget, Voxels};
-use crate::gpu::Gpu;
+use super::voxels::Voxels;
+use crate::gpu::{Gpu, StorageOnlyTarget};
 use anyhow::Result;
 use wgpu::util::DeviceExt;
 
@@ -25,7 +26,7 @@ pub struct Abuffers {
     pipeline: wgpu::RenderPipeline,
     /// Per axis: the grid uniform and the voxel states (group 3).
     grids: Vec<(wgpu::Buffer, wgpu::BindGroup)>,
-    target: DummyTarget,
+    target: StorageOnlyTarget,
 }
 
 impl Abuffers {
@@ -95,17 +96,16 @@ impl Abuffers {
                 (buffer, group)
             })
             .collect();
-        let source = format!(
-            "{}\n{}\n{}\n{}",
-            shading::WGSL,
-            grid::WGSL,
-            pool::WGSL,
-            include_str!("abuffer.wgsl")
+        let module = gpu.shader(
+            "abuffer.wgsl",
+            &[
+                shading::WGSL,
+                MATERIAL_WGSL,
+                grid::WGSL,
+                pool::WGSL,
+                include_str!("abuffer.wgsl"),
+            ],
         );
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("abuffer.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("abuffer"),
             bind_group_layouts: &[
@@ -116,36 +116,13 @@ impl Abuffers {
             ],
             immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("abuffer"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(GpuVertex::layout())],
-            },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(DummyTarget::target_state())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = StorageOnlyTarget::pipeline(gpu, "abuffer", &layout, &module, &[Some(GpuVertex::layout())]);
         Ok(Abuffers {
             resolution,
             pool,
             pipeline,
             grids,
-            target: DummyTarget::new(gpu, resolution),
+            target: StorageOnlyTarget::new(gpu, resolution),
         })
     }
 

@@ -2,21 +2,11 @@
 // down x, y and z, at M² texels, each a per-texel linked list of every fragment. In dominant-axis
 // mode (the paper) a fragment is stored only in the projection its voxel names; in all-axes mode
 // (Hu et al. 2014) in all three. Textures are sampled and alpha-tested here, as in the G-buffer.
-// Prepended by shading.wgsl (group 0), grid.wgsl and pool.wgsl (group 1).
+// Prepended by shading.wgsl (group 0), material.wgsl (group 2), grid.wgsl and pool.wgsl
+// (group 1).
 
-@group(2) @binding(0) var diffuse_texture: texture_2d<f32>;
-@group(2) @binding(1) var alpha_texture: texture_2d<f32>;
-@group(2) @binding(2) var material_sampler: sampler;
 @group(3) @binding(0) var<uniform> grid: Grid;
 @group(3) @binding(1) var<storage, read> voxel_states: array<u32>;
-
-struct VertexIn {
-    @location(0) position: vec3<f32>,
-    @location(1) triangle_id: u32,
-    @location(2) normal: vec3<f32>,
-    @location(3) material: u32,
-    @location(4) uv: vec2<f32>,
-}
 
 struct Fragment {
     @builtin(position) clip: vec4<f32>,
@@ -45,12 +35,7 @@ fn vs_main(v: VertexIn) -> Fragment {
 @fragment
 fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
     let material = materials[in.material];
-    let texel = textureSample(diffuse_texture, material_sampler, in.uv);
-    let mask = textureSample(alpha_texture, material_sampler, in.uv);
-    let alpha = select(texel.a, mask.r, material.has_alpha_texture != 0u);
-    if alpha < material.alpha_cutoff {
-        discard;
-    }
+    let diffuse = material_diffuse(material, in.uv);
     let c = in.clip.xy; // the texel centre, in texels
     // The voxel of this fragment's sample point.
     let last = f32(grid.voxels - 1u);
@@ -59,9 +44,7 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
     if grid.all_axes == 0u && dominant_axis(voxel_states[voxel_index(cell, grid.voxels)]) != grid.axis {
         return vec4<f32>(0.0);
     }
-    let len = length(in.normal);
-    let n = select(vec3<f32>(0.0, 1.0, 0.0), in.normal / len, len > 1e-20);
-    let diffuse = material.diffuse * texel.rgb;
+    let n = unit_normal(in.normal);
     let sign_x = select(0u, 0x80000000u, n.x < 0.0);
     let a = vec4<u32>(bitcast<vec3<u32>>(diffuse), bitcast<u32>(in.depth));
     let b = vec4<u32>(bitcast<u32>(material.reflectivity) | sign_x, bitcast<u32>(n.y), bitcast<u32>(n.z), in.triangle_id);

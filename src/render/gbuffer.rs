@@ -2,6 +2,7 @@
 //! into four render targets. Every pixel with a surface gets its triangle id (≥ 0); pixels
 //! without one keep the clear value −1.
 
+use super::scene_gpu::MATERIAL_WGSL;
 use super::scene_gpu::{GpuVertex, SceneGpu};
 use super::shading;
 use crate::gpu::Gpu;
@@ -95,11 +96,10 @@ pub struct GBufferPass {
 impl GBufferPass {
     pub fn new(gpu: &Gpu, scene: &SceneGpu) -> GBufferPass {
         let device = &gpu.device;
-        let source = format!("{}\n{}", shading::WGSL, include_str!("gbuffer.wgsl"));
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("gbuffer.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
+        let module = gpu.shader(
+            "gbuffer.wgsl",
+            &[shading::WGSL, MATERIAL_WGSL, include_str!("gbuffer.wgsl")],
+        );
         let camera_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("camera"),
             entries: &[wgpu::BindGroupLayoutEntry {

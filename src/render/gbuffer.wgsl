@@ -1,7 +1,7 @@
 // The deferred geometry step (the paper's §3.2.2, Figure 3): per pixel the closest surface's
 // position + triangle id, normal (+ material id in the unused channel), diffuse + reflectivity,
 // and ray origin + ray power (the eye and 1 for the first bounce; the recursion's state later).
-// Prepended by shading.wgsl (group 0: materials).
+// Prepended by shading.wgsl (group 0: materials) and material.wgsl (group 2).
 
 struct Camera {
     view_proj: mat4x4<f32>,
@@ -9,17 +9,6 @@ struct Camera {
 }
 
 @group(1) @binding(0) var<uniform> camera: Camera;
-@group(2) @binding(0) var diffuse_texture: texture_2d<f32>;
-@group(2) @binding(1) var alpha_texture: texture_2d<f32>;
-@group(2) @binding(2) var material_sampler: sampler;
-
-struct VertexIn {
-    @location(0) position: vec3<f32>,
-    @location(1) triangle_id: u32,
-    @location(2) normal: vec3<f32>,
-    @location(3) material: u32,
-    @location(4) uv: vec2<f32>,
-}
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
@@ -52,23 +41,16 @@ struct GBufferOut {
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> GBufferOut {
     let m = materials[in.material];
-    // Sample before any discard: implicit derivatives need uniform control flow.
-    let texel = textureSample(diffuse_texture, material_sampler, in.uv);
-    let mask = textureSample(alpha_texture, material_sampler, in.uv);
-    let alpha = select(texel.a, mask.r, m.has_alpha_texture != 0u);
-    if alpha < m.alpha_cutoff {
-        discard;
-    }
+    let diffuse = material_diffuse(m, in.uv);
     // Two-sided: the back of a surface shades with the normal turned towards the viewer.
-    let len = length(in.normal);
-    var n = select(vec3<f32>(0.0, 1.0, 0.0), in.normal / len, len > 1e-20);
+    var n = unit_normal(in.normal);
     if !front {
         n = -n;
     }
     var out: GBufferOut;
     out.position_id = vec4<f32>(in.world, f32(in.triangle_id));
     out.normal_material = vec4<f32>(n, f32(in.material));
-    out.diffuse_reflectivity = vec4<f32>(m.diffuse * texel.rgb, m.reflectivity);
+    out.diffuse_reflectivity = vec4<f32>(diffuse, m.reflectivity);
     out.ray_origin_power = vec4<f32>(camera.eye.xyz, 1.0);
     return out;
 }

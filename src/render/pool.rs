@@ -108,10 +108,7 @@ impl Pool {
     pub fn new(gpu: &Gpu, texels_per_axis: u32, capacity_pages: u32, guard_pages: u32) -> Result<Pool> {
         let device = &gpu.device;
         let layout = Self::layout(device);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("pool.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(WGSL.into()),
-        });
+        let module = gpu.shader("pool.wgsl", &[WGSL]);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("pool census"),
             bind_group_layouts: &[None, Some(&layout)],

@@ -9,6 +9,9 @@ use bytemuck::{Pod, Zeroable};
 use std::ops::Range;
 use wgpu::util::DeviceExt;
 
+/// WGSL of the vertex layout and a material's textures, for the passes that rasterize surfaces.
+pub const MATERIAL_WGSL: &str = include_str!("material.wgsl");
+
 /// One vertex of the triangle soup. `triangle_id` is the scene-wide id of its triangle (equal
 /// on all three vertices); WGSL reads the same layout from a storage buffer for vertex pulling.
 #[repr(C)]

@@ -58,11 +58,7 @@ impl Output {
 impl ShadePass {
     pub fn new(gpu: &Gpu, scene: &SceneGpu) -> ShadePass {
         let device = &gpu.device;
-        let source = format!("{}\n{}", shading::WGSL, include_str!("shade.wgsl"));
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shade.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
+        let module = gpu.shader("shade.wgsl", &[shading::WGSL, include_str!("shade.wgsl")]);
         let texture = |binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,

@@ -3,59 +3,9 @@
 
 use super::grid::{self, GridUniform};
 use super::scene_gpu::SceneGpu;
-use crate::gpu::Gpu;
+use crate::gpu::{Gpu, StorageOnlyTarget};
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
-
-/// A small attachment for passes that only write storage buffers (a render pipeline needs at
-/// least one attachment): nothing is written to it.
-pub struct DummyTarget {
-    pub view: wgpu::TextureView,
-}
-
-pub const DUMMY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
-
-impl DummyTarget {
-    pub fn new(gpu: &Gpu, size: u32) -> DummyTarget {
-        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("dummy target"),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DUMMY_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        DummyTarget {
-            view: texture.create_view(&Default::default()),
-        }
-    }
-
-    pub fn attachment(&self) -> wgpu::RenderPassColorAttachment<'_> {
-        wgpu::RenderPassColorAttachment {
-            view: &self.view,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                store: wgpu::StoreOp::Discard,
-            },
-        }
-    }
-
-    pub fn target_state() -> wgpu::ColorTargetState {
-        wgpu::ColorTargetState {
-            format: DUMMY_FORMAT,
-            blend: None,
-            write_mask: wgpu::ColorWrites::empty(),
-        }
-    }
-}
 
 pub struct Voxels {
     pub resolution: u32,
@@ -67,7 +17,7 @@ pub struct Voxels {
     pipeline: wgpu::RenderPipeline,
     census: wgpu::ComputePipeline,
     group: wgpu::BindGroup,
-    target: DummyTarget,
+    target: StorageOnlyTarget,
     triangle_vertices: u32,
 }
 
@@ -147,39 +97,13 @@ impl Voxels {
                 },
             ],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("voxels.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(format!("{}\n{}", grid::WGSL, include_str!("voxels.wgsl")).into()),
-        });
+        let module = gpu.shader("voxels.wgsl", &[grid::WGSL, include_str!("voxels.wgsl")]);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("voxels"),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("voxelize"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(DummyTarget::target_state())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = StorageOnlyTarget::pipeline(gpu, "voxelize", &pipeline_layout, &module, &[]);
         let census = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("voxel census"),
             layout: Some(&pipeline_layout),
@@ -196,7 +120,7 @@ impl Voxels {
             pipeline,
             census,
             group,
-            target: DummyTarget::new(gpu, resolution),
+            target: StorageOnlyTarget::new(gpu, resolution),
             triangle_vertices: scene.vertex_count,
         })
     }

@@ -1,0 +1,33 @@
+// What the two passes that rasterize surfaces (the G-buffer and the A-buffers) share: the scene
+// vertex layout, a material's textures (group 2) and its alpha-tested diffuse colour.
+// Prepended by shading.wgsl (the materials).
+
+@group(2) @binding(0) var diffuse_texture: texture_2d<f32>;
+@group(2) @binding(1) var alpha_texture: texture_2d<f32>;
+@group(2) @binding(2) var material_sampler: sampler;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) triangle_id: u32,
+    @location(2) normal: vec3<f32>,
+    @location(3) material: u32,
+    @location(4) uv: vec2<f32>,
+}
+
+// The diffuse colour at `uv`; discards the fragment where the alpha test fails. Call it first,
+// in uniform control flow (implicit derivatives).
+fn material_diffuse(material: Material, uv: vec2<f32>) -> vec3<f32> {
+    let texel = textureSample(diffuse_texture, material_sampler, uv);
+    let mask = textureSample(alpha_texture, material_sampler, uv);
+    let alpha = select(texel.a, mask.r, material.has_alpha_texture != 0u);
+    if alpha < material.alpha_cutoff {
+        discard;
+    }
+    return material.diffuse * texel.rgb;
+}
+
+// An interpolated vertex normal, renormalised (interpolation shortens it).
+fn unit_normal(n: vec3<f32>) -> vec3<f32> {
+    let len = length(n);
+    return select(vec3<f32>(0.0, 1.0, 0.0), n / len, len > 1e-20);
+}
