@@ -57,6 +57,9 @@ struct RenderArgs {
     /// A-buffer resolution M (M² texels per axis).
     #[arg(long, default_value_t = 1024)]
     abuffer: u32,
+    /// Reflection bounces per traced pixel (the paper: 1).
+    #[arg(long, default_value_t = 1)]
+    bounces: u32,
     /// Also write pictures of the representation: `voxels` (occupancy coloured by dominant
     /// axis, seen down x, y and z) or `abuffer` (per-axis list-length heat maps), next to --out.
     #[arg(long, value_enum)]
@@ -122,14 +125,10 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     let settings = RenderSettings {
         voxels: args.voxels,
         abuffer: args.abuffer,
+        bounces: args.bounces,
         ..RenderSettings::new(args.width, args.height)
     };
     let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;
-    if args.scenario != Scenario::None {
-        log::warn!(
-            "reflections are not traced yet: the representation is built and measured, the image is deferred shading only"
-        );
-    }
     for _ in 0..args.warmup {
         renderer.render(&camera, &view.name, args.scenario)?;
     }

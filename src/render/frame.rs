@@ -10,9 +10,9 @@
 //!         final image
 //! ```
 //!
-//! Scenario `none` runs the left branch only; `full` and `selective` also build the
-//! two-level representation (voxels, then A-buffers in all-axes or dominant mode). The trace
-//! pass comes with its own issue: until then the image of every scenario is the deferred one.
+//! Scenario `none` runs the left branch only; `full` (Hu et al. 2014: all-axes A-buffers, every
+//! covered pixel traced) and `selective` (the paper: dominant-axis A-buffers, only reflective
+//! pixels traced) also build the two-level representation and trace reflections through it.
 
 use super::abuffer::{AbufferMode, Abuffers};
 use super::gbuffer::{GBuffer, GBufferPass};
@@ -20,7 +20,8 @@ use super::grid::GridUniform;
 use super::pool::{self, PoolCounters};
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
-use super::stats::{AbufferStats, AxisStats, FrameStats, Scenario, VoxelStats};
+use super::stats::{AbufferStats, AxisStats, FrameStats, Scenario, Table2, VoxelStats};
+use super::trace::TracePass;
 use super::voxels::Voxels;
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
@@ -40,6 +41,8 @@ pub struct RenderSettings {
     pub initial_pool_pages: Option<u32>,
     /// Tests only: pages past the pool's capacity that nothing may write.
     pub guard_pages: u32,
+    /// Reflection bounces per traced pixel (the paper: 1).
+    pub bounces: u32,
 }
 
 impl RenderSettings {
@@ -51,6 +54,7 @@ impl RenderSettings {
             abuffer: 1024,
             initial_pool_pages: None,
             guard_pages: 0,
+            bounces: 1,
         }
     }
 }
@@ -62,6 +66,7 @@ const MAX_REGROWTHS: u32 = 4;
 pub struct Representation {
     pub voxels: Voxels,
     pub abuffers: Abuffers,
+    pub trace: TracePass,
 }
 
 pub struct Renderer<'g> {
@@ -131,7 +136,12 @@ impl<'g> Renderer<'g> {
                 .initial_pool_pages
                 .unwrap_or(((m as u64 * m as u64) / 2) as u32);
             let abuffers = Abuffers::new(self.gpu, &self.scene, &voxels, m, pages, self.settings.guard_pages)?;
-            self.representation = Some(Representation { voxels, abuffers });
+            let trace = TracePass::new(self.gpu, &self.scene, self.width(), self.height());
+            self.representation = Some(Representation {
+                voxels,
+                abuffers,
+                trace,
+            });
         }
         Ok(self.representation.as_ref().expect("just built"))
     }
@@ -207,8 +217,8 @@ impl<'g> Renderer<'g> {
             self.representation()?;
         }
         self.gbuffer_pass.prepare(gpu, camera);
-        self.shade_pass.prepare(gpu, camera);
         let representation = mode.and(self.representation.as_ref());
+        self.shade_pass.prepare(gpu, camera, representation.is_some());
         if let (Some(rep), Some(mode)) = (representation, mode) {
             let grid = GridUniform::new(
                 self.scene_box,
@@ -219,6 +229,8 @@ impl<'g> Renderer<'g> {
             );
             rep.voxels.prepare(gpu, grid);
             rep.abuffers.prepare(gpu, grid, mode);
+            rep.trace
+                .prepare(gpu, grid, scenario == Scenario::Full, self.settings.bounces);
         }
         let mut encoder = gpu
             .device
@@ -242,11 +254,21 @@ impl<'g> Renderer<'g> {
                 rep.voxels.record_census(enc);
                 rep.abuffers.pool.record_census(enc);
             });
+            // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective),
+            //    compacted into a list that sizes the trace's indirect dispatch.
+            self.profiler.scope(gpu, &mut encoder, "compact", |enc| {
+                rep.trace.record_compaction(gpu, enc, &self.scene, rep, &self.gbuffer)
+            });
+            // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2).
+            self.profiler.scope(gpu, &mut encoder, "trace", |enc| {
+                rep.trace.record_trace(gpu, enc, &self.scene, rep, &self.gbuffer)
+            });
         }
-        // 4. Deferred shading of every pixel (§3.2.3).
+        // 6. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).
+        let reflections = representation.map(|rep| &rep.trace.reflections);
         self.profiler.scope(gpu, &mut encoder, "shade", |enc| {
             self.shade_pass
-                .record(gpu, enc, &self.scene, &self.gbuffer, &self.output)
+                .record(gpu, enc, &self.scene, &self.gbuffer, &self.output, reflections)
         });
 
         self.profiler.resolve(&mut encoder);
@@ -254,12 +276,17 @@ impl<'g> Renderer<'g> {
         let timings = self.profiler.finish(gpu)?;
         let counters = gpu.read_buffer(&self.shade_pass.counters, 0, 4)?;
         let reflective_pixels = u32::from_le_bytes(counters[0..4].try_into().expect("4 bytes")) as u64;
-        let (abuffer, voxels) = match representation {
+        let (abuffer, voxels, traced_pixels) = match representation {
             Some(rep) => (
                 abuffer_stats(&rep.abuffers, rep.abuffers.pool.read_counters(gpu)?),
                 voxel_stats(gpu, &rep.voxels)?,
+                u32::from_le_bytes(
+                    gpu.read_buffer(&rep.trace.counters, 0, 4)?[..]
+                        .try_into()
+                        .expect("4 bytes"),
+                ) as u64,
             ),
-            None => (AbufferStats::default(), VoxelStats::default()),
+            None => (AbufferStats::default(), VoxelStats::default(), 0),
         };
 
         Ok(FrameStats {
@@ -272,12 +299,13 @@ impl<'g> Renderer<'g> {
             triangles: self.triangles,
             degenerate_triangles: self.degenerate_triangles,
             timing_source: timings.source,
+            table2_ms: Table2::from(&timings),
             timings_ms: timings,
             gbuffer_bytes: self.gbuffer.bytes(),
             abuffer,
             voxels,
             reflective_pixels,
-            traced_pixels: 0,
+            traced_pixels,
         })
     }
 

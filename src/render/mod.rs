@@ -10,6 +10,7 @@ pub mod scene_gpu;
 pub mod shade;
 pub mod shading;
 pub mod stats;
+pub mod trace;
 pub mod voxels;
 
 pub use frame::{GBufferReadback, RenderSettings, Renderer};

@@ -8,6 +8,8 @@ use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
 
 pub const WGSL: &str = include_str!("pool.wgsl");
+/// Read-only access for the passes that search the lists (`pool_read.wgsl`).
+pub const READ_WGSL: &str = include_str!("pool_read.wgsl");
 /// Entry storage bindings in `pool.wgsl`.
 pub const MAX_CHUNKS: usize = 12;
 pub const PAGE_ENTRIES: u64 = 4;
@@ -64,6 +66,8 @@ pub struct Pool {
     dummy: wgpu::Buffer,
     pub layout: wgpu::BindGroupLayout,
     group: Option<wgpu::BindGroup>,
+    pub read_layout: wgpu::BindGroupLayout,
+    read_group: Option<wgpu::BindGroup>,
     census: wgpu::ComputePipeline,
 }
 
@@ -77,7 +81,8 @@ fn storage(label: &str, gpu: &Gpu, size: u64) -> wgpu::Buffer {
 }
 
 impl Pool {
-    pub fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    /// Group 1 of `pool.wgsl` (`read_only` false: with the counters) or `pool_read.wgsl`.
+    fn make_layout(device: &wgpu::Device, read_only: bool) -> wgpu::BindGroupLayout {
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
@@ -89,18 +94,30 @@ impl Pool {
             },
             count: None,
         };
-        let rw = wgpu::BufferBindingType::Storage { read_only: false };
+        let storage = wgpu::BufferBindingType::Storage { read_only };
         let mut entries = vec![
             entry(0, wgpu::BufferBindingType::Uniform),
-            entry(1, rw),
-            entry(2, rw),
-            entry(3, rw),
+            entry(1, storage),
+            entry(2, storage),
         ];
-        entries.extend((0..MAX_CHUNKS as u32).map(|i| entry(4 + i, rw)));
+        if !read_only {
+            entries.push(entry(3, storage));
+        }
+        entries.extend((0..MAX_CHUNKS as u32).map(|i| entry(4 + i, storage)));
+        let label = if read_only { "pool (read)" } else { "pool" };
         device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("pool"),
+            label: Some(label),
             entries: &entries,
         })
+    }
+
+    pub fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+        Self::make_layout(device, false)
+    }
+
+    /// The layout of `pool_read.wgsl`'s group 1, for pipelines made before any pool exists.
+    pub fn read_layout_for(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+        Self::make_layout(device, true)
     }
 
     /// A pool for three projections of `texels_per_axis` heads with room for `capacity_pages`.
@@ -152,6 +169,8 @@ impl Pool {
             }),
             dummy: storage("pool unused chunk", gpu, 16),
             group: None,
+            read_layout: Self::make_layout(device, true),
+            read_group: None,
             layout,
             census,
         };
@@ -233,7 +252,18 @@ impl Pool {
             layout: &self.layout,
             entries: &entries,
         }));
+        entries.remove(3); // the counters
+        self.read_group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("pool (read)"),
+            layout: &self.read_layout,
+            entries: &entries,
+        }));
         Ok(())
+    }
+
+    /// Bind group 1 of `pool_read.wgsl`.
+    pub fn read_group(&self) -> &wgpu::BindGroup {
+        self.read_group.as_ref().expect("set by resize() in new()")
     }
 
     /// Bind group 1 of `pool.wgsl`.

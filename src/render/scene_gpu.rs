@@ -55,6 +55,8 @@ pub struct SceneGpu {
     pub material_layout: wgpu::BindGroupLayout,
     pub material_groups: Vec<wgpu::BindGroup>,
     pub texture_bytes: u64,
+    /// Material of each triangle, by triangle id (the A-buffer entries carry only the id).
+    pub triangle_materials: Vec<u32>,
 }
 
 /// Flattens the scene into the soup, grouped by material; returns the vertices and the draws.
@@ -311,6 +313,7 @@ impl SceneGpu {
             material_layout,
             material_groups,
             texture_bytes,
+            triangle_materials: scene.triangles().map(|t| t.mesh.triangle_materials[t.local]).collect(),
         })
     }
 }

@@ -13,7 +13,7 @@ pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct ShadeParams {
     eye: [f32; 3],
-    _pad: u32,
+    traced: u32,
     size: [u32; 2],
     _pad2: [u32; 2],
 }
@@ -24,6 +24,8 @@ pub struct ShadePass {
     params: wgpu::Buffer,
     /// `[reflective pixels]`, cleared each frame.
     pub counters: wgpu::Buffer,
+    /// Bound in frames that trace nothing.
+    no_reflections: wgpu::Buffer,
 }
 
 /// The sRGB output image, written by the shade pass.
@@ -97,6 +99,7 @@ impl ShadePass {
                 },
                 buffer(4, wgpu::BufferBindingType::Uniform),
                 buffer(5, wgpu::BufferBindingType::Storage { read_only: false }),
+                buffer(6, wgpu::BufferBindingType::Storage { read_only: true }),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -124,18 +127,26 @@ impl ShadePass {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let no_reflections = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("no reflections"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         ShadePass {
             pipeline,
             layout,
             params,
             counters,
+            no_reflections,
         }
     }
 
-    pub fn prepare(&self, gpu: &Gpu, camera: &Camera) {
+    /// `traced`: whether the frame's reflections were traced (and are blended in).
+    pub fn prepare(&self, gpu: &Gpu, camera: &Camera, traced: bool) {
         let p = ShadeParams {
             eye: camera.eye.into(),
-            _pad: 0,
+            traced: traced as u32,
             size: [camera.width, camera.height],
             _pad2: [0; 2],
         };
@@ -149,6 +160,7 @@ impl ShadePass {
         scene: &SceneGpu,
         gbuffer: &GBuffer,
         output: &Output,
+        reflections: Option<&wgpu::Buffer>,
     ) {
         let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shade"),
@@ -177,6 +189,10 @@ impl ShadePass {
                 wgpu::BindGroupEntry {
                     binding: 5,
                     resource: self.counters.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: reflections.unwrap_or(&self.no_reflections).as_entire_binding(),
                 },
             ],
         });

@@ -1,11 +1,14 @@
 // Deferred shading (the paper's §3.2.3): every pixel is lit with the shared model; pixels
-// without a surface get the background. Output is sRGB-encoded 8-bit. Also counts the
-// reflective pixels (reflectivity > 0), the ones the selective scenario ray-traces.
+// without a surface get the background. A reflective pixel (reflectivity r > 0) of a traced
+// frame blends in its traced reflection: out = (1 − r)·direct + r·reflection, the paper's alpha
+// blend that gives diffuse reflections. Output is sRGB-encoded 8-bit. Also counts the
+// reflective pixels, the ones the selective scenario ray-traces.
 // Prepended by shading.wgsl (group 0).
 
 struct ShadeParams {
     eye: vec3<f32>,
-    _pad: u32,
+    // 1 when this frame traced reflections.
+    traced: u32,
     size: vec2<u32>,
     _pad2: vec2<u32>,
 }
@@ -16,6 +19,7 @@ struct ShadeParams {
 @group(1) @binding(3) var output: texture_storage_2d<rgba8unorm, write>;
 @group(1) @binding(4) var<uniform> params: ShadeParams;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
+@group(1) @binding(6) var<storage, read> reflections: array<vec4<f32>>;
 
 var<workgroup> reflective_in_group: atomic<u32>;
 
@@ -32,6 +36,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_
             let to_eye = normalize(params.eye - pid.xyz);
             color = shade_surface(pid.xyz, nm.xyz, to_eye, dr.rgb, u32(nm.w));
             reflective = dr.a > 0.0;
+            if reflective && params.traced != 0u {
+                let reflection = reflections[id.y * params.size.x + id.x].rgb;
+                color = (1.0 - dr.a) * color + dr.a * reflection;
+            }
         }
         textureStore(output, id.xy, vec4<f32>(linear_to_srgb(color), 1.0));
     }

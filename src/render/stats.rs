@@ -86,9 +86,40 @@ pub struct FrameStats {
     pub degenerate_triangles: usize,
     pub timings_ms: PassTimings,
     pub timing_source: TimingSource,
+    /// The passes grouped as the paper's Table 2.
+    pub table2_ms: Table2,
     pub gbuffer_bytes: u64,
     pub abuffer: AbufferStats,
     pub voxels: VoxelStats,
     pub reflective_pixels: u64,
     pub traced_pixels: u64,
+}
+
+/// Milliseconds grouped as the paper's Table 2: construction = voxels + A-buffers (the
+/// G-buffer is the deferred geometry step), ray tracing = the trace, others = compaction and
+/// shading. The statistics census is left out of every group (it serves only these numbers).
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Table2 {
+    pub construction: f64,
+    pub deferred: f64,
+    pub ray_tracing: f64,
+    pub others: f64,
+    pub total: f64,
+}
+
+impl From<&PassTimings> for Table2 {
+    fn from(t: &PassTimings) -> Table2 {
+        let ms = |names: &[&str]| names.iter().filter_map(|n| t.get(n)).sum::<f64>();
+        let construction = ms(&["voxels", "abuffers"]);
+        let deferred = ms(&["gbuffer"]);
+        let ray_tracing = ms(&["trace"]);
+        let others = ms(&["compact", "shade"]);
+        Table2 {
+            construction,
+            deferred,
+            ray_tracing,
+            others,
+            total: construction + deferred + ray_tracing + others,
+        }
+    }
 }

@@ -1,0 +1,252 @@
+//! Ray-traced reflections (the paper's §3.1.2, §3.2.2; `trace.wgsl`): compaction of the pixels
+//! to trace, indirect dispatch, and the trace through voxels and A-buffers.
+
+use super::frame::Representation;
+use super::gbuffer::GBuffer;
+use super::grid::{self, GridUniform};
+use super::pool;
+use super::scene_gpu::SceneGpu;
+use super::shading;
+use crate::gpu::Gpu;
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct TraceParams {
+    width: u32,
+    height: u32,
+    all_covered: u32,
+    bounces: u32,
+}
+
+pub struct TracePass {
+    compact: wgpu::ComputePipeline,
+    prepare: wgpu::ComputePipeline,
+    trace: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    params: wgpu::Buffer,
+    grid: wgpu::Buffer,
+    pixel_list: wgpu::Buffer,
+    /// `[pixels listed]`.
+    pub counters: wgpu::Buffer,
+    dispatch_args: wgpu::Buffer,
+    args_group: wgpu::BindGroup,
+    /// Per pixel: reflected colour (linear) in .rgb; read by the shade pass.
+    pub reflections: wgpu::Buffer,
+    triangle_materials: wgpu::Buffer,
+    width: u32,
+    height: u32,
+}
+
+fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(16),
+        usage,
+        mapped_at_creation: false,
+    })
+}
+
+impl TracePass {
+    pub fn new(gpu: &Gpu, scene: &SceneGpu, width: u32, height: u32) -> TracePass {
+        let device = &gpu.device;
+        let module = gpu.shader(
+            "trace.wgsl",
+            &[shading::WGSL, grid::WGSL, pool::READ_WGSL, include_str!("trace.wgsl")],
+        );
+        let c = wgpu::ShaderStages::COMPUTE;
+        let buf = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: c,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let tex = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: c,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let uniform = wgpu::BufferBindingType::Uniform;
+        let read = wgpu::BufferBindingType::Storage { read_only: true };
+        let rw = wgpu::BufferBindingType::Storage { read_only: false };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("trace"),
+            entries: &[
+                buf(0, uniform),
+                buf(1, uniform),
+                buf(2, read),
+                tex(3),
+                tex(4),
+                tex(5),
+                tex(6),
+                buf(7, rw),
+                buf(8, rw),
+                buf(10, rw),
+                buf(11, read),
+            ],
+        });
+        let args_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("trace dispatch"),
+            entries: &[buf(0, rw)],
+        });
+        let pool_read = pool::Pool::read_layout_for(device);
+        let trace_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("trace"),
+            bind_group_layouts: &[Some(&scene.scene_layout), Some(&pool_read), Some(&layout)],
+            immediate_size: 0,
+        });
+        let compact_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("compact"),
+            bind_group_layouts: &[
+                Some(&scene.scene_layout),
+                Some(&pool_read),
+                Some(&layout),
+                Some(&args_layout),
+            ],
+            immediate_size: 0,
+        });
+        let pipeline = |entry: &str, pipeline_layout: &wgpu::PipelineLayout| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let pixels = width as u64 * height as u64;
+        let dispatch_args = buffer(gpu, "trace dispatch", 16, storage | wgpu::BufferUsages::INDIRECT);
+        let args_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trace dispatch"),
+            layout: &args_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: dispatch_args.as_entire_binding(),
+            }],
+        });
+        TracePass {
+            compact: pipeline("compact", &compact_layout),
+            prepare: pipeline("prepare_dispatch", &compact_layout),
+            trace: pipeline("trace", &trace_layout),
+            layout,
+            args_group,
+            params: buffer(
+                gpu,
+                "trace params",
+                16,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
+            grid: buffer(
+                gpu,
+                "trace grid",
+                32,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
+            pixel_list: buffer(gpu, "pixels to trace", pixels * 4, storage),
+            counters: buffer(gpu, "trace counters", 16, storage),
+            dispatch_args,
+            reflections: buffer(gpu, "reflections", pixels * 16, storage),
+            triangle_materials: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("triangle materials"),
+                contents: bytemuck::cast_slice(&scene.triangle_materials),
+                usage: wgpu::BufferUsages::STORAGE,
+            }),
+            width,
+            height,
+        }
+    }
+
+    /// `all_covered`: trace every covered pixel (full) rather than the reflective ones.
+    pub fn prepare(&self, gpu: &Gpu, grid: GridUniform, all_covered: bool, bounces: u32) {
+        let p = TraceParams {
+            width: self.width,
+            height: self.height,
+            all_covered: all_covered as u32,
+            bounces,
+        };
+        gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
+        gpu.queue.write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));
+    }
+
+    fn group(&self, gpu: &Gpu, rep: &Representation, gbuffer: &GBuffer) -> wgpu::BindGroup {
+        fn b(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            }
+        }
+        let t = |binding, i: usize| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(&gbuffer.views[i]),
+        };
+        gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trace"),
+            layout: &self.layout,
+            entries: &[
+                b(0, &self.params),
+                b(1, &self.grid),
+                b(2, &rep.voxels.states),
+                t(3, 0),
+                t(4, 1),
+                t(5, 2),
+                t(6, 3),
+                b(7, &self.pixel_list),
+                b(8, &self.counters),
+                b(10, &self.reflections),
+                b(11, &self.triangle_materials),
+            ],
+        })
+    }
+
+    /// Lists the pixels to trace (compaction + indirect arguments): part of "others" in Table 2.
+    pub fn record_compaction(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &SceneGpu,
+        rep: &Representation,
+        gbuffer: &GBuffer,
+    ) {
+        let group = self.group(gpu, rep, gbuffer);
+        encoder.clear_buffer(&self.counters, 0, None);
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_bind_group(0, &scene.scene_group, &[]);
+        pass.set_bind_group(1, rep.abuffers.pool.read_group(), &[]);
+        pass.set_bind_group(2, &group, &[]);
+        pass.set_bind_group(3, &self.args_group, &[]);
+        pass.set_pipeline(&self.compact);
+        pass.dispatch_workgroups(self.width.div_ceil(8), self.height.div_ceil(8), 1);
+        pass.set_pipeline(&self.prepare);
+        pass.dispatch_workgroups(1, 1, 1);
+    }
+
+    /// Traces the listed pixels, one invocation each (indirect: as many as were listed).
+    pub fn record_trace(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &SceneGpu,
+        rep: &Representation,
+        gbuffer: &GBuffer,
+    ) {
+        let group = self.group(gpu, rep, gbuffer);
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_bind_group(0, &scene.scene_group, &[]);
+        pass.set_bind_group(1, rep.abuffers.pool.read_group(), &[]);
+        pass.set_bind_group(2, &group, &[]);
+        pass.set_pipeline(&self.trace);
+        pass.dispatch_workgroups_indirect(&self.dispatch_args, 0);
+    }
+}

@@ -1,0 +1,284 @@
+// Ray-traced reflections through the two-level representation (the paper's §3.1.2, §3.2.2).
+//
+// `compact` lists the pixels to trace — every covered pixel (full, Hu et al.) or only the
+// reflective ones (selective) — with one atomic append per workgroup; `prepare_dispatch` turns
+// the count into indirect dispatch arguments, so that `trace` costs what the list holds, not
+// the screen. `trace` reflects the eye ray about the G-buffer normal, walks the voxels with a
+// 3D-DDA (Amanatides & Woo 1987), and in each filled voxel searches the A-buffer of the
+// voxel's dominant axis texel by texel (a 2D-DDA over the texels the ray crosses inside the
+// voxel) for a stored fragment whose depth the ray passes, skipping the origin's triangle.
+// Every loop has a fixed bound.
+// Prepended by shading.wgsl (group 0), grid.wgsl and pool_read.wgsl (group 1).
+
+struct TraceParams {
+    width: u32,
+    height: u32,
+    // 0: reflective pixels only (selective); 1: every covered pixel (full).
+    all_covered: u32,
+    bounces: u32,
+}
+
+@group(2) @binding(0) var<uniform> params: TraceParams;
+@group(2) @binding(1) var<uniform> grid: Grid;
+@group(2) @binding(2) var<storage, read> voxel_states: array<u32>;
+@group(2) @binding(3) var g_position_id: texture_2d<f32>;
+@group(2) @binding(4) var g_normal_material: texture_2d<f32>;
+@group(2) @binding(5) var g_diffuse_reflectivity: texture_2d<f32>;
+@group(2) @binding(6) var g_ray_origin_power: texture_2d<f32>;
+@group(2) @binding(7) var<storage, read_write> pixel_list: array<u32>;
+// [0]: pixels listed.
+@group(2) @binding(8) var<storage, read_write> trace_counters: array<atomic<u32>>;
+// Its own group: the trace reads it as its indirect arguments, which excludes storage use.
+@group(3) @binding(0) var<storage, read_write> dispatch_args: array<u32>;
+// Per pixel: the reflected colour (linear) and 1 in .w where traced.
+@group(2) @binding(10) var<storage, read_write> reflections: array<vec4<f32>>;
+@group(2) @binding(11) var<storage, read> triangle_materials: array<u32>;
+
+const GROUP: u32 = 64u;
+// Longest list walked per texel, texels per voxel walk, voxels per ray: bounds, not tunings.
+const MAX_LIST: u32 = 256u;
+const MAX_BOUNCES: u32 = 8u;
+
+var<workgroup> group_count: atomic<u32>;
+var<workgroup> group_base: u32;
+
+@compute @workgroup_size(8, 8)
+fn compact(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    var wanted = false;
+    if id.x < params.width && id.y < params.height {
+        let pid = textureLoad(g_position_id, id.xy, 0);
+        let r = textureLoad(g_diffuse_reflectivity, id.xy, 0).a;
+        wanted = pid.w >= 0.0 && (params.all_covered != 0u || r > 0.0);
+    }
+    var slot = 0u;
+    if wanted {
+        slot = atomicAdd(&group_count, 1u);
+    }
+    workgroupBarrier();
+    if local == 0u {
+        group_base = atomicAdd(&trace_counters[0], atomicLoad(&group_count));
+    }
+    workgroupBarrier();
+    if wanted {
+        pixel_list[group_base + slot] = id.y * params.width + id.x;
+    }
+}
+
+@compute @workgroup_size(1)
+fn prepare_dispatch() {
+    let groups = (atomicLoad(&trace_counters[0]) + GROUP - 1u) / GROUP;
+    dispatch_args[0] = min(groups, 65535u);
+    dispatch_args[1] = (groups + 65534u) / 65535u;
+    dispatch_args[2] = 1u;
+}
+
+struct Hit {
+    found: bool,
+    // Along the ray, in A-buffer texels.
+    t: f32,
+    diffuse: vec3<f32>,
+    reflectivity: f32,
+    normal: vec3<f32>,
+    triangle_id: u32,
+}
+
+fn decode(e: array<vec4<u32>, 2>, t: f32) -> Hit {
+    var h: Hit;
+    h.found = true;
+    h.t = t;
+    h.diffuse = bitcast<vec3<f32>>(e[0].xyz);
+    h.reflectivity = bitcast<f32>(e[1].x & 0x7fffffffu);
+    let ny = bitcast<f32>(e[1].y);
+    let nz = bitcast<f32>(e[1].z);
+    // Equation 1: normal.x from its sign, kept in the reflectivity's sign bit.
+    let nx = sqrt(max(1.0 - ny * ny - nz * nz, 0.0));
+    h.normal = vec3<f32>(select(nx, -nx, (e[1].x >> 31u) == 1u), ny, nz);
+    h.triangle_id = e[1].w;
+    return h;
+}
+
+fn miss() -> Hit {
+    var h: Hit;
+    h.found = false;
+    return h;
+}
+
+// The nearest entry of texel `texel` (axis `axis`) whose depth lies in [w_lo, w_hi] (the ray's
+// depths over the texel, widened by the half-texel a fragment's depth stands for) and in the
+// voxel layer `layer` (floor(depth · to_voxels)), other than triangle `skip`.
+fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, layer: f32, to_voxels: f32,
+                o_w: f32, d_w: f32, t_here: f32, skip: u32) -> Hit {
+    let m = grid.abuffer;
+    let head = heads[axis * m * m + texel.y * m + texel.x];
+    var page = head >> 3u;
+    var fill = head & 7u;
+    var best = miss();
+    var best_t = 3.4e38;
+    var walked = 0u;
+    for (var p = 0u; p < MAX_LIST && page != 0u; p++) {
+        for (var slot = 0u; slot < fill; slot++) {
+            let e = load_entry(page, slot);
+            let depth = bitcast<f32>(e[0].w);
+            let in_voxel = floor(depth * to_voxels) == layer;
+            if e[1].w != skip && depth >= w_lo && depth <= w_hi && in_voxel {
+                var t = t_here;
+                if abs(d_w) > 1e-6 {
+                    t = max((depth - o_w) / d_w, t_here);
+                }
+                if t < best_t {
+                    best_t = t;
+                    best = decode(e, t);
+                }
+            }
+        }
+        walked += fill;
+        if walked >= MAX_LIST {
+            break;
+        }
+        page = next_page[page];
+        fill = PAGE_ENTRIES;
+    }
+    return best;
+}
+
+// Searches voxel `cell`'s dominant A-buffer along the ray o + t·d (A-buffer texel units) for
+// t in [t0, t1]: a 2D-DDA over the texels the ray crosses in that projection.
+fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, skip: u32) -> Hit {
+    let s = f32(grid.abuffer / grid.voxels);
+    let ou = to_uvw(o, axis);
+    let du = to_uvw(d, axis);
+    let cu = to_uvw(vec3<f32>(cell), axis);
+    // Only this voxel's fragments: the A-buffer pass assigns a fragment to the voxel
+    // floor(depth · N/M), and so does this test, so that full and selective find the same.
+    let to_voxels = f32(grid.voxels) / f32(grid.abuffer);
+    let lo = cu.xy * s;
+    let hi = lo + vec2<f32>(s - 1.0);
+    let start = ou.xy + du.xy * t0;
+    var texel = clamp(floor(start), lo, hi);
+    let step = select(vec2<f32>(-1.0), vec2<f32>(1.0), du.xy >= vec2<f32>(0.0));
+    let inv = 1.0 / select(du.xy, vec2<f32>(1e-30), abs(du.xy) < vec2<f32>(1e-30));
+    var t_next = (texel + max(step, vec2<f32>(0.0)) - ou.xy) * inv;
+    let t_delta = abs(inv);
+    var t = t0;
+    let bound = 2u * u32(s) + 4u;
+    for (var i = 0u; i < bound; i++) {
+        let t_exit = min(min(t_next.x, t_next.y), t1);
+        let wa = ou.z + du.z * t;
+        let wb = ou.z + du.z * t_exit;
+        let h = search_texel(axis, vec2<u32>(texel), min(wa, wb) - 0.5, max(wa, wb) + 0.5, cu.z, to_voxels,
+                             ou.z, du.z, t, skip);
+        if h.found {
+            return h;
+        }
+        if t_exit >= t1 {
+            break;
+        }
+        t = t_exit;
+        if t_next.x < t_next.y {
+            texel.x += step.x;
+            t_next.x += t_delta.x;
+        } else {
+            texel.y += step.y;
+            t_next.y += t_delta.y;
+        }
+        if any(texel < lo) || any(texel > hi) {
+            break;
+        }
+    }
+    return miss();
+}
+
+// The first stored surface along o + t·d (texel units, d unit length), t > 0.
+fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
+    let m = f32(grid.abuffer);
+    let s = f32(grid.abuffer / grid.voxels);
+    let n = grid.voxels;
+    // Clip to the box [0, M]³.
+    let inv = 1.0 / select(d, vec3<f32>(1e-30), abs(d) < vec3<f32>(1e-30));
+    let ta = (vec3<f32>(0.0) - o) * inv;
+    let tb = (vec3<f32>(m) - o) * inv;
+    let t_enter = max(max(max(min(ta.x, tb.x), min(ta.y, tb.y)), min(ta.z, tb.z)), 0.0);
+    let t_leave = min(min(max(ta.x, tb.x), max(ta.y, tb.y)), max(ta.z, tb.z));
+    if t_enter >= t_leave {
+        return miss();
+    }
+    // 3D-DDA over voxels of s texels.
+    let p = o + d * t_enter;
+    var cell = vec3<i32>(clamp(floor(p / s), vec3<f32>(0.0), vec3<f32>(f32(n - 1u))));
+    let step = vec3<i32>(select(vec3<f32>(-1.0), vec3<f32>(1.0), d >= vec3<f32>(0.0)));
+    var t_next = (vec3<f32>(cell + max(step, vec3<i32>(0))) * s - o) * inv;
+    let t_delta = abs(inv) * s;
+    var t = t_enter;
+    for (var i = 0u; i < 3u * n + 3u; i++) {
+        let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t_leave);
+        let state = voxel_states[voxel_index(vec3<u32>(cell), n)];
+        if (state >> 24u) > 0u {
+            let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit, skip);
+            if h.found {
+                return h;
+            }
+        }
+        if t_exit >= t_leave {
+            break;
+        }
+        t = t_exit;
+        if t_next.x <= t_next.y && t_next.x <= t_next.z {
+            cell.x += step.x;
+            t_next.x += t_delta.x;
+        } else if t_next.y <= t_next.z {
+            cell.y += step.y;
+            t_next.y += t_delta.y;
+        } else {
+            cell.z += step.z;
+            t_next.z += t_delta.z;
+        }
+        if any(cell < vec3<i32>(0)) || any(cell >= vec3<i32>(i32(n))) {
+            break;
+        }
+    }
+    return miss();
+}
+
+@compute @workgroup_size(64)
+fn trace(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let k = id.x + id.y * groups.x * GROUP;
+    if k >= atomicLoad(&trace_counters[0]) {
+        return;
+    }
+    let pixel = pixel_list[k];
+    let xy = vec2<u32>(pixel % params.width, pixel / params.width);
+    let pid = textureLoad(g_position_id, xy, 0);
+    let normal = textureLoad(g_normal_material, xy, 0).xyz;
+    let ray = textureLoad(g_ray_origin_power, xy, 0);
+    let to_texels = f32(grid.abuffer) / grid.box_size;
+    // The eye ray (from the G-buffer's ray origin) reflected about the normal.
+    var d = reflect(normalize(pid.xyz - ray.xyz), normal);
+    var n = normal;
+    // Start one texel off the surface so that its own neighbours are not found.
+    var o = (pid.xyz - grid.box_min) * to_texels + n;
+    var skip = u32(pid.w);
+    var colour = vec3<f32>(0.0);
+    var weight = 1.0;
+    for (var bounce = 0u; bounce < min(params.bounces, MAX_BOUNCES); bounce++) {
+        let h = trace_ray(o, d, skip);
+        if !h.found {
+            colour += weight * lighting.background;
+            break;
+        }
+        let p_texels = o + d * h.t;
+        let p = p_texels / to_texels + grid.box_min;
+        let hn = select(h.normal, -h.normal, dot(h.normal, d) > 0.0);
+        let c = shade_surface(p, hn, -d, h.diffuse, triangle_materials[h.triangle_id]);
+        if bounce + 1u == min(params.bounces, MAX_BOUNCES) || h.reflectivity <= 0.0 {
+            colour += weight * c;
+            break;
+        }
+        // Recursion: what this hit reflects, blended by its reflectivity (the ray power).
+        colour += weight * (1.0 - h.reflectivity) * c;
+        weight *= h.reflectivity;
+        d = reflect(d, hn);
+        o = p_texels + hn;
+        skip = h.triangle_id;
+    }
+    reflections[pixel] = vec4<f32>(colour, 1.0);
+}
