@@ -7,5 +7,5 @@ pub mod render;
 pub mod scene;
 
 pub use gpu::{AdapterChoice, Gpu};
-pub use render::{FrameStats, RenderSettings, Renderer, Scenario};
+pub use render::{FrameStats, GBufferReadback, RenderSettings, Renderer, Scenario};
 pub use scene::{Camera, Scene, View};

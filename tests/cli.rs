@@ -83,13 +83,14 @@ fn selective_builds_and_measures_the_representation() {
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(
-        err.contains("not traced yet"),
-        "the missing trace is said, not hidden: {err}"
-    );
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(stats["abuffer"]["resolution"], 256);
     assert_eq!(stats["voxels"]["resolution"], 32);
+    assert_eq!(stats["traced_pixels"], stats["reflective_pixels"]);
+    assert!(stats["traced_pixels"].as_u64().unwrap() > 0);
+    for group in ["construction", "deferred", "ray_tracing", "others", "total"] {
+        assert!(stats["table2_ms"][group].as_f64().unwrap() > 0.0, "table2_ms.{group}");
+    }
     assert!(stats["voxels"]["filled"].as_u64().unwrap() > 0);
     for axis in ["x", "y", "z"] {
         let a = &stats["abuffer"][axis];

@@ -1,0 +1,247 @@
+//! Reflections against exact expectations: an analytic mirror, a lone mirror, and the paper's
+//! invariant that selective tracing changes nothing but the cost.
+
+mod common;
+use glam::Vec3;
+use srrt::render::shading::{encode_srgb8, shade_surface};
+use srrt::scene::Scene;
+use srrt::{Camera, RenderSettings, Renderer, Scenario};
+use std::path::Path;
+
+const MIRROR: &str = r#"
+background = [0.1, 0.2, 0.6]
+[[object]]
+name = "mirror floor"
+shape = "quad"
+material = "mirror"
+scale = [8.0, 1.0, 8.0]
+[[object]]
+name = "red quad"
+shape = "quad"
+material = "red"
+scale = [2.0, 1.0, 2.0]
+rotate = [90.0, 0.0, 0.0]
+translate = [0.0, 1.5, -2.0]
+[material.mirror]
+diffuse = [0.4, 0.4, 0.4]
+reflectivity = 0.6
+specular = [0.2, 0.2, 0.2]
+[material.red]
+diffuse = [0.9, 0.1, 0.05]
+specular = [0.3, 0.3, 0.3]
+shininess = 20.0
+[[light]]
+position = [1.0, 4.0, 3.0]
+range = 6.0
+[[view]]
+name = "v"
+eye = [0.0, 1.2, 4.0]
+target = [0.0, 0.3, -1.0]
+fov = 60.0
+"#;
+
+struct Frame {
+    image: image::RgbaImage,
+    gbuffer: srrt::GBufferReadback,
+    stats: srrt::FrameStats,
+    camera: Camera,
+}
+
+fn render(gpu: &srrt::Gpu, scene: &Scene, scenario: Scenario, size: (u32, u32), m: u32) -> Frame {
+    render_bounces(gpu, scene, scenario, size, m, 1)
+}
+
+fn render_bounces(
+    gpu: &srrt::Gpu,
+    scene: &Scene,
+    scenario: Scenario,
+    (w, h): (u32, u32),
+    m: u32,
+    bounces: u32,
+) -> Frame {
+    let view = scene.view(None).unwrap();
+    let camera = Camera::new(view, w, h, scene.bounds());
+    let settings = RenderSettings {
+        abuffer: m,
+        bounces,
+        ..RenderSettings::new(w, h)
+    };
+    let mut r = Renderer::with_settings(gpu, scene, settings).unwrap();
+    let stats = r.render(&camera, &view.name, scenario).unwrap();
+    Frame {
+        image: r.read_output().unwrap(),
+        gbuffer: r.read_gbuffer().unwrap(),
+        stats,
+        camera,
+    }
+}
+
+/// The CPU's deferred colour of pixel `i` and its G-buffer surface (position, normal, r).
+fn direct(scene: &Scene, f: &Frame, i: usize) -> (Vec3, Vec3, Vec3, f32) {
+    let g = &f.gbuffer;
+    let p = Vec3::from_slice(&g.position_id[i][..3]);
+    let n = Vec3::from_slice(&g.normal_material[i][..3]);
+    let [dr, dg, db, r] = g.diffuse_reflectivity[i];
+    let m = &scene.materials[g.normal_material[i][3] as usize];
+    (
+        shade_surface(scene, p, n, (f.camera.eye - p).normalize(), Vec3::new(dr, dg, db), m),
+        p,
+        n,
+        r,
+    )
+}
+
+fn close(got: &image::Rgba<u8>, want: [u8; 3], tolerance: i32) -> bool {
+    (0..3).all(|c| (got.0[c] as i32 - want[c] as i32).abs() <= tolerance)
+}
+
+#[test]
+fn mirror_floor_reflects_the_quad_exactly() {
+    check_mirror(MIRROR, 1);
+}
+
+/// With two bounces a reflective quad shows, in the floor, its own reflection (of the sky).
+#[test]
+fn second_bounce_reflects_the_reflection() {
+    let scene = MIRROR.replace("[material.red]\n", "[material.red]\nreflectivity = 0.5\n");
+    check_mirror(&scene, 2);
+}
+
+fn check_mirror(toml: &str, bounces: u32) {
+    let gpu = common::gpu();
+    let scene = common::scene_from_toml(toml, Path::new("."));
+    let m = 512;
+    let f = render_bounces(&gpu, &scene, Scenario::Selective, (160, 120), m, bounces);
+    let texel = scene.bounds().enclosing_cube().size / m as f32;
+    let red = &scene.materials[scene.material_index("red").unwrap()];
+    let (mut hits, mut misses) = (0, 0);
+    for (i, px) in f.image.pixels().enumerate() {
+        let (colour, p, n, r) = direct(&scene, &f, i); // only the floor: n = +y
+        if r <= 0.0 || f.gbuffer.position_id[i][3] < 0.0 || n.y < 0.999 {
+            continue;
+        }
+        let d = (p - f.camera.eye).normalize().reflect(n);
+        // The red quad spans x ∈ [−1, 1], y ∈ [0.5, 2.5] in the plane z = −2.
+        let t = (-2.0 - p.z) / d.z;
+        let q = p + d * t;
+        let margin = 3.0 * texel;
+        let inside = t > 0.0 && q.x.abs() < 1.0 - margin && (q.y - 1.5).abs() < 1.0 - margin;
+        let outside = t <= 0.0 || q.x.abs() > 1.0 + margin || (q.y - 1.5).abs() > 1.0 + margin;
+        let reflection = if inside {
+            let c = shade_surface(&scene, q, Vec3::Z, -d, red.diffuse, red);
+            // A second bounce leaves the quad upwards and towards the eye: the sky.
+            if bounces > 1 {
+                (1.0 - red.reflectivity) * c + red.reflectivity * scene.background
+            } else {
+                c
+            }
+        } else if outside {
+            scene.background
+        } else {
+            continue;
+        };
+        let want = encode_srgb8((1.0 - r) * colour + r * reflection);
+        assert!(
+            close(px, want, 2),
+            "pixel {i} ({}): GPU {:?}, expected {want:?}",
+            if inside { "hit" } else { "miss" },
+            px.0
+        );
+        if inside { hits += 1 } else { misses += 1 }
+    }
+    assert!(hits > 500 && misses > 500, "{hits} hits, {misses} misses checked");
+    assert_eq!(f.stats.traced_pixels, f.stats.reflective_pixels);
+}
+
+#[test]
+fn a_lone_mirror_reflects_only_the_background() {
+    let gpu = common::gpu();
+    let lone = r#"
+        background = [0.1, 0.2, 0.6]
+        [[object]]
+        shape = "quad"
+        material = "mirror"
+        scale = [8.0, 1.0, 8.0]
+        [material.mirror]
+        diffuse = [0.4, 0.4, 0.4]
+        reflectivity = 0.6
+        [[light]]
+        position = [1.0, 4.0, 3.0]
+        range = 6.0
+        [[view]]
+        name = "v"
+        eye = [0.0, 1.2, 4.0]
+        target = [0.0, 0.0, -1.0]
+    "#;
+    let scene = common::scene_from_toml(lone, Path::new("."));
+    assert_eq!(scene.triangle_count(), 2, "only the mirror");
+    let f = render(&gpu, &scene, Scenario::Selective, (96, 72), 256);
+    let mut checked = 0;
+    for (i, px) in f.image.pixels().enumerate() {
+        let (colour, _, _, r) = direct(&scene, &f, i);
+        if r > 0.0 && f.gbuffer.position_id[i][3] >= 0.0 {
+            let want = encode_srgb8((1.0 - r) * colour + r * scene.background);
+            assert!(close(px, want, 1), "pixel {i}: GPU {:?}, expected {want:?}", px.0);
+            checked += 1;
+        }
+    }
+    assert!(checked > 2000);
+}
+
+/// Selective equals full on reflective pixels, both equal `none` elsewhere, and each traces
+/// what it should.
+fn check_invariants(name: &str) {
+    let gpu = common::gpu();
+    let scene = srrt::scene::load(name).unwrap();
+    let size = (240, 135);
+    let none = render(&gpu, &scene, Scenario::None, size, 512);
+    let full = render(&gpu, &scene, Scenario::Full, size, 512);
+    let selective = render(&gpu, &scene, Scenario::Selective, size, 512);
+    let covered = none.gbuffer.position_id.iter().filter(|p| p[3] >= 0.0).count() as u64;
+    assert_eq!(
+        selective.stats.traced_pixels, selective.stats.reflective_pixels,
+        "{name}"
+    );
+    assert_eq!(
+        full.stats.traced_pixels, covered,
+        "{name}: full traces every covered pixel"
+    );
+    let (mut reflective, mut differ, mut changed) = (0, 0, 0);
+    for (i, ((n, f), s)) in none
+        .image
+        .pixels()
+        .zip(full.image.pixels())
+        .zip(selective.image.pixels())
+        .enumerate()
+    {
+        if none.gbuffer.diffuse_reflectivity[i][3] > 0.0 && none.gbuffer.position_id[i][3] >= 0.0 {
+            reflective += 1;
+            differ += !close(f, [s.0[0], s.0[1], s.0[2]], 2) as u32;
+            let (colour, _, _, r) = direct(&scene, &selective, i);
+            changed += !close(s, encode_srgb8((1.0 - r) * colour + r * scene.background), 2) as u32;
+        } else {
+            assert_eq!(f, n, "{name}: pixel {i} is not reflective: full must equal none");
+            assert_eq!(s, n, "{name}: pixel {i} is not reflective: selective must equal none");
+        }
+    }
+    assert_eq!(reflective as u64, selective.stats.reflective_pixels);
+    assert!(
+        differ * 1000 <= reflective,
+        "{name}: {differ} of {reflective} reflective pixels differ"
+    );
+    // The reflections are really there: most mirror pixels reflect something, not the sky.
+    assert!(
+        changed * 2 > reflective,
+        "{name}: only {changed} of {reflective} pixels reflect geometry"
+    );
+}
+
+#[test]
+fn selective_equals_full_sphere() {
+    check_invariants("sphere");
+}
+
+#[test]
+fn selective_equals_full_teapot() {
+    check_invariants("teapot");
+}
