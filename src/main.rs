@@ -67,6 +67,9 @@ struct RenderArgs {
     /// Frames rendered and discarded first, so timings exclude shader compilation.
     #[arg(long, default_value_t = 1)]
     warmup: u32,
+    /// Measured frames (static camera); the statistics report each pass's median.
+    #[arg(long, default_value_t = 1)]
+    repeat: u32,
     /// Output image (PNG).
     #[arg(long)]
     out: PathBuf,
@@ -132,7 +135,11 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     for _ in 0..args.warmup {
         renderer.render(&camera, &view.name, args.scenario)?;
     }
-    let stats = renderer.render(&camera, &view.name, args.scenario)?;
+    let mut frames = Vec::new();
+    for _ in 0..args.repeat.max(1) {
+        frames.push(renderer.render(&camera, &view.name, args.scenario)?);
+    }
+    let stats = srrt::render::stats::median_frame(frames);
     let image = renderer.read_output()?;
     write_atomically(&args.out, |tmp| {
         image

@@ -109,7 +109,7 @@ pub struct Table2 {
 
 impl From<&PassTimings> for Table2 {
     fn from(t: &PassTimings) -> Table2 {
-        let ms = |names: &[&str]| names.iter().filter_map(|n| t.get(n)).sum::<f64>();
+        let ms = |names: &[&str]| names.iter().filter_map(|n| t.get(n)).fold(0.0, |a, b| a + b);
         let construction = ms(&["voxels", "abuffers"]);
         let deferred = ms(&["gbuffer"]);
         let ray_tracing = ms(&["trace"]);
@@ -122,4 +122,36 @@ impl From<&PassTimings> for Table2 {
             total: construction + deferred + ray_tracing + others,
         }
     }
+}
+
+/// The last frame's statistics with each pass's (and each Table 2 group's) median time over
+/// `frames` (of one static view: everything but the timings is the same in each).
+pub fn median_frame(mut frames: Vec<FrameStats>) -> FrameStats {
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            (v[n / 2 - 1] + v[n / 2]) / 2.0
+        }
+    };
+    let mut last = frames.pop().expect("at least one frame");
+    if frames.is_empty() {
+        return last;
+    }
+    frames.push(last.clone());
+    for (name, ms) in &mut last.timings_ms.passes {
+        *ms = median(frames.iter().filter_map(|f| f.timings_ms.get(name)).collect());
+    }
+    last.timings_ms.total = median(frames.iter().map(|f| f.timings_ms.total).collect());
+    let group = |g: fn(&Table2) -> f64| median(frames.iter().map(|f| g(&f.table2_ms)).collect());
+    last.table2_ms = Table2 {
+        construction: group(|t| t.construction),
+        deferred: group(|t| t.deferred),
+        ray_tracing: group(|t| t.ray_tracing),
+        others: group(|t| t.others),
+        total: group(|t| t.total),
+    };
+    last
 }
