@@ -2,6 +2,7 @@
 //! STAG 2016). See DESIGN.md in the shared folder and README.md.
 
 pub mod gpu;
+pub mod metrics;
 pub mod profiler;
 pub mod render;
 pub mod scene;

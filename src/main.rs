@@ -33,6 +33,25 @@ enum Command {
     Render(RenderArgs),
     /// Print the adapter, the features the renderer uses and the limits it depends on.
     Info,
+    /// Compare two images: Yee's perceptible pixels, FLIP mean, PSNR.
+    Compare(CompareArgs),
+}
+
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// The reference image (e.g. from `srrt reference`).
+    reference: PathBuf,
+    /// The image to judge.
+    test: PathBuf,
+    /// Compare only where this image is white (e.g. the reflective pixels).
+    #[arg(long)]
+    mask: Option<PathBuf>,
+    /// Write FLIP's error map here (PNG).
+    #[arg(long)]
+    diff: Option<PathBuf>,
+    /// Print the figures as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
@@ -103,7 +122,29 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Render(args) => render(&choice, args),
+        Command::Compare(args) => compare(args),
     }
+}
+
+fn compare(args: CompareArgs) -> Result<()> {
+    let open = |p: &Path| image::open(p).with_context(|| format!("cannot read image {}", p.display()));
+    let reference = open(&args.reference)?.to_rgb8();
+    let test = open(&args.test)?.to_rgb8();
+    let mask = args.mask.as_deref().map(open).transpose()?.map(|m| m.to_luma8());
+    let (comparison, map) = srrt::metrics::compare(&reference, &test, mask.as_ref())
+        .with_context(|| format!("comparing {} with {}", args.test.display(), args.reference.display()))?;
+    if let Some(path) = &args.diff {
+        write_atomically(path, |tmp| {
+            map.save_with_format(tmp, image::ImageFormat::Png)
+                .with_context(|| format!("cannot write {}", path.display()))
+        })?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&comparison)?);
+    } else {
+        println!("{comparison}");
+    }
+    Ok(())
 }
 
 fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
