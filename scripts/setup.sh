@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# Installs what srrt needs and is missing: a Vulkan loader and, when no Vulkan driver is
-# installed at all, Mesa's software Vulkan (lavapipe). Debian/Ubuntu; run as root or with sudo.
+# Installs what srrt needs and is missing: a Vulkan loader, Mesa's software Vulkan (lavapipe)
+# when no Vulkan driver is installed at all, and Embree 3 for the reference renderer.
+# Debian/Ubuntu; run as root or with sudo.
 set -euo pipefail
 
 need=()
 ldconfig -p 2>/dev/null | grep -q 'libvulkan\.so\.1' || need+=(libvulkan1)
 icds=$(ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json /usr/local/share/vulkan/icd.d/*.json 2>/dev/null || true)
 [ -n "$icds" ] || need+=(mesa-vulkan-drivers)
+# Embree 3, for the reference renderer (linked at build time).
+ldconfig -p 2>/dev/null | grep -q 'libembree3\.so' || need+=(libembree-dev)
 
 if [ ${#need[@]} -gt 0 ]; then
     echo "setup: installing ${need[*]}"

@@ -4,6 +4,7 @@
 pub mod gpu;
 pub mod metrics;
 pub mod profiler;
+pub mod reference;
 pub mod render;
 pub mod scene;
 

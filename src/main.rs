@@ -33,8 +33,32 @@ enum Command {
     Render(RenderArgs),
     /// Print the adapter, the features the renderer uses and the limits it depends on.
     Info,
+    /// Render the exact ground truth on the CPU (Embree): same camera, shading and textures.
+    Reference(ReferenceArgs),
     /// Compare two images: Yee's perceptible pixels, FLIP mean, PSNR.
     Compare(CompareArgs),
+}
+
+#[derive(clap::Args)]
+struct ReferenceArgs {
+    /// Scene, as for `render`.
+    #[arg(long, default_value = "sphere")]
+    scene: String,
+    #[arg(long)]
+    view: Option<String>,
+    #[arg(long, default_value_t = 1920)]
+    width: u32,
+    #[arg(long, default_value_t = 1080)]
+    height: u32,
+    /// Samples per pixel on a regular grid (1: the pixel centre, exactly as the rasterizer).
+    #[arg(long, default_value_t = 1)]
+    spp: u32,
+    /// Reflection bounces (the paper: 1).
+    #[arg(long, default_value_t = 1)]
+    bounces: u32,
+    /// Output image (PNG).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -95,6 +119,9 @@ struct RenderArgs {
     /// Also write the frame's statistics (timings, memory, pixel counts) as JSON.
     #[arg(long)]
     stats: Option<PathBuf>,
+    /// Also write the reflective pixels as a white-on-black mask (for `compare --mask`).
+    #[arg(long)]
+    reflective_mask: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -123,7 +150,37 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Render(args) => render(&choice, args),
         Command::Compare(args) => compare(args),
+        Command::Reference(args) => reference(args),
     }
+}
+
+fn reference(args: ReferenceArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let scene = srrt::scene::load(&args.scene)?;
+    let view = scene.view(args.view.as_deref())?;
+    let settings = srrt::reference::ReferenceSettings {
+        width: args.width,
+        height: args.height,
+        spp: args.spp,
+        bounces: args.bounces,
+    };
+    let image = srrt::reference::render(&scene, view, &settings, true)?;
+    write_atomically(&args.out, |tmp| {
+        image
+            .save_with_format(tmp, image::ImageFormat::Png)
+            .with_context(|| format!("cannot write {}", args.out.display()))
+    })?;
+    println!(
+        "{}: reference of {} {}×{}, {} spp, {} bounce(s), in {:.1} s",
+        args.out.display(),
+        scene.name,
+        args.width,
+        args.height,
+        args.spp,
+        args.bounces,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 fn compare(args: CompareArgs) -> Result<()> {
@@ -211,6 +268,18 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
                 .with_context(|| format!("cannot write {}", path.display()))
         })?;
         println!("{}: {suffix} debug picture", path.display());
+    }
+    if let Some(path) = &args.reflective_mask {
+        let g = renderer.read_gbuffer()?;
+        let mask = image::GrayImage::from_fn(g.width, g.height, |x, y| {
+            let i = (y * g.width + x) as usize;
+            let reflective = g.position_id[i][3] >= 0.0 && g.diffuse_reflectivity[i][3] > 0.0;
+            image::Luma([if reflective { 255 } else { 0 }])
+        });
+        write_atomically(path, |tmp| {
+            mask.save_with_format(tmp, image::ImageFormat::Png)
+                .with_context(|| format!("cannot write {}", path.display()))
+        })?;
     }
     if let Some(path) = &args.stats {
         let json = serde_json::to_string_pretty(&stats)?;

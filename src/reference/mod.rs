@@ -1,0 +1,411 @@
+//! The exact reference: a CPU ray tracer through Embree with the renderer's camera, pixel
+//! sample positions, shading model (`render::shading`, the Rust mirror of `shading.wgsl`),
+//! textures (the same mip chains, trilinear, sRGB decoded before filtering), alpha test and
+//! two-sided surfaces — the offline ground truth the paper compares against (§4.4).
+//!
+//! Where the GPU picks a mip level from screen-space derivatives, primary hits here use ray
+//! differentials (the rays through the next pixel right and down, met with the hit triangle's
+//! plane); reflected hits use the cone of the pixel carried along the path. Alpha-tested
+//! surfaces are skipped by re-casting the ray past the rejected hit (bounded), which is what an
+//! Embree filter callback would do, without a callback.
+
+use crate::render::shading::{encode_srgb8, shade_surface, srgb_to_linear};
+use crate::scene::{Camera, Scene, Texture, View};
+use anyhow::{Result, bail};
+use cgmath::Vector3;
+use embree::{Device, Geometry, IntersectContext, Ray, RayHit, TriangleMesh};
+use glam::{Vec2, Vec3, Vec4};
+use rayon::prelude::*;
+use std::sync::OnceLock;
+
+#[derive(Clone, Copy, Debug)]
+pub struct ReferenceSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel on a regular grid inside the pixel (1: its centre, as the rasterizer).
+    pub spp: u32,
+    /// Reflection bounces (the paper: 1).
+    pub bounces: u32,
+}
+
+/// A resolved ray hit.
+struct SurfaceHit {
+    t: f32,
+    triangle: u32,
+    p: Vec3,
+    /// Shading normal, turned towards the incoming ray (two-sided surfaces).
+    n: Vec3,
+    /// Geometric normal, same side.
+    ng: Vec3,
+    uv: Vec2,
+    material: usize,
+}
+
+/// The scene flattened for lookups by triangle id (Embree's primID: one geometry, same order).
+struct Flat<'s> {
+    scene: &'s Scene,
+    /// Per triangle: its three vertex indices into `positions`/`normals`/`uvs`, its material.
+    triangles: Vec<([u32; 3], u32)>,
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    uvs: Vec<Vec2>,
+}
+
+impl<'s> Flat<'s> {
+    fn new(scene: &'s Scene) -> Flat<'s> {
+        let mut f = Flat {
+            scene,
+            triangles: Vec::new(),
+            positions: Vec::new(),
+            normals: Vec::new(),
+            uvs: Vec::new(),
+        };
+        for mesh in &scene.meshes {
+            let base = f.positions.len() as u32;
+            f.positions.extend(&mesh.positions);
+            f.normals.extend(&mesh.normals);
+            f.uvs.extend(&mesh.uvs);
+            for (t, &m) in mesh.triangles.iter().zip(&mesh.triangle_materials) {
+                f.triangles.push((t.map(|i| i + base), m));
+            }
+        }
+        f
+    }
+
+    fn corners(&self, triangle: u32) -> [Vec3; 3] {
+        self.triangles[triangle as usize].0.map(|i| self.positions[i as usize])
+    }
+
+    /// Texture coordinates at the point of the triangle's plane with barycentrics from `p`.
+    fn uv_at(&self, triangle: u32, p: Vec3) -> Vec2 {
+        let [w0, w1, w2] = barycentric(self.corners(triangle), p);
+        let [a, b, c] = self.triangles[triangle as usize].0.map(|i| self.uvs[i as usize]);
+        a * w0 + b * w1 + c * w2
+    }
+
+    /// Texels per world unit of the triangle's diffuse texture (for cone footprints).
+    fn texel_density(&self, triangle: u32, texture: &Texture) -> f32 {
+        let [a, b, c] = self.corners(triangle);
+        let [ua, ub, uc] = self.triangles[triangle as usize].0.map(|i| self.uvs[i as usize]);
+        let world = (b - a).cross(c - a).length();
+        let uv = (ub - ua).perp_dot(uc - ua).abs() * texture.width() as f32 * texture.height() as f32;
+        if world > 0.0 { (uv / world).sqrt() } else { 0.0 }
+    }
+}
+
+/// Barycentric coordinates of `p` (projected onto the triangle's plane).
+fn barycentric([a, b, c]: [Vec3; 3], p: Vec3) -> [f32; 3] {
+    let (e1, e2, q) = (b - a, c - a, p - a);
+    let (d11, d12, d22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (q1, q2) = (q.dot(e1), q.dot(e2));
+    let det = d11 * d22 - d12 * d12;
+    if det.abs() < 1e-30 {
+        return [1.0, 0.0, 0.0];
+    }
+    let u = (d22 * q1 - d12 * q2) / det;
+    let v = (d11 * q2 - d12 * q1) / det;
+    [1.0 - u - v, u, v]
+}
+
+fn srgb_lut() -> &'static [f32; 256] {
+    static LUT: OnceLock<[f32; 256]> = OnceLock::new();
+    LUT.get_or_init(|| std::array::from_fn(|v| srgb_to_linear(v as f32 / 255.0)))
+}
+
+/// Trilinear sample (repeat addressing, texel centres at +½), linear RGB and alpha.
+pub fn sample_texture(t: &Texture, uv: Vec2, lod: f32) -> Vec4 {
+    let last = (t.levels.len() - 1) as f32;
+    let lod = lod.clamp(0.0, last);
+    let l0 = lod.floor();
+    let f = lod - l0;
+    let a = bilinear(t, l0 as usize, uv);
+    if f <= 0.0 {
+        a
+    } else {
+        a.lerp(bilinear(t, (l0 as usize + 1).min(last as usize), uv), f)
+    }
+}
+
+fn bilinear(t: &Texture, level: usize, uv: Vec2) -> Vec4 {
+    let m = &t.levels[level];
+    let (w, h) = (m.width as i64, m.height as i64);
+    let x = uv.x * w as f32 - 0.5;
+    let y = uv.y * h as f32 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let lut = srgb_lut();
+    let texel = |xi: i64, yi: i64| {
+        let i = ((yi.rem_euclid(h) * w + xi.rem_euclid(w)) * 4) as usize;
+        let p = &m.rgba[i..i + 4];
+        let c = |v: u8| if t.srgb { lut[v as usize] } else { v as f32 / 255.0 };
+        Vec4::new(c(p[0]), c(p[1]), c(p[2]), p[3] as f32 / 255.0)
+    };
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    let top = texel(x0, y0).lerp(texel(x0 + 1, y0), fx);
+    let bottom = texel(x0, y0 + 1).lerp(texel(x0 + 1, y0 + 1), fx);
+    top.lerp(bottom, fy)
+}
+
+fn v3(v: Vec3) -> Vector3<f32> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// Renders `view` of `scene`; `progress` shows a bar on the terminal.
+pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool) -> Result<image::RgbImage> {
+    if s.width == 0 || s.height == 0 || s.spp == 0 {
+        bail!("the image size and the samples per pixel must be positive");
+    }
+    let flat = Flat::new(scene);
+    let device = Device::new();
+    let mut mesh = TriangleMesh::unanimated(&device, flat.triangles.len(), flat.positions.len());
+    {
+        let mut vertices = mesh.vertex_buffer.map();
+        for (i, p) in flat.positions.iter().enumerate() {
+            vertices[i] = cgmath::Vector4::new(p.x, p.y, p.z, 0.0);
+        }
+        let mut indices = mesh.index_buffer.map();
+        for (i, (t, _)) in flat.triangles.iter().enumerate() {
+            indices[i] = Vector3::new(t[0], t[1], t[2]);
+        }
+    }
+    let mut geometry = Geometry::Triangle(mesh);
+    geometry.commit();
+    let mut embree_scene = embree::Scene::new(&device);
+    embree_scene.attach_geometry(geometry);
+    let committed = embree_scene.commit();
+
+    let camera = Camera::new(view, s.width, s.height, scene.bounds());
+    let epsilon = scene.bounds().diagonal() * 1e-5;
+    let pixel_angle = 2.0 * (view.fov_y_deg.to_radians() * 0.5).tan() / s.height as f32;
+    let tracer = Tracer {
+        flat: &flat,
+        committed: &committed,
+        epsilon,
+        pixel_angle,
+    };
+    let k = (s.spp as f32).sqrt().ceil() as u32;
+    let bar = if progress {
+        indicatif::ProgressBar::new(s.height as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
+            .expect("valid template"),
+    );
+    let rows: Vec<Vec<u8>> = (0..s.height)
+        .into_par_iter()
+        .map(|y| {
+            let mut row = Vec::with_capacity(s.width as usize * 3);
+            for x in 0..s.width {
+                let mut sum = Vec3::ZERO;
+                for j in 0..k {
+                    for i in 0..k {
+                        // Sample offsets from the pixel centre; one sample is the centre itself.
+                        let dx = (i as f32 + 0.5) / k as f32 - 0.5;
+                        let dy = (j as f32 + 0.5) / k as f32 - 0.5;
+                        sum += tracer.pixel(&camera, x as f32 + dx, y as f32 + dy, s.bounces);
+                    }
+                }
+                row.extend(encode_srgb8(sum / (k * k) as f32));
+            }
+            bar.inc(1);
+            row
+        })
+        .collect();
+    bar.finish_and_clear();
+    Ok(image::RgbImage::from_raw(s.width, s.height, rows.concat()).expect("rows of the image's size"))
+}
+
+struct Tracer<'a> {
+    flat: &'a Flat<'a>,
+    committed: &'a embree::CommittedScene<'a>,
+    epsilon: f32,
+    pixel_angle: f32,
+}
+
+/// How a texture is filtered at a hit: a mip level from the footprint.
+enum Footprint {
+    /// Primary rays: the rays through the next pixel right and down (ray differentials).
+    Differentials { dx: (Vec3, Vec3), dy: (Vec3, Vec3) },
+    /// Secondary rays: the pixel's cone, this wide (world units) at the hit.
+    Cone(f32),
+}
+
+const ALPHA_RECASTS: u32 = 64;
+
+impl Tracer<'_> {
+    /// Linear colour of the sample at (x, y) (pixel units, centres at +½).
+    fn pixel(&self, camera: &Camera, x: f32, y: f32, bounces: u32) -> Vec3 {
+        let d = camera.ray_direction(x, y);
+        let diff = Footprint::Differentials {
+            dx: (camera.eye, camera.ray_direction(x + 1.0, y)),
+            dy: (camera.eye, camera.ray_direction(x, y + 1.0)),
+        };
+        let scene = self.flat.scene;
+        let Some(hit) = self.intersect(camera.eye, d, &diff, 0.0, u32::MAX) else {
+            return scene.background;
+        };
+        let m = &scene.materials[hit.material];
+        let diffuse = self.diffuse(&hit, &diff);
+        let direct = shade_surface(scene, hit.p, hit.n, -d, diffuse, m);
+        if m.reflectivity <= 0.0 || bounces == 0 {
+            return direct;
+        }
+        let reflected = self.reflection(hit.p, d, &hit, hit.t, bounces);
+        (1.0 - m.reflectivity) * direct + m.reflectivity * reflected
+    }
+
+    /// What the mirror at `from` reflects, following up to `bounces` reflections.
+    fn reflection(
+        &self,
+        mut origin: Vec3,
+        mut incoming: Vec3,
+        from: &SurfaceHit,
+        mut travelled: f32,
+        bounces: u32,
+    ) -> Vec3 {
+        let scene = self.flat.scene;
+        let (mut n, mut ng, mut skip) = (from.n, from.ng, from.triangle);
+        let (mut colour, mut weight) = (Vec3::ZERO, 1.0);
+        for bounce in 0..bounces {
+            let d = incoming.reflect(n);
+            let o = origin + ng * self.epsilon * if ng.dot(d) >= 0.0 { 1.0 } else { -1.0 };
+            // The cone is evaluated at the candidate hit, so alpha tests filter as shading does.
+            let Some(hit) = self.intersect_cone(o, d, travelled, skip) else {
+                colour += weight * scene.background;
+                break;
+            };
+            travelled += hit.t;
+            let m = &scene.materials[hit.material];
+            let diffuse = self.diffuse(&hit, &Footprint::Cone(travelled * self.pixel_angle));
+            let c = shade_surface(scene, hit.p, hit.n, -d, diffuse, m);
+            if bounce + 1 == bounces || m.reflectivity <= 0.0 {
+                colour += weight * c;
+                break;
+            }
+            colour += weight * (1.0 - m.reflectivity) * c;
+            weight *= m.reflectivity;
+            (origin, incoming, n, ng, skip) = (hit.p, d, hit.n, hit.ng, hit.triangle);
+        }
+        colour
+    }
+
+    fn intersect_cone(&self, o: Vec3, d: Vec3, travelled: f32, skip: u32) -> Option<SurfaceHit> {
+        // The cone's width depends on the hit distance: take it from a first, unfiltered hit.
+        let probe = self.cast(o, d, 0.0, skip)?;
+        self.intersect(
+            o,
+            d,
+            &Footprint::Cone((travelled + probe.t) * self.pixel_angle),
+            0.0,
+            skip,
+        )
+    }
+
+    /// The first hit past `tnear` that passes its alpha test and is not `skip`.
+    fn intersect(&self, o: Vec3, d: Vec3, footprint: &Footprint, tnear: f32, skip: u32) -> Option<SurfaceHit> {
+        let mut t0 = tnear;
+        for _ in 0..ALPHA_RECASTS {
+            let hit = self.cast(o, d, t0, skip)?;
+            let m = &self.flat.scene.materials[hit.material];
+            if m.alpha_cutoff <= 0.0 || self.alpha(&hit, footprint) >= m.alpha_cutoff {
+                return Some(hit);
+            }
+            t0 = hit.t * (1.0 + 1e-6) + 1e-7;
+        }
+        None
+    }
+
+    /// Embree's closest hit past `t0`, re-cast past triangle `skip`.
+    fn cast(&self, o: Vec3, d: Vec3, t0: f32, skip: u32) -> Option<SurfaceHit> {
+        let mut t_start = t0;
+        for _ in 0..ALPHA_RECASTS {
+            let mut rh = RayHit::new(Ray::segment(v3(o), v3(d), t_start, f32::INFINITY));
+            let mut ctx = IntersectContext::incoherent();
+            self.committed.intersect(&mut ctx, &mut rh);
+            if !rh.hit.hit() {
+                return None;
+            }
+            let t = rh.ray.tfar;
+            if rh.hit.primID == skip {
+                t_start = t * (1.0 + 1e-6) + 1e-7;
+                continue;
+            }
+            return Some(self.resolve(rh.hit.primID, rh.hit.u, rh.hit.v, o + d * t, t, d));
+        }
+        None
+    }
+
+    fn resolve(&self, triangle: u32, u: f32, v: f32, p: Vec3, t: f32, d: Vec3) -> SurfaceHit {
+        let f = self.flat;
+        let (idx, material) = f.triangles[triangle as usize];
+        let w = [1.0 - u - v, u, v];
+        let [na, nb, nc] = idx.map(|i| f.normals[i as usize]);
+        let [ua, ub, uc] = idx.map(|i| f.uvs[i as usize]);
+        let [a, b, c] = f.corners(triangle);
+        let mut ng = (b - a).cross(c - a).normalize_or(Vec3::Y);
+        let mut n = (na * w[0] + nb * w[1] + nc * w[2]).normalize_or(ng);
+        // Two-sided, as the G-buffer: the back of a surface turns its normals to the viewer.
+        if ng.dot(d) > 0.0 {
+            ng = -ng;
+            n = -n;
+        }
+        SurfaceHit {
+            t,
+            triangle,
+            p,
+            n,
+            ng,
+            uv: ua * w[0] + ub * w[1] + uc * w[2],
+            material: material as usize,
+        }
+    }
+
+    /// The mip level of `texture` at `hit` for `footprint`: log2 of the larger derivative
+    /// length in texels, as the GPU computes it.
+    fn lod(&self, hit: &SurfaceHit, texture: &Texture, footprint: &Footprint) -> f32 {
+        let rho = match footprint {
+            Footprint::Differentials { dx, dy } => {
+                let plane_uv = |(o, d): &(Vec3, Vec3)| {
+                    let denom = d.dot(hit.ng);
+                    if denom.abs() < 1e-12 {
+                        return None;
+                    }
+                    let t = (hit.p - *o).dot(hit.ng) / denom;
+                    Some(self.flat.uv_at(hit.triangle, *o + *d * t))
+                };
+                let size = Vec2::new(texture.width() as f32, texture.height() as f32);
+                match (plane_uv(dx), plane_uv(dy)) {
+                    (Some(ux), Some(uy)) => ((ux - hit.uv) * size).length().max(((uy - hit.uv) * size).length()),
+                    _ => f32::INFINITY,
+                }
+            }
+            Footprint::Cone(width) => width * self.flat.texel_density(hit.triangle, texture),
+        };
+        if rho > 0.0 { rho.log2() } else { 0.0 }
+    }
+
+    fn diffuse(&self, hit: &SurfaceHit, footprint: &Footprint) -> Vec3 {
+        let m = &self.flat.scene.materials[hit.material];
+        match m.diffuse_texture {
+            None => m.diffuse,
+            Some(t) => {
+                let texture = &self.flat.scene.textures[t];
+                m.diffuse * sample_texture(texture, hit.uv, self.lod(hit, texture, footprint)).truncate()
+            }
+        }
+    }
+
+    fn alpha(&self, hit: &SurfaceHit, footprint: &Footprint) -> f32 {
+        let scene = self.flat.scene;
+        let m = &scene.materials[hit.material];
+        let (texture, channel) = match (m.alpha_texture, m.diffuse_texture) {
+            (Some(t), _) => (t, 0),
+            (None, Some(t)) => (t, 3),
+            (None, None) => return 1.0,
+        };
+        let texture = &scene.textures[texture];
+        sample_texture(texture, hit.uv, self.lod(hit, texture, footprint))[channel]
+    }
+}

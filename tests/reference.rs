@@ -1,0 +1,254 @@
+//! The reference tracer against exact expectations, against the GPU's deferred image, and the
+//! method's quality against it.
+
+mod common;
+use glam::Vec3;
+use image::RgbImage;
+use srrt::reference::{ReferenceSettings, render};
+use srrt::render::shading::{encode_srgb8, shade_surface};
+use srrt::scene::Scene;
+use srrt::{Camera, RenderSettings, Renderer, Scenario};
+use std::path::Path;
+
+const MIRROR: &str = r#"
+background = [0.1, 0.2, 0.6]
+[[object]]
+shape = "quad"
+material = "mirror"
+scale = [8.0, 1.0, 8.0]
+[[object]]
+shape = "quad"
+material = "red"
+scale = [2.0, 1.0, 2.0]
+rotate = [90.0, 0.0, 0.0]
+translate = [0.0, 1.5, -2.0]
+[material.mirror]
+diffuse = [0.4, 0.4, 0.4]
+reflectivity = 0.6
+specular = [0.2, 0.2, 0.2]
+[material.red]
+diffuse = [0.9, 0.1, 0.05]
+specular = [0.3, 0.3, 0.3]
+shininess = 20.0
+[[light]]
+position = [1.0, 4.0, 3.0]
+range = 6.0
+[[view]]
+name = "v"
+eye = [0.0, 1.2, 4.0]
+target = [0.0, 0.3, -1.0]
+fov = 60.0
+"#;
+
+fn reference(scene: &Scene, w: u32, h: u32) -> RgbImage {
+    let s = ReferenceSettings {
+        width: w,
+        height: h,
+        spp: 1,
+        bounces: 1,
+    };
+    render(scene, scene.view(None).unwrap(), &s, false).unwrap()
+}
+
+/// The analytic mirror: every pixel's colour computed on the CPU from the geometry.
+#[test]
+fn reference_renders_the_analytic_mirror_exactly() {
+    let scene = common::scene_from_toml(MIRROR, Path::new("."));
+    let (w, h) = (120, 90);
+    let img = reference(&scene, w, h);
+    let camera = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds());
+    let red = &scene.materials[scene.material_index("red").unwrap()];
+    let mirror = &scene.materials[scene.material_index("mirror").unwrap()];
+    let mut checked = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let d = camera.ray_direction(x as f32, y as f32);
+            let probe = |dx: f32, dy: f32| {
+                common::raycast(&scene, camera.eye, camera.ray_direction(x as f32 + dx, y as f32 + dy))
+                    .map(|h| h.triangle_id / 2)
+            };
+            let here = probe(0.0, 0.0);
+            if [(-0.3, 0.0), (0.3, 0.0), (0.0, -0.3), (0.0, 0.3)]
+                .iter()
+                .any(|&(a, b)| probe(a, b) != here)
+            {
+                continue; // an edge
+            }
+            let expected = match common::raycast(&scene, camera.eye, d) {
+                None => scene.background,
+                Some(hit) if hit.triangle_id >= 2 => {
+                    let p = hit.position.as_vec3();
+                    shade_surface(&scene, p, Vec3::Z, -d, red.diffuse, red)
+                }
+                Some(hit) => {
+                    let p = hit.position.as_vec3();
+                    let direct = shade_surface(&scene, p, Vec3::Y, -d, mirror.diffuse, mirror);
+                    let r = d.reflect(Vec3::Y);
+                    let t = (-2.0 - p.z) / r.z;
+                    let q = p + r * t;
+                    let (inside, outside) = (
+                        t > 0.0 && q.x.abs() < 0.98 && (q.y - 1.5).abs() < 0.98,
+                        t <= 0.0 || q.x.abs() > 1.02 || (q.y - 1.5).abs() > 1.02,
+                    );
+                    let reflection = match (inside, outside) {
+                        (true, _) => shade_surface(&scene, q, Vec3::Z, -r, red.diffuse, red),
+                        (_, true) => scene.background,
+                        _ => continue,
+                    };
+                    (1.0 - mirror.reflectivity) * direct + mirror.reflectivity * reflection
+                }
+            };
+            let want = encode_srgb8(expected);
+            let got = img.get_pixel(x, y).0;
+            assert!(
+                (0..3).all(|c| (got[c] as i32 - want[c] as i32).abs() <= 1),
+                "({x},{y}): {got:?} vs {want:?}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 8000, "{checked}");
+}
+
+/// Pixels whose 3×3 neighbourhood is one smooth surface of one material: no silhouette, no
+/// step off the centre's tangent plane (rasterizers snap vertices to a sub-pixel grid, so a pixel next to an edge may
+/// go to either side).
+fn interior_mask(g: &srrt::GBufferReadback) -> image::GrayImage {
+    let (w, h) = (g.width as i64, g.height as i64);
+    image::GrayImage::from_fn(g.width, g.height, |x, y| {
+        let at = |x: i64, y: i64| g.position_id[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+        let c = at(x as i64, y as i64);
+        let eye_dist = Vec3::from_slice(&g.ray_origin_power[(y as i64 * w + x as i64) as usize][..3])
+            .distance(Vec3::from_slice(&c[..3]));
+        let normal = Vec3::from_slice(&g.normal_material[(y as i64 * w + x as i64) as usize][..3]);
+        let smooth = (-1..=1).all(|dy| {
+            (-1..=1).all(|dx| {
+                let n = at(x as i64 + dx, y as i64 + dy);
+                let i = ((y as i64 + dy).clamp(0, h - 1) * w + (x as i64 + dx).clamp(0, w - 1)) as usize;
+                let same_material = g.normal_material[i][3] == g.normal_material[(y as i64 * w + x as i64) as usize][3];
+                (n[3] < 0.0) == (c[3] < 0.0)
+                    && (c[3] < 0.0
+                        || (same_material
+                            && normal.dot(Vec3::from_slice(&n[..3]) - Vec3::from_slice(&c[..3])).abs()
+                                < 0.004 * eye_dist))
+            })
+        });
+        image::Luma([if smooth { 255 } else { 0 }])
+    })
+}
+
+fn gpu_frame(
+    gpu: &srrt::Gpu,
+    scene: &Scene,
+    scenario: Scenario,
+    (w, h): (u32, u32),
+) -> (RgbImage, srrt::GBufferReadback) {
+    let view = scene.view(None).unwrap();
+    let camera = Camera::new(view, w, h, scene.bounds());
+    let mut r = Renderer::with_settings(
+        gpu,
+        scene,
+        RenderSettings {
+            abuffer: 1024,
+            ..RenderSettings::new(w, h)
+        },
+    )
+    .unwrap();
+    r.render(&camera, &view.name, scenario).unwrap();
+    let rgb = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
+    (rgb, r.read_gbuffer().unwrap())
+}
+
+/// With reflectivity forced to 0 the reference and the GPU's deferred image agree away from
+/// silhouettes (textures, mip levels, alpha test, two-sided shading, the shading model).
+fn check_deferred_agrees(name: &str) {
+    let mut scene = match srrt::scene::load(name) {
+        Ok(s) => s,
+        Err(e) if name == "sponza" => return eprintln!("SKIPPED: {e}"),
+        Err(e) => panic!("{e}"),
+    };
+    for m in &mut scene.materials {
+        m.reflectivity = 0.0;
+    }
+    let gpu = common::gpu();
+    let size = (640, 360);
+    let (gpu_img, g) = gpu_frame(&gpu, &scene, Scenario::None, size);
+    let ref_img = reference(&scene, size.0, size.1);
+    let mask = interior_mask(&g);
+    let (c, _) = srrt::metrics::compare(&ref_img, &gpu_img, Some(&mask)).unwrap();
+    eprintln!("{name}, reflectivity 0, interior pixels: {c}");
+    assert!(
+        c.pixels > (size.0 * size.1) as u64 / 3,
+        "{name}: most pixels are interior"
+    );
+    assert!(c.perceptible_percent <= 0.1, "{name}: {c}");
+}
+
+#[test]
+fn reference_equals_deferred_without_reflections_sphere() {
+    check_deferred_agrees("sphere");
+}
+
+#[test]
+fn reference_equals_deferred_without_reflections_teapot() {
+    check_deferred_agrees("teapot");
+}
+
+#[test]
+fn reference_equals_deferred_without_reflections_sponza() {
+    check_deferred_agrees("sponza");
+}
+
+/// The method against the ground truth: selective at 480×270 differs perceptibly in at most
+/// 0.55% of the pixels (the paper's figure for Sponza), while a trace that saw nothing (every
+/// reflection the background) differs in far more — so this test can fail.
+fn check_quality(name: &str) {
+    let scene = srrt::scene::load(name).unwrap();
+    let gpu = common::gpu();
+    let size = (480, 270);
+    let (selective, g) = gpu_frame(&gpu, &scene, Scenario::Selective, size);
+    let ref_img = reference(&scene, size.0, size.1);
+    let (c, _) = srrt::metrics::compare(&ref_img, &selective, None).unwrap();
+    let blind = RgbImage::from_fn(size.0, size.1, |x, y| {
+        let i = (y * size.0 + x) as usize;
+        let [px, py, pz, id] = g.position_id[i];
+        if id < 0.0 {
+            return image::Rgb(encode_srgb8(scene.background));
+        }
+        let p = Vec3::new(px, py, pz);
+        let [nx, ny, nz, m] = g.normal_material[i];
+        let [dr, dg, db, r] = g.diffuse_reflectivity[i];
+        let eye = Vec3::from_slice(&g.ray_origin_power[i][..3]);
+        let material = &scene.materials[m as usize];
+        let direct = shade_surface(
+            &scene,
+            p,
+            Vec3::new(nx, ny, nz),
+            (eye - p).normalize(),
+            Vec3::new(dr, dg, db),
+            material,
+        );
+        image::Rgb(encode_srgb8(if r > 0.0 {
+            (1.0 - r) * direct + r * scene.background
+        } else {
+            direct
+        }))
+    });
+    let (b, _) = srrt::metrics::compare(&ref_img, &blind, None).unwrap();
+    eprintln!("{name}: selective vs reference: {c}\nbackground-only reflections vs reference: {b}");
+    assert!(c.perceptible_percent <= 0.55, "{name}: {c}");
+    assert!(
+        b.perceptible_percent > 5.0 * 0.55,
+        "{name}: a blind trace must fail this test: {b}"
+    );
+}
+
+#[test]
+fn selective_is_close_to_the_reference_sphere() {
+    check_quality("sphere");
+}
+
+#[test]
+fn selective_is_close_to_the_reference_teapot() {
+    check_quality("teapot");
+}
