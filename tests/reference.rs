@@ -10,36 +10,6 @@ use srrt::scene::Scene;
 use srrt::{Camera, RenderSettings, Renderer, Scenario};
 use std::path::Path;
 
-const MIRROR: &str = r#"
-background = [0.1, 0.2, 0.6]
-[[object]]
-shape = "quad"
-material = "mirror"
-scale = [8.0, 1.0, 8.0]
-[[object]]
-shape = "quad"
-material = "red"
-scale = [2.0, 1.0, 2.0]
-rotate = [90.0, 0.0, 0.0]
-translate = [0.0, 1.5, -2.0]
-[material.mirror]
-diffuse = [0.4, 0.4, 0.4]
-reflectivity = 0.6
-specular = [0.2, 0.2, 0.2]
-[material.red]
-diffuse = [0.9, 0.1, 0.05]
-specular = [0.3, 0.3, 0.3]
-shininess = 20.0
-[[light]]
-position = [1.0, 4.0, 3.0]
-range = 6.0
-[[view]]
-name = "v"
-eye = [0.0, 1.2, 4.0]
-target = [0.0, 0.3, -1.0]
-fov = 60.0
-"#;
-
 fn reference(scene: &Scene, w: u32, h: u32) -> RgbImage {
     let s = ReferenceSettings {
         width: w,
@@ -53,7 +23,7 @@ fn reference(scene: &Scene, w: u32, h: u32) -> RgbImage {
 /// The analytic mirror: every pixel's colour computed on the CPU from the geometry.
 #[test]
 fn reference_renders_the_analytic_mirror_exactly() {
-    let scene = common::scene_from_toml(MIRROR, Path::new("."));
+    let scene = common::scene_from_toml(common::MIRROR, Path::new("."));
     let (w, h) = (120, 90);
     let img = reference(&scene, w, h);
     let camera = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds());

@@ -8,38 +8,6 @@ use srrt::scene::Scene;
 use srrt::{Camera, RenderSettings, Renderer, Scenario};
 use std::path::Path;
 
-const MIRROR: &str = r#"
-background = [0.1, 0.2, 0.6]
-[[object]]
-name = "mirror floor"
-shape = "quad"
-material = "mirror"
-scale = [8.0, 1.0, 8.0]
-[[object]]
-name = "red quad"
-shape = "quad"
-material = "red"
-scale = [2.0, 1.0, 2.0]
-rotate = [90.0, 0.0, 0.0]
-translate = [0.0, 1.5, -2.0]
-[material.mirror]
-diffuse = [0.4, 0.4, 0.4]
-reflectivity = 0.6
-specular = [0.2, 0.2, 0.2]
-[material.red]
-diffuse = [0.9, 0.1, 0.05]
-specular = [0.3, 0.3, 0.3]
-shininess = 20.0
-[[light]]
-position = [1.0, 4.0, 3.0]
-range = 6.0
-[[view]]
-name = "v"
-eye = [0.0, 1.2, 4.0]
-target = [0.0, 0.3, -1.0]
-fov = 60.0
-"#;
-
 struct Frame {
     image: image::RgbaImage,
     gbuffer: srrt::GBufferReadback,
@@ -97,13 +65,13 @@ fn close(got: &image::Rgba<u8>, want: [u8; 3], tolerance: i32) -> bool {
 
 #[test]
 fn mirror_floor_reflects_the_quad_exactly() {
-    check_mirror(MIRROR, 1);
+    check_mirror(common::MIRROR, 1);
 }
 
 /// With two bounces a reflective quad shows, in the floor, its own reflection (of the sky).
 #[test]
 fn second_bounce_reflects_the_reflection() {
-    let scene = MIRROR.replace("[material.red]\n", "[material.red]\nreflectivity = 0.5\n");
+    let scene = common::MIRROR.replace("[material.red]\n", "[material.red]\nreflectivity = 0.5\n");
     check_mirror(&scene, 2);
 }
 

@@ -7,9 +7,9 @@ use crate::gpu::Gpu;
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
 
-pub const WGSL: &str = include_str!("pool.wgsl");
+pub const WGSL: &str = concat!(include_str!("pool_params.wgsl"), "\n", include_str!("pool.wgsl"));
 /// Read-only access for the passes that search the lists (`pool_read.wgsl`).
-pub const READ_WGSL: &str = include_str!("pool_read.wgsl");
+pub const READ_WGSL: &str = concat!(include_str!("pool_params.wgsl"), "\n", include_str!("pool_read.wgsl"));
 /// Entry storage bindings in `pool.wgsl`.
 pub const MAX_CHUNKS: usize = 12;
 pub const PAGE_ENTRIES: u64 = 4;

@@ -10,14 +10,6 @@
 // id), floats stored as their bits. The pool is split across 12 storage bindings
 // ("chunks") so that it can outgrow one binding.
 
-struct PoolParams {
-    capacity_pages: u32,
-    chunk_pages: u32,
-    texels_per_axis: u32,
-    _pad: u32,
-}
-
-const PAGE_ENTRIES: u32 = 4u;
 const APPEND_BOUND: u32 = 64u;
 
 // Counter slots (see pool.rs).
@@ -29,7 +21,6 @@ const LOST_PAGES: u32 = 8u; // + axis
 const NONEMPTY_TEXELS: u32 = 12u; // + axis
 const HEAD_FILL: u32 = 16u; // + axis
 
-@group(1) @binding(0) var<uniform> pool: PoolParams;
 @group(1) @binding(1) var<storage, read_write> heads: array<atomic<u32>>;
 @group(1) @binding(2) var<storage, read_write> next_page: array<u32>;
 @group(1) @binding(3) var<storage, read_write> pool_counters: array<atomic<u32>>;

@@ -1,15 +1,6 @@
 // Read access to the A-buffer pool (the layout of pool.wgsl, read-only), for the trace.
 
-struct PoolParams {
-    capacity_pages: u32,
-    chunk_pages: u32,
-    texels_per_axis: u32,
-    _pad: u32,
-}
 
-const PAGE_ENTRIES: u32 = 4u;
-
-@group(1) @binding(0) var<uniform> pool: PoolParams;
 @group(1) @binding(1) var<storage, read> heads: array<u32>;
 @group(1) @binding(2) var<storage, read> next_page: array<u32>;
 @group(1) @binding(4) var<storage, read> chunk0: array<vec4<u32>>;

@@ -210,6 +210,23 @@ impl TracePass {
         })
     }
 
+    /// A compute pass with groups 0–2 bound (the scene, the pool, this pass's resources).
+    fn begin<'e>(
+        &self,
+        gpu: &Gpu,
+        encoder: &'e mut wgpu::CommandEncoder,
+        scene: &SceneGpu,
+        rep: &Representation,
+        gbuffer: &GBuffer,
+    ) -> wgpu::ComputePass<'e> {
+        let group = self.group(gpu, rep, gbuffer);
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_bind_group(0, &scene.scene_group, &[]);
+        pass.set_bind_group(1, rep.abuffers.pool.read_group(), &[]);
+        pass.set_bind_group(2, &group, &[]);
+        pass
+    }
+
     /// Lists the pixels to trace (compaction + indirect arguments): part of "others" in Table 2.
     pub fn record_compaction(
         &self,
@@ -219,12 +236,8 @@ impl TracePass {
         rep: &Representation,
         gbuffer: &GBuffer,
     ) {
-        let group = self.group(gpu, rep, gbuffer);
         encoder.clear_buffer(&self.counters, 0, None);
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_bind_group(0, &scene.scene_group, &[]);
-        pass.set_bind_group(1, rep.abuffers.pool.read_group(), &[]);
-        pass.set_bind_group(2, &group, &[]);
+        let mut pass = self.begin(gpu, encoder, scene, rep, gbuffer);
         pass.set_bind_group(3, &self.args_group, &[]);
         pass.set_pipeline(&self.compact);
         pass.dispatch_workgroups(self.width.div_ceil(8), self.height.div_ceil(8), 1);
@@ -241,11 +254,7 @@ impl TracePass {
         rep: &Representation,
         gbuffer: &GBuffer,
     ) {
-        let group = self.group(gpu, rep, gbuffer);
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_bind_group(0, &scene.scene_group, &[]);
-        pass.set_bind_group(1, rep.abuffers.pool.read_group(), &[]);
-        pass.set_bind_group(2, &group, &[]);
+        let mut pass = self.begin(gpu, encoder, scene, rep, gbuffer);
         pass.set_pipeline(&self.trace);
         pass.dispatch_workgroups_indirect(&self.dispatch_args, 0);
     }

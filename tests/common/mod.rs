@@ -127,3 +127,37 @@ pub fn triangle_overlaps_box(tri: [DVec3; 3], centre: DVec3, half: DVec3) -> boo
     }
     !units.iter().any(|&a| e.iter().any(|&ed| separated(a.cross(ed))))
 }
+
+/// The analytic mirror: a reflective floor quad (y = 0, 8×8, reflectivity 0.6) and a red quad
+/// standing in the plane z = −2 over x ∈ [−1, 1], y ∈ [0.5, 2.5], facing +z.
+pub const MIRROR: &str = r#"
+background = [0.1, 0.2, 0.6]
+[[object]]
+name = "mirror floor"
+shape = "quad"
+material = "mirror"
+scale = [8.0, 1.0, 8.0]
+[[object]]
+name = "red quad"
+shape = "quad"
+material = "red"
+scale = [2.0, 1.0, 2.0]
+rotate = [90.0, 0.0, 0.0]
+translate = [0.0, 1.5, -2.0]
+[material.mirror]
+diffuse = [0.4, 0.4, 0.4]
+reflectivity = 0.6
+specular = [0.2, 0.2, 0.2]
+[material.red]
+diffuse = [0.9, 0.1, 0.05]
+specular = [0.3, 0.3, 0.3]
+shininess = 20.0
+[[light]]
+position = [1.0, 4.0, 3.0]
+range = 6.0
+[[view]]
+name = "v"
+eye = [0.0, 1.2, 4.0]
+target = [0.0, 0.3, -1.0]
+fov = 60.0
+"#;
