@@ -88,7 +88,7 @@ struct RenderArgs {
     view: Option<String>,
     /// none: deferred shading only; full: Hu et al. 2014, every pixel traced; selective: the
     /// paper, reflective pixels only.
-    #[arg(long, value_enum, default_value_t = Scenario::None)]
+    #[arg(long, value_enum, default_value_t = Scenario::Selective)]
     scenario: Scenario,
     #[arg(long, default_value_t = 1920)]
     width: u32,

@@ -21,6 +21,8 @@ fn render_writes_image_and_stats() {
     let (png, json) = (dir.path().join("out/sphere.png"), dir.path().join("sphere.json"));
     let out = srrt(&[
         "render",
+        "--scenario",
+        "none",
         "--width",
         "160",
         "--height",

@@ -76,7 +76,7 @@ impl Abuffers {
             .map(|_| {
                 let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("abuffer grid"),
-                    contents: bytemuck::bytes_of(&GridUniform::zeroed_default()),
+                    contents: bytemuck::bytes_of(&<GridUniform as bytemuck::Zeroable>::zeroed()),
                     usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 });
                 let group = device.create_bind_group(&wgpu::BindGroupDescriptor {

@@ -19,10 +19,6 @@ pub struct GridUniform {
 }
 
 impl GridUniform {
-    pub fn zeroed_default() -> Self {
-        Zeroable::zeroed()
-    }
-
     pub fn new(scene_box: SceneBox, voxels: u32, abuffer: u32, axis: u32, all_axes: bool) -> Self {
         GridUniform {
             box_min: scene_box.min.into(),

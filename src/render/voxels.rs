@@ -46,7 +46,7 @@ impl Voxels {
         });
         let grid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("voxel grid"),
-            contents: bytemuck::bytes_of(&GridUniform::zeroed_default()),
+            contents: bytemuck::bytes_of(&<GridUniform as bytemuck::Zeroable>::zeroed()),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
