@@ -171,14 +171,19 @@ fn wall_clock_timings_without_timestamp_queries() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(stats["timing_source"], "wall_clock");
-    let (g, s, total) = (
-        &stats["timings_ms"]["gbuffer"],
-        &stats["timings_ms"]["shade"],
-        &stats["timings_ms"]["total"],
-    );
-    assert!(g.as_f64().unwrap() > 0.0 && s.as_f64().unwrap() > 0.0);
+    let timings = stats["timings_ms"].as_object().unwrap();
+    let passes: Vec<f64> = timings
+        .iter()
+        .filter(|(k, _)| *k != "total")
+        .map(|(_, v)| v.as_f64().unwrap())
+        .collect();
     assert!(
-        (total.as_f64().unwrap() - g.as_f64().unwrap() - s.as_f64().unwrap()).abs() < 1e-9,
-        "total = sum"
+        passes.len() >= 6 && passes.iter().all(|&ms| ms > 0.0),
+        "every pass timed: {timings:?}"
+    );
+    let total = timings["total"].as_f64().unwrap();
+    assert!(
+        (total - passes.iter().sum::<f64>()).abs() < 1e-6,
+        "total = sum of the passes"
     );
 }
