@@ -230,13 +230,21 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         ..RenderSettings::new(args.width, args.height)
     };
     let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;
-    for _ in 0..args.warmup {
-        renderer.render(&camera, &view.name, args.scenario)?;
-    }
+    // A frame is seconds on a CPU: show the frames (warm-up and measured) as they go.
+    let total = args.warmup + args.repeat.max(1);
+    let bar = indicatif::ProgressBar::new(total as u64).with_style(
+        indicatif::ProgressStyle::with_template("frames {bar:30} {pos}/{len} ({elapsed}, eta {eta})")
+            .expect("valid template"),
+    );
     let mut frames = Vec::new();
-    for _ in 0..args.repeat.max(1) {
-        frames.push(renderer.render(&camera, &view.name, args.scenario)?);
+    for i in 0..total {
+        let frame = renderer.render(&camera, &view.name, args.scenario)?;
+        if i >= args.warmup {
+            frames.push(frame);
+        }
+        bar.inc(1);
     }
+    bar.finish_and_clear();
     let stats = srrt::render::stats::median_frame(frames);
     let image = renderer.read_output()?;
     write_atomically(&args.out, |tmp| {
