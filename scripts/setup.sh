@@ -5,11 +5,12 @@
 set -euo pipefail
 
 need=()
-ldconfig -p 2>/dev/null | grep -q 'libvulkan\.so\.1' || need+=(libvulkan1)
+ldconfig -p 2>/dev/null | grep 'libvulkan\.so\.1' >/dev/null || need+=(libvulkan1)
 icds=$(ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json /usr/local/share/vulkan/icd.d/*.json 2>/dev/null || true)
 [ -n "$icds" ] || need+=(mesa-vulkan-drivers)
-# Embree 3, for the reference renderer (linked at build time).
-ldconfig -p 2>/dev/null | grep -q 'libembree3\.so' || need+=(libembree-dev)
+# Embree 3, for the reference renderer (linked at build time). (grep reads all of its input:
+# with -q it could stop early, and under pipefail the SIGPIPE would read as "missing".)
+ldconfig -p 2>/dev/null | grep 'libembree3\.so' >/dev/null || need+=(libembree-dev)
 
 if [ ${#need[@]} -gt 0 ]; then
     echo "setup: installing ${need[*]}"
