@@ -331,3 +331,43 @@ impl StorageOnlyTarget {
         })
     }
 }
+
+/// Bind group layout entries of the kinds the passes use.
+pub mod layout {
+    use wgpu::{BindGroupLayoutEntry, BindingType, BufferBindingType, ShaderStages};
+
+    pub fn buffer(binding: u32, visibility: ShaderStages, ty: BufferBindingType) -> BindGroupLayoutEntry {
+        BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }
+    }
+
+    pub fn uniform(binding: u32, visibility: ShaderStages) -> BindGroupLayoutEntry {
+        buffer(binding, visibility, BufferBindingType::Uniform)
+    }
+
+    pub fn storage(binding: u32, visibility: ShaderStages, read_only: bool) -> BindGroupLayoutEntry {
+        buffer(binding, visibility, BufferBindingType::Storage { read_only })
+    }
+
+    /// A 2D float texture; `filterable` for sampling, not for `textureLoad` of 32-bit floats.
+    pub fn texture(binding: u32, visibility: ShaderStages, filterable: bool) -> BindGroupLayoutEntry {
+        BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        }
+    }
+}

@@ -7,7 +7,7 @@ use super::scene_gpu::MATERIAL_WGSL;
 use super::scene_gpu::{GpuVertex, SceneGpu};
 use super::shading;
 use super::voxels::Voxels;
-use crate::gpu::{Gpu, StorageOnlyTarget};
+use crate::gpu::{Gpu, StorageOnlyTarget, layout};
 use anyhow::Result;
 use wgpu::util::DeviceExt;
 
@@ -50,26 +50,8 @@ impl Abuffers {
         let grid_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("abuffer grid"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: true },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                layout::uniform(0, wgpu::ShaderStages::VERTEX_FRAGMENT),
+                layout::storage(1, wgpu::ShaderStages::FRAGMENT, true),
             ],
         });
         let grids = (0..3)

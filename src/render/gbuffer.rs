@@ -5,7 +5,7 @@
 use super::scene_gpu::MATERIAL_WGSL;
 use super::scene_gpu::{GpuVertex, SceneGpu};
 use super::shading;
-use crate::gpu::Gpu;
+use crate::gpu::{Gpu, layout};
 use crate::scene::Camera;
 use bytemuck::{Pod, Zeroable};
 
@@ -102,16 +102,7 @@ impl GBufferPass {
         );
         let camera_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("camera"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
+            entries: &[layout::uniform(0, wgpu::ShaderStages::VERTEX_FRAGMENT)],
         });
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera"),

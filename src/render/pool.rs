@@ -3,7 +3,7 @@
 //! The pool grows between frames from the pages the last frame *requested* (overflow included),
 //! as the paper grows its pool from the previous frame's excess.
 
-use crate::gpu::Gpu;
+use crate::gpu::{Gpu, layout};
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
 
@@ -84,16 +84,7 @@ impl Pool {
     /// Group 1 of `pool.wgsl` (`read_only` false: with the counters) or `pool_read.wgsl`.
     fn make_layout(device: &wgpu::Device, read_only: bool) -> wgpu::BindGroupLayout {
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: stages,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
+        let entry = |binding, ty| layout::buffer(binding, stages, ty);
         let storage = wgpu::BufferBindingType::Storage { read_only };
         let mut entries = vec![
             entry(0, wgpu::BufferBindingType::Uniform),

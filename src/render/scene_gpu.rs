@@ -3,7 +3,7 @@
 //! `shading.wgsl` (lights, materials, global terms).
 
 use super::shading::{GpuLight, GpuLighting, GpuMaterial};
-use crate::gpu::Gpu;
+use crate::gpu::{Gpu, layout};
 use crate::scene::{Scene, Texture};
 use bytemuck::{Pod, Zeroable};
 use std::ops::Range;
@@ -137,32 +137,6 @@ fn upload_texture(gpu: &Gpu, t: &Texture) -> wgpu::Texture {
     texture
 }
 
-fn storage_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }
-}
-
 impl SceneGpu {
     pub fn new(gpu: &Gpu, scene: &Scene) -> anyhow::Result<SceneGpu> {
         let device = &gpu.device;
@@ -186,18 +160,9 @@ impl SceneGpu {
         let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene (shading.wgsl group 0)"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: all,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                storage_entry(1, all),
-                storage_entry(2, all),
+                layout::uniform(0, all),
+                layout::storage(1, all, true),
+                layout::storage(2, all, true),
             ],
         });
         let lighting = GpuLighting {
@@ -245,14 +210,15 @@ impl SceneGpu {
             ],
         });
 
+        let sampled = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("material textures"),
             entries: &[
-                texture_entry(0),
-                texture_entry(1),
+                layout::texture(0, sampled, true),
+                layout::texture(1, sampled, true),
                 wgpu::BindGroupLayoutEntry {
                     binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                    visibility: sampled,
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },

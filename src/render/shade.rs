@@ -3,7 +3,7 @@
 use super::gbuffer::GBuffer;
 use super::scene_gpu::SceneGpu;
 use super::shading;
-use crate::gpu::Gpu;
+use crate::gpu::{Gpu, layout};
 use crate::scene::Camera;
 use bytemuck::{Pod, Zeroable};
 
@@ -61,26 +61,9 @@ impl ShadePass {
     pub fn new(gpu: &Gpu, scene: &SceneGpu) -> ShadePass {
         let device = &gpu.device;
         let module = gpu.shader("shade.wgsl", &[shading::WGSL, include_str!("shade.wgsl")]);
-        let texture = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
-        let buffer = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
+        let c = wgpu::ShaderStages::COMPUTE;
+        let texture = |binding| layout::texture(binding, c, false);
+        let buffer = |binding, ty| layout::buffer(binding, c, ty);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shade"),
             entries: &[

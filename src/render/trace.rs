@@ -7,7 +7,7 @@ use super::grid::{self, GridUniform};
 use super::pool;
 use super::scene_gpu::SceneGpu;
 use super::shading;
-use crate::gpu::Gpu;
+use crate::gpu::{Gpu, layout};
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
@@ -56,26 +56,8 @@ impl TracePass {
             &[shading::WGSL, grid::WGSL, pool::READ_WGSL, include_str!("trace.wgsl")],
         );
         let c = wgpu::ShaderStages::COMPUTE;
-        let buf = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: c,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let tex = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: c,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
+        let buf = |binding, ty| layout::buffer(binding, c, ty);
+        let tex = |binding| layout::texture(binding, c, false);
         let uniform = wgpu::BufferBindingType::Uniform;
         let read = wgpu::BufferBindingType::Storage { read_only: true };
         let rw = wgpu::BufferBindingType::Storage { read_only: false };

@@ -3,7 +3,7 @@
 
 use super::grid::{self, GridUniform};
 use super::scene_gpu::SceneGpu;
-use crate::gpu::{Gpu, StorageOnlyTarget};
+use crate::gpu::{Gpu, StorageOnlyTarget, layout};
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
 
@@ -49,21 +49,15 @@ impl Voxels {
             contents: bytemuck::bytes_of(&<GridUniform as bytemuck::Zeroable>::zeroed()),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
-        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
+        let entry = |binding, ty| {
             // Writable storage is not allowed in vertex shaders without an extra feature.
-            visibility: match ty {
+            let visibility = match ty {
                 wgpu::BufferBindingType::Storage { read_only: false } => {
                     wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE
                 }
                 _ => wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
-            },
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
+            };
+            layout::buffer(binding, visibility, ty)
         };
         let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
