@@ -73,8 +73,14 @@ impl Gpu {
         };
         let info = adapter.get_info();
         let mut features = adapter.features() & WANTED_FEATURES;
-        // SRRT_NO_TIMESTAMPS=1 forces the wall-clock profiler (to compare, or to test it).
-        if std::env::var_os("SRRT_NO_TIMESTAMPS").is_some_and(|v| v != "0") {
+        // Wall-clock profiling on a CPU adapter: lavapipe's timestamps after rasterizing passes
+        // are wrong (the shade pass reads 0.06 ms after them, 84 ms alone). SRRT_NO_TIMESTAMPS=1
+        // forces the wall clock anywhere, =0 keeps the timestamps even on a CPU.
+        let wall_clock = match std::env::var("SRRT_NO_TIMESTAMPS") {
+            Ok(v) => v != "0",
+            Err(_) => info.device_type == wgpu::DeviceType::Cpu,
+        };
+        if wall_clock {
             features = features.difference(WANTED_FEATURES);
         }
         // Ask for everything the adapter offers; the renderer reads these limits, never assumes.

@@ -213,3 +213,42 @@ fn selective_equals_full_sphere() {
 fn selective_equals_full_teapot() {
     check_invariants("teapot");
 }
+
+/// The screen-coverage experiment's region traces exactly the covered pixels before its end
+/// (scan order), whatever their reflectivity, and those pixels' reflections are the full
+/// scenario's.
+#[test]
+fn coverage_region_traces_the_covered_prefix() {
+    let gpu = common::gpu();
+    let scene = srrt::scene::load("sphere").unwrap();
+    let (w, h) = (160, 90);
+    let view = scene.view(None).unwrap();
+    let camera = Camera::new(view, w, h, scene.bounds());
+    let settings = RenderSettings {
+        abuffer: 256,
+        ..RenderSettings::new(w, h)
+    };
+    let mut r = Renderer::with_settings(&gpu, &scene, settings).unwrap();
+    let g = {
+        r.render(&camera, &view.name, Scenario::None).unwrap();
+        r.read_gbuffer().unwrap()
+    };
+    let mut traced = Vec::new();
+    for k in [0u32, 5, 13, 32] {
+        let fraction = k as f64 / 32.0;
+        r.set_coverage_region(Some(fraction));
+        let stats = r.render(&camera, &view.name, Scenario::Selective).unwrap();
+        let end = (fraction * (w * h) as f64).round() as usize;
+        let want = g.position_id[..end].iter().filter(|p| p[3] >= 0.0).count() as u64;
+        assert_eq!(stats.traced_pixels, want, "region {k}/32");
+        traced.push(stats.traced_pixels);
+    }
+    assert_eq!(traced[0], 0, "an empty region traces nothing");
+    let reflective = (0..g.position_id.len())
+        .filter(|&i| g.position_id[i][3] >= 0.0 && g.diffuse_reflectivity[i][3] > 0.0)
+        .count() as u64;
+    assert!(traced[3] > reflective, "the whole screen is more than the mirror");
+    r.set_coverage_region(None);
+    let stats = r.render(&camera, &view.name, Scenario::Selective).unwrap();
+    assert_eq!(stats.traced_pixels, reflective, "None restores selective");
+}

@@ -21,7 +21,7 @@ use super::pool::{self, PoolCounters};
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
 use super::stats::{AbufferStats, AxisStats, FrameStats, Scenario, Table2, VoxelStats};
-use super::trace::TracePass;
+use super::trace::{TracePass, TraceSet};
 use super::voxels::Voxels;
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
@@ -84,6 +84,8 @@ pub struct Renderer<'g> {
     shade_pass: ShadePass,
     representation: Option<Representation>,
     profiler: Profiler,
+    /// The screen-coverage experiment's region (see [`TraceSet::CoveredRegion`]).
+    coverage_region: Option<f64>,
 }
 
 /// The G-buffer read back to the CPU, one `[f32; 4]` per pixel and target, row-major.
@@ -122,6 +124,7 @@ impl<'g> Renderer<'g> {
             shade_pass: ShadePass::new(gpu, &scene_gpu),
             representation: None,
             profiler: Profiler::new(gpu, 16),
+            coverage_region: None,
             scene: scene_gpu,
         })
     }
@@ -144,6 +147,13 @@ impl<'g> Renderer<'g> {
             });
         }
         Ok(self.representation.as_ref().expect("just built"))
+    }
+
+    /// For the screen-coverage experiment (§4.3.2): trace every covered pixel among the first
+    /// `fraction` of the screen (scan order), whatever its reflectivity, in scenarios `full`
+    /// and `selective` alike; `None` restores the scenario's own set.
+    pub fn set_coverage_region(&mut self, fraction: Option<f64>) {
+        self.coverage_region = fraction;
     }
 
     pub fn width(&self) -> u32 {
@@ -229,8 +239,12 @@ impl<'g> Renderer<'g> {
             );
             rep.voxels.prepare(gpu, grid);
             rep.abuffers.prepare(gpu, grid, mode);
-            rep.trace
-                .prepare(gpu, grid, scenario == Scenario::Full, self.settings.bounces);
+            let set = match (self.coverage_region, scenario) {
+                (Some(fraction), _) => TraceSet::CoveredRegion(fraction),
+                (None, Scenario::Full) => TraceSet::Covered,
+                (None, _) => TraceSet::Reflective,
+            };
+            rep.trace.prepare(gpu, grid, set, self.settings.bounces);
         }
         let mut encoder = gpu
             .device

@@ -18,6 +18,20 @@ struct TraceParams {
     height: u32,
     all_covered: u32,
     bounces: u32,
+    pixel_limit: u32,
+    _pad: [u32; 3],
+}
+
+/// Which pixels the compaction lists for the trace.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TraceSet {
+    /// Reflectivity > 0: the paper's selective ray tracing.
+    Reflective,
+    /// Every covered pixel: full ray tracing (Hu et al. 2014).
+    Covered,
+    /// Every covered pixel among the first `fraction` (0..=1) of the screen in scan order,
+    /// whatever its reflectivity: the paper's screen-coverage experiment (§4.3.2).
+    CoveredRegion(f64),
 }
 
 pub struct TracePass {
@@ -127,7 +141,7 @@ impl TracePass {
             params: buffer(
                 gpu,
                 "trace params",
-                16,
+                std::mem::size_of::<TraceParams>() as u64,
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             ),
             grid: buffer(
@@ -150,13 +164,20 @@ impl TracePass {
         }
     }
 
-    /// `all_covered`: trace every covered pixel (full) rather than the reflective ones.
-    pub fn prepare(&self, gpu: &Gpu, grid: GridUniform, all_covered: bool, bounces: u32) {
+    pub fn prepare(&self, gpu: &Gpu, grid: GridUniform, set: TraceSet, bounces: u32) {
+        let pixels = self.width as f64 * self.height as f64;
+        let (all_covered, pixel_limit) = match set {
+            TraceSet::Reflective => (false, u32::MAX),
+            TraceSet::Covered => (true, u32::MAX),
+            TraceSet::CoveredRegion(fraction) => (true, (fraction.clamp(0.0, 1.0) * pixels).round() as u32),
+        };
         let p = TraceParams {
             width: self.width,
             height: self.height,
             all_covered: all_covered as u32,
             bounces,
+            pixel_limit,
+            _pad: [0; 3],
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
         gpu.queue.write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));
