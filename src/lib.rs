@@ -1,8 +1,10 @@
 //! srrt — real-time reflections by selective rasterized ray tracing (Frid Kastrati & Goswami,
 //! STAG 2016). See DESIGN.md in the shared folder and README.md.
 
+pub mod experiments;
 pub mod gpu;
 pub mod metrics;
+pub mod output;
 pub mod profiler;
 pub mod reference;
 pub mod render;

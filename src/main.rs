@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use srrt::output::{save_png, save_text};
 use srrt::render::RenderSettings;
 use srrt::{AdapterChoice, Camera, Gpu, Renderer, Scenario};
 use std::path::{Path, PathBuf};
@@ -37,6 +38,42 @@ enum Command {
     Reference(ReferenceArgs),
     /// Compare two images: Yee's perceptible pixels, FLIP mean, PSNR.
     Compare(CompareArgs),
+    /// Run the paper's experiments (§4: Tables 1–3, Figures 5–8) and write tables (CSV, JSON),
+    /// charts and report.md into a folder.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Small settings (320×180, A-buffers 256², voxels 32³, one measured frame each) that
+    /// finish in minutes on a CPU: a smoke test, not a measurement. Default: the paper's
+    /// settings (1920×1080, A-buffers 1024², the scenes' own voxel grids, median of 5).
+    #[arg(long)]
+    quick: bool,
+    /// Scenes to run, comma-separated (built-in names, scene files or meshes).
+    #[arg(long, value_delimiter = ',', default_value = "sphere,teapot,sponza")]
+    scenes: Vec<String>,
+    /// Measured frames per figure (each figure is their median).
+    #[arg(long)]
+    repeat: Option<u32>,
+    /// Frames rendered and discarded before measuring each scenario (they grow the pools).
+    #[arg(long)]
+    warmup: Option<u32>,
+    /// Override the preset's image width.
+    #[arg(long)]
+    width: Option<u32>,
+    /// Override the preset's image height.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Override the preset's A-buffer resolution M.
+    #[arg(long)]
+    abuffer: Option<u32>,
+    /// Override the voxel resolution N of every scene.
+    #[arg(long)]
+    voxels: Option<u32>,
+    /// Output folder (created; existing files in it are replaced).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -151,7 +188,34 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render(args) => render(&choice, args),
         Command::Compare(args) => compare(args),
         Command::Reference(args) => reference(args),
+        Command::Bench(args) => bench(&choice, args),
     }
+}
+
+fn bench(choice: &AdapterChoice, args: BenchArgs) -> Result<()> {
+    use srrt::experiments::BenchSettings;
+    let mut settings = if args.quick {
+        BenchSettings::quick(args.scenes)
+    } else {
+        BenchSettings::paper(args.scenes)
+    };
+    settings.repeat = args.repeat.unwrap_or(settings.repeat).max(1);
+    settings.warmup = args.warmup.unwrap_or(settings.warmup);
+    settings.width = args.width.unwrap_or(settings.width);
+    settings.height = args.height.unwrap_or(settings.height);
+    settings.abuffer = args.abuffer.unwrap_or(settings.abuffer);
+    settings.voxels = args.voxels.or(settings.voxels);
+    let gpu = Gpu::new(choice)?;
+    log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
+    let command: Vec<String> = std::env::args().collect();
+    let results = srrt::experiments::run(&gpu, &settings, &command.join(" "), &args.out)?;
+    println!(
+        "{}: report of {} scene(s) in {:.1} min",
+        args.out.join("report.md").display(),
+        results.scenes.len(),
+        results.seconds / 60.0
+    );
+    Ok(())
 }
 
 fn reference(args: ReferenceArgs) -> Result<()> {
@@ -165,11 +229,7 @@ fn reference(args: ReferenceArgs) -> Result<()> {
         bounces: args.bounces,
     };
     let image = srrt::reference::render(&scene, view, &settings, true)?;
-    write_atomically(&args.out, |tmp| {
-        image
-            .save_with_format(tmp, image::ImageFormat::Png)
-            .with_context(|| format!("cannot write {}", args.out.display()))
-    })?;
+    save_png(&args.out, &image)?;
     println!(
         "{}: reference of {} {}×{}, {} spp, {} bounce(s), in {:.1} s",
         args.out.display(),
@@ -191,10 +251,7 @@ fn compare(args: CompareArgs) -> Result<()> {
     let (comparison, map) = srrt::metrics::compare(&reference, &test, mask.as_ref())
         .with_context(|| format!("comparing {} with {}", args.test.display(), args.reference.display()))?;
     if let Some(path) = &args.diff {
-        write_atomically(path, |tmp| {
-            map.save_with_format(tmp, image::ImageFormat::Png)
-                .with_context(|| format!("cannot write {}", path.display()))
-        })?;
+        save_png(path, &map)?;
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&comparison)?);
@@ -236,22 +293,12 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("frames {bar:30} {pos}/{len} ({elapsed}, eta {eta})")
             .expect("valid template"),
     );
-    let mut frames = Vec::new();
-    for i in 0..total {
-        let frame = renderer.render(&camera, &view.name, args.scenario)?;
-        if i >= args.warmup {
-            frames.push(frame);
-        }
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
-    let stats = srrt::render::stats::median_frame(frames);
-    let image = renderer.read_output()?;
-    write_atomically(&args.out, |tmp| {
-        image
-            .save_with_format(tmp, image::ImageFormat::Png)
-            .with_context(|| format!("cannot write {}", args.out.display()))
+    let stats = renderer.measure(&camera, &view.name, args.scenario, (args.warmup, args.repeat), || {
+        bar.inc(1)
     })?;
+    bar.finish_and_clear();
+    let image = renderer.read_output()?;
+    save_png(&args.out, &image)?;
     for view in &args.debug {
         let Some(rep) = renderer.last_representation() else {
             anyhow::bail!("--debug needs a scenario that builds the representation (full or selective)");
@@ -270,30 +317,16 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
             "{}_{suffix}.png",
             args.out.file_stem().and_then(|s| s.to_str()).unwrap_or("out")
         ));
-        write_atomically(&path, |tmp| {
-            picture
-                .save_with_format(tmp, image::ImageFormat::Png)
-                .with_context(|| format!("cannot write {}", path.display()))
-        })?;
+        save_png(&path, &picture)?;
         println!("{}: {suffix} debug picture", path.display());
     }
     if let Some(path) = &args.reflective_mask {
-        let g = renderer.read_gbuffer()?;
-        let mask = image::GrayImage::from_fn(g.width, g.height, |x, y| {
-            let i = (y * g.width + x) as usize;
-            let reflective = g.position_id[i][3] >= 0.0 && g.diffuse_reflectivity[i][3] > 0.0;
-            image::Luma([if reflective { 255 } else { 0 }])
-        });
-        write_atomically(path, |tmp| {
-            mask.save_with_format(tmp, image::ImageFormat::Png)
-                .with_context(|| format!("cannot write {}", path.display()))
-        })?;
+        let mask = renderer.read_gbuffer()?.reflective_mask();
+        save_png(path, &mask)?;
     }
     if let Some(path) = &args.stats {
         let json = serde_json::to_string_pretty(&stats)?;
-        write_atomically(path, |tmp| {
-            std::fs::write(tmp, &json).with_context(|| format!("cannot write {}", path.display()))
-        })?;
+        save_text(path, &json)?;
     }
     let coverage = 100.0 * stats.reflective_pixels as f64 / (stats.width as f64 * stats.height as f64);
     println!(
@@ -334,15 +367,4 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         stats.timings_ms.total
     );
     Ok(())
-}
-
-/// Writes through a temporary file beside `path`, so a failure never leaves a half-written file.
-fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = path.with_file_name(format!(".{name}.partial"));
-    write(&tmp)?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))
 }

@@ -98,6 +98,18 @@ pub struct GBufferReadback {
     pub ray_origin_power: Vec<[f32; 4]>,
 }
 
+impl GBufferReadback {
+    /// The reflective pixels (covered, reflectivity > 0: the ones `selective` traces) white on
+    /// black, for `compare --mask`.
+    pub fn reflective_mask(&self) -> image::GrayImage {
+        image::GrayImage::from_fn(self.width, self.height, |x, y| {
+            let i = (y * self.width + x) as usize;
+            let reflective = self.position_id[i][3] >= 0.0 && self.diffuse_reflectivity[i][3] > 0.0;
+            image::Luma([if reflective { 255 } else { 0 }])
+        })
+    }
+}
+
 impl<'g> Renderer<'g> {
     pub fn new(gpu: &'g Gpu, scene: &Scene, width: u32, height: u32) -> Result<Renderer<'g>> {
         Self::with_settings(gpu, scene, RenderSettings::new(width, height))
@@ -213,6 +225,28 @@ impl<'g> Renderer<'g> {
             pool.resize(self.gpu, wanted)?;
             regrowths += 1;
         }
+    }
+
+    /// Measures a static view like the paper (§4.3.1): `warmup` frames rendered and discarded
+    /// (they compile shaders and grow the pools), then `repeat` (≥ 1) measured frames; returns
+    /// the last one's statistics with each pass's median time. `on_frame` runs after each frame.
+    pub fn measure(
+        &mut self,
+        camera: &Camera,
+        view_name: &str,
+        scenario: Scenario,
+        (warmup, repeat): (u32, u32),
+        mut on_frame: impl FnMut(),
+    ) -> Result<FrameStats> {
+        let mut frames = Vec::new();
+        for i in 0..warmup + repeat.max(1) {
+            let frame = self.render(camera, view_name, scenario)?;
+            if i >= warmup {
+                frames.push(frame);
+            }
+            on_frame();
+        }
+        Ok(super::stats::median_frame(frames))
     }
 
     fn render_once(

@@ -1,0 +1,271 @@
+//! `report.md`: the run read like the paper's results section (§4), with the paper's own
+//! figures beside ours and each target checked.
+
+use super::paper::Paper;
+use super::tables::Tables;
+use super::{BenchResults, coverage_chart};
+use std::fmt::Write;
+
+/// The targets of the bench (ISSUES: `srrt bench`), checked against a run.
+const SAVING_TARGET: f64 = 64.0;
+const R2_TARGET: f64 = 0.97;
+const INTERCEPT_TARGET: f64 = 5.0;
+
+fn verdict(met: bool) -> &'static str {
+    if met { "met" } else { "**not met**" }
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map(|v| format!("{v:.digits$}")).unwrap_or_else(|| "–".into())
+}
+
+pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
+    let s = &r.settings;
+    let m = &r.machine;
+    let mut md = String::new();
+    let _ = writeln!(md, "# srrt bench: the paper's experiments (§4)\n");
+    let _ = writeln!(
+        md,
+        "Frid Kastrati & Goswami, *Selective rasterized ray-traced reflections on the GPU*, STAG \
+         2016, measured again by `srrt bench`. The paper's figures (an Intel Xeon E5-1650 with an \
+         NVIDIA Quadro K4000, OpenGL 4.3) stand beside ours; compare ratios, not milliseconds, \
+         unless both ran on a GPU.\n"
+    );
+    let _ = writeln!(md, "- command: `{}`", r.command);
+    let _ = writeln!(
+        md,
+        "- machine: {} ({} cores), {:.0} GiB, {}",
+        m.cpu, m.cores, m.memory_gib, m.os
+    );
+    let _ = writeln!(md, "- adapter: {} ({}), driver {}", m.adapter, m.adapter_type, m.driver);
+    let _ = writeln!(
+        md,
+        "- settings (preset `{}`): {}×{}, A-buffers {}², voxels {}, one bounce, default views, \
+         static camera, {} warm-up frame(s) (they grow the pools), median of {} frame(s); \
+         coverage in steps of 1/{} of the screen",
+        s.preset,
+        s.width,
+        s.height,
+        s.abuffer,
+        s.voxels
+            .map_or("per scene (64³ / 64³ / 256³)".to_string(), |n| format!("{n}³")),
+        s.warmup,
+        s.repeat,
+        s.coverage_steps
+    );
+    let source = r.scenes.first().map(|x| format!("{:?}", x.selective.timing_source));
+    let _ = writeln!(
+        md,
+        "- timing: {} (on a CPU adapter each pass is its own submission timed by the wall clock: \
+         lavapipe's timestamps after rasterizing passes are wrong)",
+        source.unwrap_or_else(|| "–".into())
+    );
+    let _ = writeln!(md, "- run time: {:.1} min\n", r.seconds / 60.0);
+
+    // Table 1.
+    let _ = writeln!(md, "## Table 1: A-buffer memory\n");
+    let _ = writeln!(
+        md,
+        "Memory = pages taken × 4 entries × 32 bytes, over the three axes. Hu et al. = scenario \
+         `full` (every fragment in every projection it covers), ours = `selective` (each fragment \
+         only in its voxel's dominant axis).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scene | voxels | Hu et al. (MB) | ours (MB) | saving | paper: Hu / ours (MB) | paper gain | entries Hu / ours |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for row in &t.table1 {
+        let _ = writeln!(
+            md,
+            "| {} | {}³ | {:.2} | {:.2} | {:.1}% | {} / {} | {}% | {} / {} |",
+            row.scene,
+            row.voxels,
+            row.all_axes_mb,
+            row.dominant_mb,
+            row.saving_percent,
+            opt(row.paper_hu_mb, 2),
+            opt(row.paper_ours_mb, 2),
+            opt(row.paper_gain_percent, 2),
+            row.all_axes_entries,
+            row.dominant_entries
+        );
+    }
+    let met = t.table1.iter().all(|row| row.saving_percent >= SAVING_TARGET);
+    let _ = writeln!(
+        md,
+        "\nTarget: saving ≥ {SAVING_TARGET}% on every scene — {}. Each projection is rasterized \
+         at its own pixel centres, so a surface leaves |nᵢ|·area fragments in projection i and the \
+         dominant/all-axes ratio is Σ area·max|nᵢ| / Σ area·Σ|nᵢ|: 1 for an axis-aligned wall, \
+         0.55 for a sphere. The paper's \"perfect third\" assumes every fragment is stored in all \
+         three A-buffers.\n",
+        verdict(met)
+    );
+
+    // Figure 5.
+    let _ = writeln!(md, "## Figure 5: used and wasted memory per axis\n");
+    let _ = writeln!(md, "![Figure 5](figure5.png)\n");
+    let _ = writeln!(
+        md,
+        "| scene | mode | axis | entries | used (MB) | waste (MB) | allocated (MB) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for row in &t.figure5 {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |",
+            row.scene, row.mode, row.axis, row.entries, row.used_mb, row.waste_mb, row.allocated_mb
+        );
+    }
+
+    // Tables 2 and 3.
+    let _ = writeln!(md, "\n## Table 2: milliseconds per stage\n");
+    let _ = writeln!(
+        md,
+        "Construction = voxels + A-buffers, deferred = the G-buffer (the deferred geometry step), \
+         ray tracing = the trace, others = the compaction of the pixels to trace and the deferred \
+         shading. Reflective = the selective view's reflective pixels, % of the screen.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scene | scenario | reflective | traced pixels | construction | deferred | ray tracing | others | total | paper total |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for row in &t.table2 {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.1}% | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
+            row.scene,
+            row.scenario,
+            row.reflective_percent,
+            row.traced_pixels,
+            row.construction_ms,
+            row.deferred_ms,
+            row.ray_tracing_ms,
+            row.others_ms,
+            row.total_ms,
+            opt(row.paper_total_ms, 2)
+        );
+    }
+    let _ = writeln!(md, "\n## Table 3: speed-ups\n");
+    let _ = writeln!(
+        md,
+        "| scene | reflective | selective/full | paper | selective/full, ray tracing | none/selective | paper | target |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for row in &t.table3 {
+        let target = row
+            .paper_selective_over_full
+            .map_or("–", |p| verdict(row.selective_over_full >= p));
+        let _ = writeln!(
+            md,
+            "| {} | {:.1}% | {:.2}× | {}× | {:.2}× | {:.1}× | {}× | {} |",
+            row.scene,
+            row.reflective_percent,
+            row.selective_over_full,
+            opt(row.paper_selective_over_full, 2),
+            row.selective_over_full_ray_tracing,
+            row.none_over_selective,
+            opt(row.paper_none_over_selective, 2),
+            target
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nTarget: selective/full at least the paper's, at the coverage stated. The paper does not \
+         state its coverage; the speed-up falls as coverage grows (Figures 6–7).\n"
+    );
+
+    // Figures 6 and 7.
+    let _ = writeln!(md, "## Figures 6–7: ray-tracing time against screen coverage\n");
+    let _ = writeln!(
+        md,
+        "Every covered pixel of a growing region (the first k/{} of the screen in scan order, \
+         k = 0…{}) is traced as if reflective, through the dominant-axis A-buffers; the time is the \
+         trace pass alone, as in the paper. The line is the least-squares fit over all steps.\n",
+        s.coverage_steps, s.coverage_steps
+    );
+    let _ = writeln!(
+        md,
+        "| scene | slope (ms per %) | intercept (ms) | R² | whole screen (ms) | intercept / whole screen | R² ≥ {R2_TARGET} | intercept < {INTERCEPT_TARGET}% |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for row in &t.coverage_fit {
+        let _ = writeln!(
+            md,
+            "| {} | {:.3} | {:.2} | {:.4} | {:.2} | {:.2}% | {} | {} |",
+            row.scene,
+            row.slope_ms_per_percent,
+            row.intercept_ms,
+            row.r2,
+            row.full_screen_ms,
+            row.intercept_percent_of_full_screen,
+            verdict(row.r2 >= R2_TARGET),
+            verdict(row.intercept_percent_of_full_screen.abs() < INTERCEPT_TARGET)
+        );
+    }
+    let _ = writeln!(md);
+    for scene in &r.scenes {
+        let chart = coverage_chart(&scene.scene);
+        let _ = writeln!(md, "![{} coverage]({}.png)\n", scene.scene, chart.display());
+    }
+    let _ = writeln!(
+        md,
+        "The paper (Figures 6–7): linear for the sphere and the teapot; Sponza linear but for a \
+         jump between 34.375% and 37.5%.\n"
+    );
+
+    // Figure 8.
+    let _ = writeln!(md, "## Figure 8: selective against the exact reference\n");
+    let _ = writeln!(
+        md,
+        "Reference: `srrt reference` (Embree on the CPU; same camera, pixel centres, shading and \
+         textures, one bounce). Perceptible = Yee's metric (45°, γ 2.2, 100 cd/m²).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scene | pixels | compared | perceptible | perceptible % | FLIP mean | PSNR (dB) | paper |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for row in &t.figure8 {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.3}% | {:.4} | {} | {} |",
+            row.scene,
+            row.pixels,
+            row.compared,
+            row.perceptible,
+            row.perceptible_percent,
+            row.flip_mean,
+            opt(row.psnr_db, 2),
+            row.paper_perceptible_percent
+                .map_or("–".into(), |p| format!("{p}% (vs Maya)"))
+        );
+    }
+    let _ = writeln!(md);
+    for scene in &r.scenes {
+        let n = &scene.scene;
+        let _ = writeln!(
+            md,
+            "- {n} (reference in {:.1} s): [selective](images/{n}_selective.png), \
+             [reference](images/{n}_reference.png), [FLIP error](images/{n}_flip.png), \
+             [reflective pixels](images/{n}_mask.png)",
+            scene.reference_seconds
+        );
+    }
+    let sponza_target = paper.figure8.sponza_perceptible_percent;
+    if let Some(row) = t.figure8.iter().find(|x| x.scene == "sponza" && x.pixels == "all") {
+        let _ = writeln!(
+            md,
+            "\nTarget: Sponza ≤ {sponza_target}% perceptible pixels — {}.",
+            verdict(row.perceptible_percent <= sponza_target)
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nEvery table is also in CSV and JSON beside this report (`table1`, `figure5`, `table2`, \
+         `table3`, `coverage`, `coverage_fit`, `figure8`), and `results.json` holds every frame's \
+         full statistics."
+    );
+    md
+}

@@ -1,0 +1,238 @@
+//! The paper's tables and figures as rows, each written as CSV and JSON; the paper's own
+//! figures beside ours where it published them.
+
+use super::paper::Paper;
+use super::{BenchResults, CoveragePoint};
+use crate::metrics::Comparison;
+use crate::output::save_text;
+use crate::render::FrameStats;
+use crate::render::stats::AxisStats;
+use anyhow::Result;
+use serde::Serialize;
+use std::path::Path;
+
+fn mb(bytes: u64) -> f64 {
+    bytes as f64 / 1e6
+}
+
+/// Table 1: A-buffer memory, all-axes (Hu et al., scenario `full`) vs dominant (ours).
+#[derive(Clone, Debug, Serialize)]
+pub struct MemoryRow {
+    pub scene: String,
+    pub voxels: u32,
+    pub all_axes_mb: f64,
+    pub dominant_mb: f64,
+    pub saving_percent: f64,
+    pub all_axes_entries: u64,
+    pub dominant_entries: u64,
+    pub paper_hu_mb: Option<f64>,
+    pub paper_ours_mb: Option<f64>,
+    pub paper_gain_percent: Option<f64>,
+}
+
+/// Figure 5: per-axis used and wasted (paging) memory.
+#[derive(Clone, Debug, Serialize)]
+pub struct AxisRow {
+    pub scene: String,
+    pub mode: &'static str,
+    pub axis: &'static str,
+    pub entries: u64,
+    pub used_mb: f64,
+    pub waste_mb: f64,
+    pub allocated_mb: f64,
+}
+
+/// Table 2: milliseconds per stage (medians), as the paper groups them.
+#[derive(Clone, Debug, Serialize)]
+pub struct StageRow {
+    pub scene: String,
+    pub scenario: String,
+    pub reflective_percent: f64,
+    pub traced_pixels: u64,
+    pub construction_ms: f64,
+    pub deferred_ms: f64,
+    pub ray_tracing_ms: f64,
+    pub others_ms: f64,
+    pub total_ms: f64,
+    pub paper_total_ms: Option<f64>,
+}
+
+/// Table 3: speed-ups.
+#[derive(Clone, Debug, Serialize)]
+pub struct SpeedupRow {
+    pub scene: String,
+    pub reflective_percent: f64,
+    pub selective_over_full: f64,
+    pub selective_over_full_ray_tracing: f64,
+    pub none_over_selective: f64,
+    pub paper_selective_over_full: Option<f64>,
+    pub paper_none_over_selective: Option<f64>,
+}
+
+/// Figures 6–7: the least-squares line of ray-tracing time against coverage.
+#[derive(Clone, Debug, Serialize)]
+pub struct FitRow {
+    pub scene: String,
+    pub slope_ms_per_percent: f64,
+    pub intercept_ms: f64,
+    pub r2: f64,
+    /// Measured ray-tracing time of the whole screen.
+    pub full_screen_ms: f64,
+    pub intercept_percent_of_full_screen: f64,
+}
+
+/// Figure 8: selective against the reference.
+#[derive(Clone, Debug, Serialize)]
+pub struct QualityRow {
+    pub scene: String,
+    pub pixels: &'static str,
+    pub compared: u64,
+    pub perceptible: u64,
+    pub perceptible_percent: f64,
+    pub flip_mean: f64,
+    pub psnr_db: Option<f64>,
+    pub paper_perceptible_percent: Option<f64>,
+}
+
+pub struct Tables {
+    pub table1: Vec<MemoryRow>,
+    pub figure5: Vec<AxisRow>,
+    pub table2: Vec<StageRow>,
+    pub table3: Vec<SpeedupRow>,
+    pub coverage: Vec<CoveragePoint>,
+    pub coverage_fit: Vec<FitRow>,
+    pub figure8: Vec<QualityRow>,
+}
+
+impl Tables {
+    pub fn new(results: &BenchResults, paper: &Paper) -> Tables {
+        let mut t = Tables {
+            table1: Vec::new(),
+            figure5: Vec::new(),
+            table2: Vec::new(),
+            table3: Vec::new(),
+            coverage: Vec::new(),
+            coverage_fit: Vec::new(),
+            figure8: Vec::new(),
+        };
+        for s in &results.scenes {
+            let name = &s.scene;
+            let (hu, ours) = (&s.full.abuffer, &s.selective.abuffer);
+            let p1 = paper.table1.get(name);
+            t.table1.push(MemoryRow {
+                scene: name.clone(),
+                voxels: s.selective.voxels.resolution,
+                all_axes_mb: mb(hu.allocated_bytes()),
+                dominant_mb: mb(ours.allocated_bytes()),
+                saving_percent: 100.0 * (1.0 - ours.allocated_bytes() as f64 / hu.allocated_bytes().max(1) as f64),
+                all_axes_entries: hu.entries(),
+                dominant_entries: ours.entries(),
+                paper_hu_mb: p1.map(|p| p.hu_mb),
+                paper_ours_mb: p1.map(|p| p.ours_mb),
+                paper_gain_percent: p1.map(|p| p.gain_percent),
+            });
+            for (mode, a) in [("all-axes", hu), ("dominant", ours)] {
+                let axes: [(&str, &AxisStats); 3] = [("x", &a.x), ("y", &a.y), ("z", &a.z)];
+                for (axis, st) in axes {
+                    t.figure5.push(AxisRow {
+                        scene: name.clone(),
+                        mode,
+                        axis,
+                        entries: st.entries,
+                        used_mb: mb(st.used_bytes),
+                        waste_mb: mb(st.waste_bytes),
+                        allocated_mb: mb(st.allocated_bytes),
+                    });
+                }
+            }
+            let reflective = s.coverage_percent();
+            for frame in [&s.none, &s.full, &s.selective] {
+                t.table2.push(stage_row(frame, reflective, paper));
+            }
+            let total = |f: &FrameStats| f.table2_ms.total;
+            let p3 = paper.table3.get(name);
+            t.table3.push(SpeedupRow {
+                scene: name.clone(),
+                reflective_percent: reflective,
+                selective_over_full: total(&s.full) / total(&s.selective),
+                selective_over_full_ray_tracing: s.full.table2_ms.ray_tracing / s.selective.table2_ms.ray_tracing,
+                none_over_selective: total(&s.selective) / total(&s.none),
+                paper_selective_over_full: p3.map(|p| p.selective_over_full),
+                paper_none_over_selective: p3.map(|p| p.none_over_selective),
+            });
+            t.coverage.extend(s.coverage.iter().cloned());
+            let full_screen_ms = s.coverage.last().map_or(0.0, |p| p.trace_ms);
+            t.coverage_fit.push(FitRow {
+                scene: name.clone(),
+                slope_ms_per_percent: s.coverage_fit.slope,
+                intercept_ms: s.coverage_fit.intercept,
+                r2: s.coverage_fit.r2,
+                full_screen_ms,
+                intercept_percent_of_full_screen: 100.0 * s.coverage_fit.intercept / full_screen_ms.max(1e-9),
+            });
+            let paper_percent = (name == "sponza").then_some(paper.figure8.sponza_perceptible_percent);
+            for (pixels, c) in [("all", &s.quality_all), ("reflective", &s.quality_reflective)] {
+                t.figure8.push(quality_row(name, pixels, c, paper_percent));
+            }
+        }
+        t
+    }
+
+    /// Writes `NAME.csv` and `NAME.json` for every table.
+    pub fn write(&self, out: &Path) -> Result<()> {
+        write_rows(out, "table1", &self.table1)?;
+        write_rows(out, "figure5", &self.figure5)?;
+        write_rows(out, "table2", &self.table2)?;
+        write_rows(out, "table3", &self.table3)?;
+        write_rows(out, "coverage", &self.coverage)?;
+        write_rows(out, "coverage_fit", &self.coverage_fit)?;
+        write_rows(out, "figure8", &self.figure8)
+    }
+}
+
+fn stage_row(f: &FrameStats, reflective_percent: f64, paper: &Paper) -> StageRow {
+    let scenario = f.scenario.to_string();
+    let paper_total_ms = paper
+        .table2
+        .get(&f.scene)
+        .and_then(|rows| rows.get(&scenario))
+        .map(|p| p.total);
+    let t = &f.table2_ms;
+    StageRow {
+        scene: f.scene.clone(),
+        scenario,
+        reflective_percent,
+        traced_pixels: f.traced_pixels,
+        construction_ms: t.construction,
+        deferred_ms: t.deferred,
+        ray_tracing_ms: t.ray_tracing,
+        others_ms: t.others,
+        total_ms: t.total,
+        paper_total_ms,
+    }
+}
+
+fn quality_row(scene: &str, pixels: &'static str, c: &Comparison, paper: Option<f64>) -> QualityRow {
+    QualityRow {
+        scene: scene.to_string(),
+        pixels,
+        compared: c.pixels,
+        perceptible: c.perceptible,
+        perceptible_percent: c.perceptible_percent,
+        flip_mean: c.flip_mean,
+        psnr_db: c.psnr_db,
+        paper_perceptible_percent: paper,
+    }
+}
+
+fn write_rows<T: Serialize>(out: &Path, name: &str, rows: &[T]) -> Result<()> {
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    for row in rows {
+        csv.serialize(row)?;
+    }
+    let bytes = csv
+        .into_inner()
+        .map_err(|e| anyhow::anyhow!("writing {name}.csv: {e}"))?;
+    save_text(&out.join(format!("{name}.csv")), &String::from_utf8(bytes)?)?;
+    save_text(&out.join(format!("{name}.json")), &serde_json::to_string_pretty(rows)?)
+}
