@@ -8,6 +8,7 @@ const WANTED_FEATURES: wgpu::Features =
     wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS);
 
 pub struct Gpu {
+    pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
@@ -44,15 +45,32 @@ const NO_DEVICE_HELP: &str = "no usable Vulkan device found: install a GPU drive
      (Debian/Ubuntu: `sudo apt-get install mesa-vulkan-drivers`), then run `srrt info`";
 
 impl Gpu {
+    /// A headless device.
     pub fn new(choice: &AdapterChoice) -> Result<Gpu> {
-        pollster::block_on(Self::new_async(choice))
+        pollster::block_on(Self::open(choice, &Self::instance(), None))
     }
 
-    async fn new_async(choice: &AdapterChoice) -> Result<Gpu> {
+    /// A device that can present to `surface` (made from `instance`): for a window.
+    pub fn for_surface(choice: &AdapterChoice, instance: &wgpu::Instance, surface: &wgpu::Surface) -> Result<Gpu> {
+        pollster::block_on(Self::open(choice, instance, Some(surface)))
+    }
+
+    /// The instance devices come from (`WGPU_BACKEND` picks backends; default: the primary).
+    pub fn instance() -> wgpu::Instance {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
-        let instance = wgpu::Instance::new(desc);
+        wgpu::Instance::new(desc)
+    }
+
+    async fn open(
+        choice: &AdapterChoice,
+        instance: &wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+    ) -> Result<Gpu> {
         let mut adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        if let Some(surface) = surface {
+            adapters.retain(|a| a.is_surface_supported(surface));
+        }
         if adapters.is_empty() {
             bail!(NO_DEVICE_HELP);
         }
@@ -95,6 +113,7 @@ impl Gpu {
             .await
             .map_err(|e| anyhow!("cannot open adapter '{}': {e}", info.name))?;
         Ok(Gpu {
+            adapter,
             device,
             queue,
             info,

@@ -9,6 +9,7 @@ pub mod profiler;
 pub mod reference;
 pub mod render;
 pub mod scene;
+pub mod viewer;
 
 pub use gpu::{AdapterChoice, Gpu};
 pub use render::{FrameStats, GBufferReadback, RenderSettings, Renderer, Scenario};

@@ -41,6 +41,41 @@ enum Command {
     /// Run the paper's experiments (§4: Tables 1–3, Figures 5–8) and write tables (CSV, JSON),
     /// charts and report.md into a folder.
     Bench(BenchArgs),
+    /// Open a window on a scene: fly or orbit, switch scenario, resolutions, bounces and the
+    /// representation's debug pictures, play the animation, read the per-pass timings.
+    View(ViewArgs),
+}
+
+#[derive(clap::Args)]
+struct ViewArgs {
+    /// Scene, as for `render` (try sphere-animated).
+    #[arg(long, default_value = "sphere")]
+    scene: String,
+    /// Named view to start from (default: the scene's first).
+    #[arg(long)]
+    view: Option<String>,
+    #[arg(long, value_enum, default_value_t = Scenario::Selective)]
+    scenario: Scenario,
+    /// Size the frames are rendered at (shown scaled into the window); small enough by default
+    /// to stay interactive on a CPU.
+    #[arg(long, default_value_t = 640)]
+    width: u32,
+    #[arg(long, default_value_t = 360)]
+    height: u32,
+    /// Voxel grid resolution N (default: the scene's).
+    #[arg(long)]
+    voxels: Option<u32>,
+    /// A-buffer resolution M.
+    #[arg(long, default_value_t = 512)]
+    abuffer: u32,
+    #[arg(long, default_value_t = 1)]
+    bounces: u32,
+    /// Render --frames frames in the window, save the last frame's image here (PNG) and exit.
+    #[arg(long, requires = "frames")]
+    screenshot: Option<PathBuf>,
+    /// With --screenshot: how many frames to render first.
+    #[arg(long)]
+    frames: Option<u32>,
 }
 
 #[derive(clap::Args)]
@@ -93,6 +128,9 @@ struct ReferenceArgs {
     /// Reflection bounces (the paper: 1).
     #[arg(long, default_value_t = 1)]
     bounces: u32,
+    /// Seconds into the animation (moving objects and camera paths), as `render --time`.
+    #[arg(long, default_value_t = 0.0)]
+    time: f32,
     /// Output image (PNG).
     #[arg(long)]
     out: PathBuf,
@@ -150,6 +188,16 @@ struct RenderArgs {
     /// Measured frames (static camera); the statistics report each pass's median.
     #[arg(long, default_value_t = 1)]
     repeat: u32,
+    /// Frames of animation to render: writes OUT_0000.png, OUT_0001.png, … and, with --stats,
+    /// one JSON line of statistics per frame.
+    #[arg(long, default_value_t = 1)]
+    frames: u32,
+    /// Frames per second of animation time (frame i is at --time + i / fps seconds).
+    #[arg(long, default_value_t = 30.0)]
+    fps: f32,
+    /// Seconds into the animation of the first frame.
+    #[arg(long, default_value_t = 0.0)]
+    time: f32,
     /// Output image (PNG).
     #[arg(long)]
     out: PathBuf,
@@ -189,6 +237,23 @@ fn run(cli: Cli) -> Result<()> {
         Command::Compare(args) => compare(args),
         Command::Reference(args) => reference(args),
         Command::Bench(args) => bench(&choice, args),
+        Command::View(args) => {
+            let scene = srrt::scene::load(&args.scene)?;
+            scene.view(args.view.as_deref())?;
+            let options = srrt::viewer::ViewerOptions {
+                adapter: choice,
+                view: args.view,
+                scenario: args.scenario,
+                settings: RenderSettings {
+                    voxels: args.voxels,
+                    abuffer: args.abuffer,
+                    bounces: args.bounces,
+                    ..RenderSettings::new(args.width, args.height)
+                },
+                screenshot: args.screenshot.map(|p| (p, args.frames.unwrap_or(1).max(1))),
+            };
+            srrt::viewer::run(scene, options)
+        }
     }
 }
 
@@ -220,7 +285,7 @@ fn bench(choice: &AdapterChoice, args: BenchArgs) -> Result<()> {
 
 fn reference(args: ReferenceArgs) -> Result<()> {
     let t0 = Instant::now();
-    let scene = srrt::scene::load(&args.scene)?;
+    let scene = srrt::scene::load(&args.scene)?.at(args.time);
     let view = scene.view(args.view.as_deref())?;
     let settings = srrt::reference::ReferenceSettings {
         width: args.width,
@@ -277,9 +342,11 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         log::info!("skipped {} degenerate triangles", scene.report.degenerate_triangles);
     }
     let view = scene.view(args.view.as_deref())?;
+    if !(args.fps.is_finite() && args.fps > 0.0) {
+        anyhow::bail!("--fps must be a positive number, not {}", args.fps);
+    }
     let gpu = Gpu::new(choice)?;
     log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
-    let camera = Camera::new(view, args.width, args.height, scene.bounds());
     let settings = RenderSettings {
         voxels: args.voxels,
         abuffer: args.abuffer,
@@ -287,18 +354,84 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         ..RenderSettings::new(args.width, args.height)
     };
     let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;
+    let frames = args.frames.max(1);
+    let sequence = frames > 1;
     // A frame is seconds on a CPU: show the frames (warm-up and measured) as they go.
-    let total = args.warmup + args.repeat.max(1);
+    let total = args.warmup + frames * args.repeat.max(1);
     let bar = indicatif::ProgressBar::new(total as u64).with_style(
         indicatif::ProgressStyle::with_template("frames {bar:30} {pos}/{len} ({elapsed}, eta {eta})")
             .expect("valid template"),
     );
-    let stats = renderer.measure(&camera, &view.name, args.scenario, (args.warmup, args.repeat), || {
-        bar.inc(1)
-    })?;
+    // A sequence's statistics go out a JSON line per frame as it is made: nothing is lost if a
+    // later frame fails.
+    let mut lines = match (&args.stats, sequence) {
+        (Some(path), true) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?,
+        )),
+        _ => None,
+    };
+    let mut totals = Vec::new();
+    for frame in 0..frames {
+        let t = args.time + frame as f32 / args.fps;
+        renderer.set_time(t);
+        let camera = Camera::new(&view.at(t), args.width, args.height, scene.bounds_at(t));
+        let warmup = if frame == 0 { args.warmup } else { 0 };
+        let stats = renderer.measure(&camera, &view.name, args.scenario, (warmup, args.repeat), || bar.inc(1))?;
+        let out = if sequence {
+            numbered(&args.out, frame)
+        } else {
+            args.out.clone()
+        };
+        write_frame(&renderer, &args, &out)?;
+        if let Some(w) = &mut lines {
+            use std::io::Write;
+            let mut line = serde_json::to_value(&stats)?;
+            line["frame"] = frame.into();
+            writeln!(w, "{}", serde_json::to_string(&line)?)?;
+            w.flush()?;
+        } else if let Some(path) = &args.stats {
+            save_text(path, &serde_json::to_string_pretty(&stats)?)?;
+        }
+        totals.push(stats.timings_ms.total);
+        if !sequence {
+            bar.finish_and_clear();
+            print_summary(&out, &stats);
+        }
+    }
     bar.finish_and_clear();
-    let image = renderer.read_output()?;
-    save_png(&args.out, &image)?;
+    if sequence {
+        let n = totals.len();
+        let mean = totals.iter().sum::<f64>() / n as f64;
+        totals.sort_by(f64::total_cmp);
+        let p95 = totals[((n as f64 * 0.95).ceil() as usize).clamp(1, n) - 1];
+        println!(
+            "{} … {}: {n} frames of {} at {} fps from t = {} s; frame time mean {mean:.2} ms, p95 {p95:.2} ms",
+            numbered(&args.out, 0).display(),
+            numbered(&args.out, frames - 1).display(),
+            scene.name,
+            args.fps,
+            args.time
+        );
+    }
+    Ok(())
+}
+
+/// `out.png` → `out_0007.png`: frame `i` of a sequence.
+fn numbered(out: &Path, i: u32) -> PathBuf {
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
+    out.with_file_name(format!("{stem}_{i:04}.png"))
+}
+
+/// Writes a frame's image and the pictures asked for beside it (`OUT_voxels.png`, …).
+fn write_frame(renderer: &Renderer, args: &RenderArgs, out: &Path) -> Result<()> {
+    let gpu = renderer.gpu();
+    save_png(out, &renderer.read_output()?)?;
+    let beside = |suffix: &str| {
+        out.with_file_name(format!(
+            "{}_{suffix}.png",
+            out.file_stem().and_then(|s| s.to_str()).unwrap_or("out")
+        ))
+    };
     for view in &args.debug {
         let Some(rep) = renderer.last_representation() else {
             anyhow::bail!("--debug needs a scenario that builds the representation (full or selective)");
@@ -306,32 +439,30 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         let (suffix, picture) = match view {
             DebugView::Voxels => (
                 "voxels",
-                srrt::render::debug::voxel_picture(&rep.voxels.read_states(&gpu)?, rep.voxels.resolution),
+                srrt::render::debug::voxel_picture(&rep.voxels.read_states(gpu)?, rep.voxels.resolution),
             ),
             DebugView::Abuffer => (
                 "abuffer",
-                srrt::render::debug::abuffer_picture(&rep.abuffers.pool.read_back(&gpu)?, rep.abuffers.resolution),
+                srrt::render::debug::abuffer_picture(&rep.abuffers.pool.read_back(gpu)?, rep.abuffers.resolution),
             ),
         };
-        let path = args.out.with_file_name(format!(
-            "{}_{suffix}.png",
-            args.out.file_stem().and_then(|s| s.to_str()).unwrap_or("out")
-        ));
-        save_png(&path, &picture)?;
-        println!("{}: {suffix} debug picture", path.display());
+        save_png(&beside(suffix), &picture)?;
+        if args.frames <= 1 {
+            println!("{}: {suffix} debug picture", beside(suffix).display());
+        }
     }
     if let Some(path) = &args.reflective_mask {
-        let mask = renderer.read_gbuffer()?.reflective_mask();
-        save_png(path, &mask)?;
+        let path = if args.frames > 1 { beside("mask") } else { path.clone() };
+        save_png(&path, &renderer.read_gbuffer()?.reflective_mask())?;
     }
-    if let Some(path) = &args.stats {
-        let json = serde_json::to_string_pretty(&stats)?;
-        save_text(path, &json)?;
-    }
+    Ok(())
+}
+
+fn print_summary(out: &Path, stats: &srrt::FrameStats) {
     let coverage = 100.0 * stats.reflective_pixels as f64 / (stats.width as f64 * stats.height as f64);
     println!(
         "{}: {} {}×{} scenario {}, reflective pixels {:.1}%",
-        args.out.display(),
+        out.display(),
         stats.scene,
         stats.width,
         stats.height,
@@ -366,5 +497,4 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         passes.join(" | "),
         stats.timings_ms.total
     );
-    Ok(())
 }

@@ -187,3 +187,54 @@ fn wall_clock_timings_without_timestamp_queries() {
         "total = sum of the passes"
     );
 }
+
+#[test]
+fn frames_write_a_numbered_sequence_and_json_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, stats) = (dir.path().join("seq/moon.png"), dir.path().join("seq/moon.jsonl"));
+    std::fs::create_dir_all(dir.path().join("seq")).unwrap();
+    let args = [
+        "render",
+        "--scene",
+        "sphere-animated",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--abuffer",
+        "128",
+        "--frames",
+        "3",
+        "--fps",
+        "4",
+        "--time",
+        "1",
+        "--out",
+        png.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ];
+    let out = srrt(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for i in 0..3 {
+        let frame = image::open(dir.path().join(format!("seq/moon_{i:04}.png"))).unwrap();
+        assert_eq!((frame.width(), frame.height()), (64, 36));
+    }
+    assert!(!png.exists(), "a sequence writes numbered frames only");
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&stats)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3);
+    for (i, line) in lines.iter().enumerate() {
+        assert_eq!(line["frame"], i);
+        assert_eq!(line["time"].as_f64().unwrap(), 1.0 + i as f64 / 4.0);
+        assert!(
+            line["timings_ms"]["animate"].as_f64().unwrap() > 0.0,
+            "the animation pass ran"
+        );
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("3 frames") && text.contains("p95"), "{text}");
+}

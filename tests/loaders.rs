@@ -284,3 +284,100 @@ fn unknown_scene_kinds_are_refused() {
     let e = error_of(scene::load(p.to_str().unwrap()));
     assert!(e.contains("torus"), "{e}");
 }
+
+#[test]
+fn scene_toml_motions_and_camera_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    obj_fixture(dir.path());
+    let text = r#"
+[[object]]
+name = "model"
+mesh = "model.obj"
+translate = [2.0, 0.0, 0.0]
+
+[[object]]
+name = "ball"
+shape = "sphere"
+translate = [0.0, 1.0, 0.0]
+[object.motion]
+keyframes = [{ time = 0.0 }, { time = 2.0, translate = [4.0, 0.0, 0.0] }]
+
+[[motion]]
+object = "model"
+orbit = { center = [0.0, 0.0, 0.0], period = 4.0 }
+
+[[view]]
+name = "path"
+path = [{ time = 0.0, eye = [0.0, 1.0, 5.0], target = [0.0, 0.0, 0.0] },
+        { time = 10.0, eye = [10.0, 1.0, 5.0], target = [0.0, 0.0, 0.0] }]
+"#;
+    let s = scene::load(write(dir.path(), "moving.toml", text).to_str().unwrap()).unwrap();
+    assert!(s.is_animated());
+    // Both meshes of the OBJ share the orbit, pivoting about the object's centre.
+    let model: Vec<_> = s.meshes.iter().filter(|m| m.name != "ball").collect();
+    assert_eq!(model.len(), 2);
+    assert!(
+        model
+            .iter()
+            .all(|m| m.motion.as_ref().is_some_and(|mo| mo.orbit.is_some()))
+    );
+    let ball = s.meshes.iter().find(|m| m.name == "ball").unwrap();
+    assert!((ball.motion.as_ref().unwrap().pivot - Vec3::new(0.0, 1.0, 0.0)).length() < 1e-3);
+    // Frozen at 1 s: the ball halfway along its keys, the model a quarter round the origin.
+    let at = s.at(1.0);
+    let centre = |name: &str, scene: &scene::Scene| {
+        let b = scene::Bounds::union(
+            scene
+                .meshes
+                .iter()
+                .filter(|m| (m.name == "ball") == (name == "ball"))
+                .map(|m| m.bounds()),
+        );
+        b.center()
+    };
+    assert!((centre("ball", &at) - Vec3::new(2.0, 1.0, 0.0)).length() < 1e-3);
+    let model_centre = centre("model", &s);
+    let moved = centre("model", &at);
+    assert!(
+        (moved.length() - model_centre.length()).abs() < 1e-3,
+        "an orbit keeps the distance"
+    );
+    assert!((moved - model_centre).length() > 1.0, "and moves it");
+    assert!(
+        s.bounds_at(1.0).max.x >= at.bounds().max.x - 1e-4,
+        "bounds_at holds the moved scene"
+    );
+    let view = at.view(Some("path")).unwrap();
+    assert!((view.eye - Vec3::new(1.0, 1.0, 5.0)).length() < 1e-4 && view.path.is_none());
+}
+
+#[test]
+fn bad_motions_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text, wanted) in [
+        (
+            "nobody.toml",
+            "[[object]]\nshape = \"cube\"\n[[motion]]\nobject = \"ghost\"\nspin = { axis = [0, 1, 0], period = 1.0 }\n",
+            "ghost",
+        ),
+        (
+            "still.toml",
+            "[[object]]\nname = \"c\"\nshape = \"cube\"\n[object.motion]\nspin = { axis = [0, 1, 0], period = 0.0 }\n",
+            "period",
+        ),
+        (
+            "twice.toml",
+            "[[object]]\nname = \"c\"\nshape = \"cube\"\n[object.motion]\nbob = { offset = [0, 1, 0], period = 1.0 }\n\
+             [[motion]]\nobject = \"c\"\nspin = { axis = [0, 1, 0], period = 1.0 }\n",
+            "motions",
+        ),
+        (
+            "eyeless.toml",
+            "[[object]]\nshape = \"cube\"\n[[view]]\nname = \"v\"\ntarget = [0, 0, 0]\n",
+            "eye",
+        ),
+    ] {
+        let e = error_of(scene::load(write(dir.path(), name, text).to_str().unwrap()));
+        assert!(e.contains(name) && e.contains(wanted), "{name}: {e}");
+    }
+}

@@ -214,11 +214,10 @@ fn selective_equals_full_teapot() {
     check_invariants("teapot");
 }
 
-/// The screen-coverage experiment's region traces exactly the covered pixels before its end
-/// (scan order), whatever their reflectivity, and those pixels' reflections are the full
-/// scenario's.
+/// The screen-coverage experiment's region traces exactly the covered pixels of its rows
+/// (k of every 32), whatever their reflectivity.
 #[test]
-fn coverage_region_traces_the_covered_prefix() {
+fn coverage_region_traces_the_covered_pixels_of_its_rows() {
     let gpu = common::gpu();
     let scene = srrt::scene::load("sphere").unwrap();
     let (w, h) = (160, 90);
@@ -235,11 +234,11 @@ fn coverage_region_traces_the_covered_prefix() {
     };
     let mut traced = Vec::new();
     for k in [0u32, 5, 13, 32] {
-        let fraction = k as f64 / 32.0;
-        r.set_coverage_region(Some(fraction));
+        r.set_coverage_region(Some((k, 32)));
         let stats = r.render(&camera, &view.name, Scenario::Selective).unwrap();
-        let end = (fraction * (w * h) as f64).round() as usize;
-        let want = g.position_id[..end].iter().filter(|p| p[3] >= 0.0).count() as u64;
+        let want = (0..g.position_id.len())
+            .filter(|&i| (i as u32 / w) % 32 < k && g.position_id[i][3] >= 0.0)
+            .count() as u64;
         assert_eq!(stats.traced_pixels, want, "region {k}/32");
         traced.push(stats.traced_pixels);
     }

@@ -235,7 +235,7 @@ fn run_scene(
     for step in (0..=steps).rev() {
         bar.set_message(format!("{name}: coverage {step}/{steps}"));
         let region = step as f64 / steps as f64;
-        renderer.set_coverage_region(Some(region));
+        renderer.set_coverage_region(Some((step, steps)));
         // One warm-up frame before the sweep: the region changes nothing else.
         let warmup = if step == steps { settings.warmup } else { 0 };
         let stats = renderer.measure(

@@ -180,10 +180,11 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
     let _ = writeln!(md, "## Figures 6–7: ray-tracing time against screen coverage\n");
     let _ = writeln!(
         md,
-        "Every covered pixel of a growing region (the first k/{} of the screen in scan order, \
-         k = 0…{}) is traced as if reflective, through the dominant-axis A-buffers; the time is the \
+        "Every covered pixel of a growing region — k rows of every {0} (rows y with y mod {0} < k, \
+         k = 0…{0}), interleaved so that each step samples the whole view rather than one band of \
+         it — is traced as if reflective, through the dominant-axis A-buffers; the time is the \
          trace pass alone, as in the paper. The line is the least-squares fit over all steps.\n",
-        s.coverage_steps, s.coverage_steps
+        s.coverage_steps
     );
     let _ = writeln!(
         md,

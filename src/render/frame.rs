@@ -15,6 +15,7 @@
 //! pixels traced) also build the two-level representation and trace reflections through it.
 
 use super::abuffer::{AbufferMode, Abuffers};
+use super::animate::AnimatePass;
 use super::gbuffer::{GBuffer, GBufferPass};
 use super::grid::GridUniform;
 use super::pool::{self, PoolCounters};
@@ -84,8 +85,13 @@ pub struct Renderer<'g> {
     shade_pass: ShadePass,
     representation: Option<Representation>,
     profiler: Profiler,
-    /// The screen-coverage experiment's region (see [`TraceSet::CoveredRegion`]).
-    coverage_region: Option<f64>,
+    /// The screen-coverage experiment's region: `rows` in every `period` (see
+    /// [`TraceSet::CoveredRows`]).
+    coverage_region: Option<(u32, u32)>,
+    /// Moves the moving meshes (`None`: nothing in the scene moves).
+    animate: Option<AnimatePass>,
+    /// Seconds into the animation.
+    time: f32,
 }
 
 /// The G-buffer read back to the CPU, one `[f32; 4]` per pixel and target, row-major.
@@ -122,6 +128,7 @@ impl<'g> Renderer<'g> {
             bail!("image size {width}×{height} is outside what this adapter renders (1 to {max} per side)");
         }
         let scene_gpu = SceneGpu::new(gpu, scene)?;
+        let animate = AnimatePass::new(gpu, scene, &scene_gpu);
         Ok(Renderer {
             gpu,
             settings,
@@ -137,6 +144,8 @@ impl<'g> Renderer<'g> {
             representation: None,
             profiler: Profiler::new(gpu, 16),
             coverage_region: None,
+            animate,
+            time: 0.0,
             scene: scene_gpu,
         })
     }
@@ -161,11 +170,18 @@ impl<'g> Renderer<'g> {
         Ok(self.representation.as_ref().expect("just built"))
     }
 
-    /// For the screen-coverage experiment (§4.3.2): trace every covered pixel among the first
-    /// `fraction` of the screen (scan order), whatever its reflectivity, in scenarios `full`
-    /// and `selective` alike; `None` restores the scenario's own set.
-    pub fn set_coverage_region(&mut self, fraction: Option<f64>) {
-        self.coverage_region = fraction;
+    /// Moves the scene's moving meshes to `t` seconds for the frames that follow; the scene
+    /// box (and with it the voxels and A-buffers) follows the moved geometry. The camera is the
+    /// caller's: see [`crate::View::at`].
+    pub fn set_time(&mut self, t: f32) {
+        self.time = t;
+    }
+
+    /// For the screen-coverage experiment (§4.3.2): trace every covered pixel in `rows` rows of
+    /// every `period` (interleaved over the screen), whatever its reflectivity, in scenarios
+    /// `full` and `selective` alike; `None` restores the scenario's own set.
+    pub fn set_coverage_region(&mut self, rows_of_period: Option<(u32, u32)>) {
+        self.coverage_region = rows_of_period;
     }
 
     pub fn width(&self) -> u32 {
@@ -257,6 +273,9 @@ impl<'g> Renderer<'g> {
         mode: Option<AbufferMode>,
     ) -> Result<FrameStats> {
         let gpu = self.gpu;
+        if let Some(animate) = &self.animate {
+            self.scene_box = animate.prepare(gpu, self.time).enclosing_cube();
+        }
         if mode.is_some() {
             self.representation()?;
         }
@@ -274,7 +293,7 @@ impl<'g> Renderer<'g> {
             rep.voxels.prepare(gpu, grid);
             rep.abuffers.prepare(gpu, grid, mode);
             let set = match (self.coverage_region, scenario) {
-                (Some(fraction), _) => TraceSet::CoveredRegion(fraction),
+                (Some((rows, period)), _) => TraceSet::CoveredRows { rows, period },
                 (None, Scenario::Full) => TraceSet::Covered,
                 (None, _) => TraceSet::Reflective,
             };
@@ -284,6 +303,11 @@ impl<'g> Renderer<'g> {
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
 
+        // 0. Moving objects: the vertices at rest moved to this frame's time, on the GPU.
+        if let Some(animate) = &self.animate {
+            self.profiler
+                .scope(gpu, &mut encoder, "animate", |enc| animate.record(enc));
+        }
         // 1. Deferred geometry step: G-buffers (Figure 3).
         self.profiler.scope(gpu, &mut encoder, "gbuffer", |enc| {
             self.gbuffer_pass.record(enc, &self.scene, &self.gbuffer)
@@ -340,6 +364,7 @@ impl<'g> Renderer<'g> {
         Ok(FrameStats {
             scene: self.scene_name.clone(),
             view: view_name.to_string(),
+            time: self.time,
             adapter: gpu.info.name.clone(),
             scenario,
             width: self.width(),
@@ -364,6 +389,12 @@ impl<'g> Renderer<'g> {
 
     pub fn gpu(&self) -> &'g Gpu {
         self.gpu
+    }
+
+    /// The texture the frame is shaded into (RGBA8 holding sRGB values; it may be viewed as
+    /// `Rgba8UnormSrgb`).
+    pub fn output_texture(&self) -> &wgpu::Texture {
+        &self.output.texture
     }
 
     /// The last frame's image, sRGB RGBA8.

@@ -1,6 +1,7 @@
 //! The renderer: one pass per file, each with its shader beside it; `frame.rs` orders them.
 
 pub mod abuffer;
+pub mod animate;
 pub mod debug;
 pub mod frame;
 pub mod gbuffer;

@@ -11,6 +11,8 @@ use wgpu::util::DeviceExt;
 
 /// WGSL of the vertex layout and a material's textures, for the passes that rasterize surfaces.
 pub const MATERIAL_WGSL: &str = include_str!("material.wgsl");
+/// WGSL of [`GpuVertex`] as a storage buffer holds it.
+pub const VERTEX_WGSL: &str = include_str!("vertex.wgsl");
 
 /// One vertex of the triangle soup. `triangle_id` is the scene-wide id of its triangle (equal
 /// on all three vertices); WGSL reads the same layout from a storage buffer for vertex pulling.
@@ -22,7 +24,9 @@ pub struct GpuVertex {
     pub normal: [f32; 3],
     pub material: u32,
     pub uv: [f32; 2],
-    pub _pad: [u32; 2],
+    /// Index of the vertex's mesh in the scene (its row of the animation's transforms).
+    pub mesh: u32,
+    pub _pad: u32,
 }
 
 impl GpuVertex {
@@ -73,7 +77,8 @@ pub fn build_vertices(scene: &Scene) -> (Vec<GpuVertex>, Vec<Draw>) {
                 normal: mesh.normals[i].into(),
                 material,
                 uv: mesh.uvs[i].into(),
-                _pad: [0; 2],
+                mesh: t.mesh_index as u32,
+                _pad: 0,
             });
         }
     }
@@ -153,6 +158,7 @@ impl SceneGpu {
         let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scene vertices"),
             contents: bytemuck::cast_slice(&vertices),
+            // STORAGE: pulled by the voxel pass and, in a moving scene, written by the animation.
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         });
 

@@ -50,7 +50,8 @@ impl Output {
             usage: wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
+            // The viewer samples it as sRGB (it holds sRGB-encoded values).
+            view_formats: &[wgpu::TextureFormat::Rgba8UnormSrgb],
         });
         let view = texture.create_view(&Default::default());
         Output { texture, view }

@@ -78,6 +78,8 @@ pub struct VoxelStats {
 pub struct FrameStats {
     pub scene: String,
     pub view: String,
+    /// Seconds into the animation.
+    pub time: f32,
     pub adapter: String,
     pub scenario: Scenario,
     pub width: u32,
@@ -96,8 +98,8 @@ pub struct FrameStats {
 }
 
 /// Milliseconds grouped as the paper's Table 2: construction = voxels + A-buffers (the
-/// G-buffer is the deferred geometry step), ray tracing = the trace, others = compaction and
-/// shading. The statistics census is left out of every group (it serves only these numbers).
+/// G-buffer is the deferred geometry step), ray tracing = the trace, others = compaction,
+/// shading and (in a moving scene) moving the vertices. The statistics census is left out of every group (it serves only these numbers).
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct Table2 {
     pub construction: f64,
@@ -113,7 +115,7 @@ impl From<&PassTimings> for Table2 {
         let construction = ms(&["voxels", "abuffers"]);
         let deferred = ms(&["gbuffer"]);
         let ray_tracing = ms(&["trace"]);
-        let others = ms(&["compact", "shade"]);
+        let others = ms(&["animate", "compact", "shade"]);
         Table2 {
             construction,
             deferred,

@@ -18,8 +18,9 @@ struct TraceParams {
     height: u32,
     all_covered: u32,
     bounces: u32,
-    pixel_limit: u32,
-    _pad: [u32; 3],
+    region_rows: u32,
+    region_period: u32,
+    _pad: [u32; 2],
 }
 
 /// Which pixels the compaction lists for the trace.
@@ -29,9 +30,11 @@ pub enum TraceSet {
     Reflective,
     /// Every covered pixel: full ray tracing (Hu et al. 2014).
     Covered,
-    /// Every covered pixel among the first `fraction` (0..=1) of the screen in scan order,
-    /// whatever its reflectivity: the paper's screen-coverage experiment (§4.3.2).
-    CoveredRegion(f64),
+    /// Every covered pixel of the screen region made of `rows` rows in every `period`
+    /// (rows y with y mod period < rows), whatever its reflectivity: the paper's
+    /// screen-coverage experiment (§4.3.2). Interleaved rows sample the whole view at every
+    /// step, so the time measures coverage and not which band of the picture is traced.
+    CoveredRows { rows: u32, period: u32 },
 }
 
 pub struct TracePass {
@@ -165,19 +168,19 @@ impl TracePass {
     }
 
     pub fn prepare(&self, gpu: &Gpu, grid: GridUniform, set: TraceSet, bounces: u32) {
-        let pixels = self.width as f64 * self.height as f64;
-        let (all_covered, pixel_limit) = match set {
-            TraceSet::Reflective => (false, u32::MAX),
-            TraceSet::Covered => (true, u32::MAX),
-            TraceSet::CoveredRegion(fraction) => (true, (fraction.clamp(0.0, 1.0) * pixels).round() as u32),
+        let (all_covered, region_rows, region_period) = match set {
+            TraceSet::Reflective => (false, 1, 1),
+            TraceSet::Covered => (true, 1, 1),
+            TraceSet::CoveredRows { rows, period } => (true, rows, period.max(1)),
         };
         let p = TraceParams {
             width: self.width,
             height: self.height,
             all_covered: all_covered as u32,
             bounces,
-            pixel_limit,
-            _pad: [0; 3],
+            region_rows,
+            region_period,
+            _pad: [0; 2],
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
         gpu.queue.write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));

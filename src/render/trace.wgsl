@@ -16,8 +16,9 @@ struct TraceParams {
     // 0: reflective pixels only (selective); 1: every covered pixel (full).
     all_covered: u32,
     bounces: u32,
-    // Only pixels whose scan-order index is below this are listed (the coverage experiment).
-    pixel_limit: u32,
+    // Only rows y with y % region_period < region_rows are listed (the coverage experiment).
+    region_rows: u32,
+    region_period: u32,
 }
 
 @group(2) @binding(0) var<uniform> params: TraceParams;
@@ -50,7 +51,7 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
     if id.x < params.width && id.y < params.height {
         let pid = textureLoad(g_position_id, id.xy, 0);
         let r = textureLoad(g_diffuse_reflectivity, id.xy, 0).a;
-        let in_region = id.y * params.width + id.x < params.pixel_limit;
+        let in_region = id.y % params.region_period < params.region_rows;
         wanted = pid.w >= 0.0 && (params.all_covered != 0u || r > 0.0) && in_region;
     }
     var slot = 0u;

@@ -2,7 +2,7 @@
 //! (the paper's §3.1.1 and §3.2.1; `voxels.wgsl`). Cleared and rebuilt every frame.
 
 use super::grid::{self, GridUniform};
-use super::scene_gpu::SceneGpu;
+use super::scene_gpu::{self, SceneGpu};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
@@ -91,7 +91,10 @@ impl Voxels {
                 },
             ],
         });
-        let module = gpu.shader("voxels.wgsl", &[grid::WGSL, include_str!("voxels.wgsl")]);
+        let module = gpu.shader(
+            "voxels.wgsl",
+            &[grid::WGSL, scene_gpu::VERTEX_WGSL, include_str!("voxels.wgsl")],
+        );
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("voxels"),
             bind_group_layouts: &[Some(&layout)],

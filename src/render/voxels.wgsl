@@ -3,16 +3,7 @@
 // One draw, three vertices per triangle, pulled from the scene's vertex buffer: each triangle
 // is projected along its dominant axis and rasterized *conservatively* by edge shifting
 // (Hasselgren et al. 2005) with the triangle's bounding box as the clip, so that every voxel a
-// triangle touches is updated once. Prepended by grid.wgsl.
-
-struct Vertex {
-    position: vec3<f32>,
-    triangle_id: u32,
-    normal: vec3<f32>,
-    material: u32,
-    uv: vec2<f32>,
-    _pad: vec2<u32>,
-}
+// triangle touches is updated once. Prepended by grid.wgsl and vertex.wgsl.
 
 @group(0) @binding(0) var<storage, read> vertices: array<Vertex>;
 @group(0) @binding(1) var<uniform> grid: Grid;

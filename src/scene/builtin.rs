@@ -1,40 +1,62 @@
 //! The built-in scenes after the paper's figures. `sphere` and `teapot` are embedded and work
-//! anywhere; `sponza` reads Crytek Sponza from disk (see [`sponza_dir`]).
+//! anywhere; `sponza` reads Crytek Sponza from disk (see [`sponza_dir`]). Each has a moving
+//! variant, `NAME-animated`: the same scene plus what moves (see `builtin/*_animated.toml`).
 
 use super::Scene;
 use super::description;
 use anyhow::{Result, bail};
 use std::path::{Path, PathBuf};
 
-pub const NAMES: [&str; 3] = ["sphere", "teapot", "sponza"];
+pub const NAMES: [&str; 6] = [
+    "sphere",
+    "teapot",
+    "sponza",
+    "sphere-animated",
+    "teapot-animated",
+    "sponza-animated",
+];
 
 const ROOM: &str = include_str!("builtin/room.toml");
 const SPHERE: &str = include_str!("builtin/sphere.toml");
 const TEAPOT: &str = include_str!("builtin/teapot.toml");
 const SPONZA: &str = include_str!("builtin/sponza.toml");
+const SPHERE_ANIMATED: &str = include_str!("builtin/sphere_animated.toml");
+const TEAPOT_ANIMATED: &str = include_str!("builtin/teapot_animated.toml");
+const SPONZA_ANIMATED: &str = include_str!("builtin/sponza_animated.toml");
 
 /// Loads the built-in scene `spec` names, or returns `None` if it names none.
 /// `sponza:PATH` reads Sponza from PATH (its folder or its `sponza.obj`).
 pub fn load(spec: &str) -> Result<Option<Scene>> {
-    let in_room = |name: &str, text: &str| -> Result<Scene> {
+    let in_room = |name: &str, parts: &[&str]| -> Result<Scene> {
         let origin = PathBuf::from(format!("<built-in {name}>"));
-        let room = description::parse(ROOM, &origin.with_file_name("<built-in room>"))?;
-        room.merge(description::parse(text, &origin)?)
-            .build(Path::new("."), &origin, name)
+        layered(ROOM, parts, &origin)?.build(Path::new("."), &origin, name)
     };
     Ok(Some(match spec {
-        "sphere" => in_room("sphere", SPHERE)?,
-        "teapot" => in_room("teapot", TEAPOT)?,
-        "sponza" => load_sponza(&sponza_dir(None)?)?,
+        "sphere" => in_room("sphere", &[SPHERE])?,
+        "teapot" => in_room("teapot", &[TEAPOT])?,
+        "sphere-animated" => in_room("sphere-animated", &[SPHERE, SPHERE_ANIMATED])?,
+        "teapot-animated" => in_room("teapot-animated", &[TEAPOT, TEAPOT_ANIMATED])?,
+        "sponza" => load_sponza(&sponza_dir(None)?, "sponza", &[])?,
+        "sponza-animated" => load_sponza(&sponza_dir(None)?, "sponza-animated", &[SPONZA_ANIMATED])?,
         _ => match spec.strip_prefix("sponza:") {
-            Some(path) => load_sponza(&sponza_dir(Some(Path::new(path)))?)?,
+            Some(path) => load_sponza(&sponza_dir(Some(Path::new(path)))?, "sponza", &[])?,
             None => return Ok(None),
         },
     }))
 }
 
-fn load_sponza(dir: &Path) -> Result<Scene> {
-    description::load_str(SPONZA, dir, &dir.join("sponza.toml (built-in)"), "sponza")
+/// `base` with each of `parts` merged over it, in order.
+fn layered(base: &str, parts: &[&str], origin: &Path) -> Result<description::Description> {
+    let mut desc = description::parse(base, origin)?;
+    for part in parts {
+        desc = desc.merge(description::parse(part, origin)?);
+    }
+    Ok(desc)
+}
+
+fn load_sponza(dir: &Path, name: &str, parts: &[&str]) -> Result<Scene> {
+    let origin = dir.join(format!("{name}.toml (built-in)"));
+    layered(SPONZA, parts, &origin)?.build(dir, &origin, name)
 }
 
 /// Where Crytek Sponza is: an explicit path, else `$SRRT_SCENES/crytek-sponza`, else

@@ -2,6 +2,7 @@
 //! lights, views and background. The built-in scenes are written in this format too
 //! (`src/scene/builtin/*.toml`); `docs/scene-format.md` documents every key.
 
+use super::animation::{Bob, CameraKey, CameraPath, Keyframe, Motion, Orbit, Spin};
 use super::texture::{Texture, TextureCache};
 use super::{Material, PointLight, Scene, SceneBuilder, View, shapes, teapot};
 use anyhow::{Context, Result, bail};
@@ -27,6 +28,9 @@ pub struct Description {
     pub light: Vec<LightDesc>,
     #[serde(default)]
     pub view: Vec<ViewDesc>,
+    /// `[[motion]]`: moves the objects named `object` (say, of a file this one extends).
+    #[serde(default)]
+    pub motion: Vec<NamedMotionDesc>,
 }
 
 #[derive(Deserialize, Default)]
@@ -45,6 +49,63 @@ pub struct ObjectDesc {
     /// Degrees about X, then Y, then Z.
     pub rotate: Option<[f32; 3]>,
     pub scale: Option<Scale>,
+    /// `[object.motion]`: how the object moves over time.
+    pub motion: Option<MotionDesc>,
+}
+
+/// How an object moves: any of spin, orbit, bob and keyframes, composed as
+/// `orbit · bob · keyframes · spin` (see `animation.rs`).
+#[derive(Deserialize, Default, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct MotionDesc {
+    /// About the object's own centre: `{ axis = [0, 1, 0], period = 8.0 }` (seconds per turn).
+    pub spin: Option<SpinDesc>,
+    /// About a line: `{ center = [0, 1, 0], axis = [0, 1, 0], period = 6.0 }`.
+    pub orbit: Option<OrbitDesc>,
+    /// Back and forth: `{ offset = [0, 0.3, 0], period = 2.0 }` (offset · sin 2πt/period).
+    pub bob: Option<BobDesc>,
+    /// `[{ time = 0.0, translate = [0, 0, 0] }, { time = 4.0, translate = [2, 0, 0], rotate = [0, 90, 0], scale = 1.5 }]`
+    #[serde(default)]
+    pub keyframes: Vec<KeyframeDesc>,
+}
+
+#[derive(Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct NamedMotionDesc {
+    pub object: String,
+    #[serde(flatten)]
+    pub motion: MotionDesc,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct SpinDesc {
+    pub axis: [f32; 3],
+    pub period: f32,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct OrbitDesc {
+    pub center: [f32; 3],
+    pub axis: Option<[f32; 3]>,
+    pub period: f32,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct BobDesc {
+    pub offset: [f32; 3],
+    pub period: f32,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct KeyframeDesc {
+    pub time: f32,
+    pub translate: Option<[f32; 3]>,
+    pub rotate: Option<[f32; 3]>,
+    pub scale: Option<f32>,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -87,10 +148,32 @@ pub struct LightDesc {
 #[serde(deny_unknown_fields)]
 pub struct ViewDesc {
     pub name: String,
-    pub eye: [f32; 3],
-    pub target: [f32; 3],
+    /// Where the camera is (optional with a `path`: then its first point).
+    pub eye: Option<[f32; 3]>,
+    pub target: Option<[f32; 3]>,
     pub up: Option<[f32; 3]>,
     pub fov: Option<f32>,
+    /// A camera path: `[{ time = 0.0, eye = [..], target = [..] }, ...]` (linear between points).
+    pub path: Option<Vec<CameraKeyDesc>>,
+    /// Or round a point: `{ center = [0, 1, 0], radius = 5.0, height = 1.5, period = 12.0 }`.
+    pub orbit: Option<CameraOrbitDesc>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct CameraKeyDesc {
+    pub time: f32,
+    pub eye: [f32; 3],
+    pub target: [f32; 3],
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct CameraOrbitDesc {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub height: f32,
+    pub period: f32,
 }
 
 pub fn load_file(path: &Path) -> Result<Scene> {
@@ -120,6 +203,7 @@ impl Description {
         self.material.extend(other.material);
         self.light.extend(other.light);
         self.view.extend(other.view);
+        self.motion.extend(other.motion);
         self
     }
 
@@ -133,9 +217,23 @@ fn build(desc: Description, dir: &Path, origin: &Path, default_name: &str) -> Re
     let mut cache = TextureCache::default();
     let mut shape_materials: BTreeMap<String, u32> = BTreeMap::new();
 
+    for named in &desc.motion {
+        if !desc
+            .object
+            .iter()
+            .any(|o| o.name.as_deref() == Some(named.object.as_str()))
+        {
+            bail!(
+                "{}: [[motion]] moves object '{}', but no [[object]] has that name",
+                origin.display(),
+                named.object
+            );
+        }
+    }
     for (i, obj) in desc.object.iter().enumerate() {
         let transform = object_transform(obj);
         let what = obj.name.clone().unwrap_or_else(|| format!("object {}", i + 1));
+        let first_mesh = builder.meshes.len();
         match (&obj.mesh, &obj.shape) {
             (Some(mesh), None) => {
                 let path = resolve(dir, mesh);
@@ -186,6 +284,26 @@ fn build(desc: Description, dir: &Path, origin: &Path, default_name: &str) -> Re
                 origin.display()
             ),
         }
+        let named = desc
+            .motion
+            .iter()
+            .filter(|m| obj.name.is_some() && m.object.as_str() == obj.name.as_deref().unwrap_or_default());
+        let descs: Vec<&MotionDesc> = obj.motion.iter().chain(named.map(|m| &m.motion)).collect();
+        if descs.len() > 1 {
+            bail!(
+                "{}: {what} is given {} motions; give it one",
+                origin.display(),
+                descs.len()
+            );
+        }
+        if let Some(d) = descs.first() {
+            let meshes = &mut builder.meshes[first_mesh..];
+            let pivot = super::Bounds::union(meshes.iter().map(super::Mesh::bounds)).center();
+            let motion = motion(d, pivot).with_context(|| format!("{}: {what}", origin.display()))?;
+            for m in meshes {
+                m.motion = Some(motion.clone());
+            }
+        }
     }
 
     // Overrides of loaded materials, by name; every [material.X] must be used by something.
@@ -218,18 +336,110 @@ fn build(desc: Description, dir: &Path, origin: &Path, default_name: &str) -> Re
         intensity: l.intensity.unwrap_or(1.0),
         range: l.range,
     }));
-    builder.views.extend(desc.view.iter().map(|v| View {
-        name: v.name.clone(),
-        eye: v.eye.into(),
-        target: v.target.into(),
-        up: v.up.map(Vec3::from).unwrap_or(Vec3::Y),
-        fov_y_deg: v.fov.unwrap_or(50.0),
-    }));
+    for v in &desc.view {
+        builder
+            .views
+            .push(view(v).with_context(|| format!("{}: view '{}'", origin.display(), v.name))?);
+    }
     builder.background = desc.background.map(Vec3::from);
     builder.ambient = desc.ambient.map(Vec3::from);
     builder.voxels = desc.voxels;
     let name = desc.name.as_deref().unwrap_or(default_name);
     builder.finish(name, origin)
+}
+
+fn positive_period(period: f32) -> Result<f32> {
+    if !(period.is_finite() && period > 0.0) {
+        bail!("a period must be a positive number of seconds, not {period}");
+    }
+    Ok(period)
+}
+
+fn motion(d: &MotionDesc, pivot: Vec3) -> Result<Motion> {
+    let mut keyframes: Vec<Keyframe> = d
+        .keyframes
+        .iter()
+        .map(|k| Keyframe {
+            time: k.time,
+            translate: k.translate.map_or(Vec3::ZERO, Vec3::from),
+            rotate: k.rotate.map_or(Vec3::ZERO, Vec3::from),
+            scale: k.scale.unwrap_or(1.0),
+        })
+        .collect();
+    keyframes.sort_by(|a, b| a.time.total_cmp(&b.time));
+    Ok(Motion {
+        pivot,
+        spin: d
+            .spin
+            .map(|s| {
+                Ok::<_, anyhow::Error>(Spin {
+                    axis: s.axis.into(),
+                    period: positive_period(s.period)?,
+                })
+            })
+            .transpose()?,
+        orbit: d
+            .orbit
+            .map(|o| {
+                Ok::<_, anyhow::Error>(Orbit {
+                    center: o.center.into(),
+                    axis: o.axis.map_or(Vec3::Y, Vec3::from),
+                    period: positive_period(o.period)?,
+                })
+            })
+            .transpose()?,
+        bob: d
+            .bob
+            .map(|b| {
+                Ok::<_, anyhow::Error>(Bob {
+                    offset: b.offset.into(),
+                    period: positive_period(b.period)?,
+                })
+            })
+            .transpose()?,
+        keyframes,
+    })
+}
+
+fn view(v: &ViewDesc) -> Result<View> {
+    let path = match (&v.path, &v.orbit) {
+        (Some(_), Some(_)) => bail!("give a `path` or an `orbit`, not both"),
+        (Some(keys), None) => {
+            if keys.is_empty() {
+                bail!("its `path` has no points");
+            }
+            let mut keys: Vec<CameraKey> = keys
+                .iter()
+                .map(|k| CameraKey {
+                    time: k.time,
+                    eye: k.eye.into(),
+                    target: k.target.into(),
+                })
+                .collect();
+            keys.sort_by(|a, b| a.time.total_cmp(&b.time));
+            Some(CameraPath::Keyframes(keys))
+        }
+        (None, Some(o)) => Some(CameraPath::Orbit {
+            center: o.center.into(),
+            radius: o.radius,
+            height: o.height,
+            period: positive_period(o.period)?,
+        }),
+        (None, None) => None,
+    };
+    let (eye, target) = match (v.eye, v.target, &path) {
+        (Some(eye), Some(target), _) => (eye.into(), target.into()),
+        (None, None, Some(path)) => path.at(0.0),
+        _ => bail!("give both `eye` and `target` (or a `path` or `orbit` without them)"),
+    };
+    Ok(View {
+        name: v.name.clone(),
+        eye,
+        target,
+        up: v.up.map(Vec3::from).unwrap_or(Vec3::Y),
+        fov_y_deg: v.fov.unwrap_or(50.0),
+        path,
+    })
 }
 
 fn resolve(dir: &Path, file: &str) -> PathBuf {

@@ -106,6 +106,7 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
                     uvs,
                     triangle_materials: vec![material; triangles.len()],
                     triangles,
+                    motion: None,
                 };
                 out.transform(world);
                 builder.meshes.push(out);
@@ -124,6 +125,7 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
                 target: eye + world.transform_vector3(Vec3::NEG_Z),
                 up: world.transform_vector3(Vec3::Y),
                 fov_y_deg: p.yfov().to_degrees(),
+                path: None,
             });
         }
         stack.extend(node.children().map(|c| (c, world)));

@@ -6,6 +6,7 @@
 //! agrees with its vertex normals (front-facing then means "the side the normals point to", which
 //! the G-buffer and the reference tracer both rely on for two-sided shading).
 
+pub mod animation;
 pub mod builtin;
 pub mod description;
 pub mod gltf;
@@ -18,6 +19,7 @@ use anyhow::{Result, bail};
 use glam::{Mat4, Vec2, Vec3};
 use std::path::Path;
 
+pub use animation::{CameraPath, Motion};
 pub use texture::{MipLevel, Texture};
 
 /// A surface description. Colours are linear RGB.
@@ -72,6 +74,19 @@ pub struct View {
     pub up: Vec3,
     /// Vertical field of view in degrees.
     pub fov_y_deg: f32,
+    /// How the camera moves; `eye` and `target` are its pose at t = 0.
+    pub path: Option<CameraPath>,
+}
+
+impl View {
+    /// The view at `t` seconds along its path (itself when it has none).
+    pub fn at(&self, t: f32) -> View {
+        let mut v = self.clone();
+        if let Some(path) = &self.path {
+            (v.eye, v.target) = path.at(t);
+        }
+        v
+    }
 }
 
 /// An indexed triangle mesh; `triangle_materials[i]` indexes [`Scene::materials`].
@@ -83,9 +98,19 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     pub triangles: Vec<[u32; 3]>,
     pub triangle_materials: Vec<u32>,
+    /// How the mesh moves (its positions are its pose at t = 0); `None`: static.
+    pub motion: Option<Motion>,
 }
 
 impl Mesh {
+    /// The bounds of the vertices its triangles use.
+    pub fn bounds(&self) -> Bounds {
+        Bounds::union(self.triangles.iter().flatten().map(|&i| {
+            let p = self.positions[i as usize];
+            Bounds { min: p, max: p }
+        }))
+    }
+
     /// Applies an affine transform to positions and (inverse-transpose) normals.
     pub fn transform(&mut self, m: Mat4) {
         let normal_m = m.inverse().transpose();
@@ -134,6 +159,36 @@ pub struct Bounds {
 }
 
 impl Bounds {
+    /// The smallest bounds holding all of `parts` (an empty box at the origin for none).
+    pub fn union(parts: impl IntoIterator<Item = Bounds>) -> Bounds {
+        let (min, max) = parts.into_iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(min, max), b| (min.min(b.min), max.max(b.max)),
+        );
+        if min.x > max.x {
+            return Bounds {
+                min: Vec3::ZERO,
+                max: Vec3::ZERO,
+            };
+        }
+        Bounds { min, max }
+    }
+
+    /// The bounds of these bounds' eight corners moved by `m`.
+    pub fn transformed(&self, m: Mat4) -> Bounds {
+        let corners = (0..8).map(|i| {
+            let pick = |bit: u32, lo: f32, hi: f32| if i & bit != 0 { hi } else { lo };
+            let p = Vec3::new(
+                pick(1, self.min.x, self.max.x),
+                pick(2, self.min.y, self.max.y),
+                pick(4, self.min.z, self.max.z),
+            );
+            let q = m.transform_point3(p);
+            Bounds { min: q, max: q }
+        });
+        Bounds::union(corners)
+    }
+
     pub fn center(&self) -> Vec3 {
         (self.min + self.max) * 0.5
     }
@@ -164,6 +219,8 @@ pub struct SceneBox {
 #[derive(Clone, Copy, Debug)]
 pub struct TriangleRef<'a> {
     pub mesh: &'a Mesh,
+    /// Index of `mesh` in [`Scene::meshes`].
+    pub mesh_index: usize,
     pub local: usize,
     /// Scene-wide triangle id: meshes in order, triangles in order.
     pub id: u32,
@@ -176,36 +233,54 @@ impl Scene {
 
     pub fn triangles(&self) -> impl Iterator<Item = TriangleRef<'_>> {
         let mut id = 0u32;
-        self.meshes.iter().flat_map(move |mesh| {
+        self.meshes.iter().enumerate().flat_map(move |(mesh_index, mesh)| {
             let base = id;
             id += mesh.triangles.len() as u32;
             (0..mesh.triangles.len()).map(move |local| TriangleRef {
                 mesh,
+                mesh_index,
                 local,
                 id: base + local as u32,
             })
         })
     }
 
+    /// The bounds of the geometry at t = 0.
     pub fn bounds(&self) -> Bounds {
-        let mut min = Vec3::splat(f32::INFINITY);
-        let mut max = Vec3::splat(f32::NEG_INFINITY);
-        for mesh in &self.meshes {
-            for t in &mesh.triangles {
-                for &i in t {
-                    let p = mesh.positions[i as usize];
-                    min = min.min(p);
-                    max = max.max(p);
-                }
+        Bounds::union(self.meshes.iter().map(Mesh::bounds))
+    }
+
+    /// Bounds that hold the geometry at `t` seconds: moving meshes contribute their t = 0
+    /// bounds' corners moved (a box that may be larger than the mesh, never smaller).
+    pub fn bounds_at(&self, t: f32) -> Bounds {
+        Bounds::union(self.meshes.iter().map(|m| {
+            let b = m.bounds();
+            match &m.motion {
+                Some(motion) => b.transformed(motion.matrix(t)),
+                None => b,
+            }
+        }))
+    }
+
+    /// Whether anything in the scene moves (a mesh or a view's camera).
+    pub fn is_animated(&self) -> bool {
+        self.meshes.iter().any(|m| m.motion.is_some()) || self.views.iter().any(|v| v.path.is_some())
+    }
+
+    /// The scene frozen at `t` seconds: moving meshes transformed, views placed on their paths.
+    /// Triangle ids and order are those of `self`.
+    pub fn at(&self, t: f32) -> Scene {
+        let mut scene = self.clone();
+        for mesh in &mut scene.meshes {
+            if let Some(motion) = mesh.motion.take() {
+                mesh.transform(motion.matrix(t));
             }
         }
-        if min.x > max.x {
-            return Bounds {
-                min: Vec3::ZERO,
-                max: Vec3::ZERO,
-            };
+        for view in &mut scene.views {
+            *view = view.at(t);
+            view.path = None;
         }
-        Bounds { min, max }
+        scene
     }
 
     /// The view named `name`, or the first view when `name` is `None`.
@@ -244,6 +319,7 @@ impl Scene {
             target: c,
             up: Vec3::Y,
             fov_y_deg: fov,
+            path: None,
         }
     }
 }
@@ -557,6 +633,7 @@ mod tests {
             target: Vec3::ZERO,
             up: Vec3::Y,
             fov_y_deg: 60.0,
+            path: None,
         };
         let bounds = Bounds {
             min: Vec3::splat(-1.0),

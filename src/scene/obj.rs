@@ -85,6 +85,7 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
             uvs,
             triangle_materials: vec![material; triangles.len()],
             triangles,
+            motion: None,
         });
     }
     if non_finite && let Some((line, what)) = diagnose(&text) {

@@ -25,6 +25,7 @@ pub fn quad(name: &str, material: u32) -> Mesh {
         uvs,
         triangles: vec![[0, 2, 1], [0, 3, 2]],
         triangle_materials: vec![material; 2],
+        motion: None,
     }
 }
 

@@ -1,0 +1,13 @@
+// One vertex of the scene's triangle soup as a storage buffer holds it (`GpuVertex` in
+// scene_gpu.rs): the passes that pull vertices (voxels) or move them (animate) read this.
+
+struct Vertex {
+    position: vec3<f32>,
+    triangle_id: u32,
+    normal: vec3<f32>,
+    material: u32,
+    uv: vec2<f32>,
+    // Index of the vertex's mesh: its row of the animation's transforms.
+    mesh: u32,
+    _pad: u32,
+}
