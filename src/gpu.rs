@@ -215,6 +215,23 @@ impl Gpu {
         })
     }
 
+    /// The compute pipeline of `entry` in `module` (labelled `entry`).
+    pub fn compute_pipeline(
+        &self,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        entry: &str,
+    ) -> wgpu::ComputePipeline {
+        self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: Some(layout),
+            module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    }
+
     /// What `srrt info` prints.
     pub fn describe(&self) -> String {
         let i = &self.info;

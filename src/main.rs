@@ -370,7 +370,8 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         )),
         _ => None,
     };
-    let mut totals = Vec::new();
+    // Per pass (and "total"), every frame's milliseconds, for the sequence's summary.
+    let mut times: Vec<(String, Vec<f64>)> = Vec::new();
     for frame in 0..frames {
         let t = args.time + frame as f32 / args.fps;
         renderer.set_time(t);
@@ -392,7 +393,13 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         } else if let Some(path) = &args.stats {
             save_text(path, &serde_json::to_string_pretty(&stats)?)?;
         }
-        totals.push(stats.timings_ms.total);
+        let passes = stats.timings_ms.passes.iter().cloned();
+        for (name, ms) in passes.chain([("total".to_string(), stats.timings_ms.total)]) {
+            match times.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, v)) => v.push(ms),
+                None => times.push((name, vec![ms])),
+            }
+        }
         if !sequence {
             bar.finish_and_clear();
             print_summary(&out, &stats);
@@ -400,18 +407,25 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     if sequence {
-        let n = totals.len();
-        let mean = totals.iter().sum::<f64>() / n as f64;
-        totals.sort_by(f64::total_cmp);
-        let p95 = totals[((n as f64 * 0.95).ceil() as usize).clamp(1, n) - 1];
         println!(
-            "{} … {}: {n} frames of {} at {} fps from t = {} s; frame time mean {mean:.2} ms, p95 {p95:.2} ms",
+            "{} … {}: {frames} frames of {} at {} fps from t = {} s",
             numbered(&args.out, 0).display(),
             numbered(&args.out, frames - 1).display(),
             scene.name,
             args.fps,
             args.time
         );
+        // Mean and 95th percentile (nearest rank) of each pass over the frames.
+        let summary: Vec<String> = times
+            .iter_mut()
+            .map(|(name, v)| {
+                let mean = v.iter().sum::<f64>() / v.len() as f64;
+                v.sort_by(f64::total_cmp);
+                let p95 = v[((v.len() as f64 * 0.95).ceil() as usize).clamp(1, v.len()) - 1];
+                format!("{name} {mean:.2} / {p95:.2}")
+            })
+            .collect();
+        println!("ms mean / p95: {}", summary.join(" | "));
     }
     Ok(())
 }
@@ -470,17 +484,9 @@ fn print_summary(out: &Path, stats: &srrt::FrameStats) {
         coverage
     );
     if stats.abuffer.resolution > 0 {
-        let mb = |b: u64| b as f64 / 1e6;
-        let a = &stats.abuffer;
         println!(
-            "A-buffers {}²: {} entries, {:.2} MB allocated (x {:.2} / y {:.2} / z {:.2}), {:.2} MB of it waste; voxels {}³: {} filled",
-            a.resolution,
-            a.entries(),
-            mb(a.allocated_bytes()),
-            mb(a.x.allocated_bytes),
-            mb(a.y.allocated_bytes),
-            mb(a.z.allocated_bytes),
-            mb(a.x.waste_bytes + a.y.waste_bytes + a.z.waste_bytes),
+            "{}; voxels {}³: {} filled",
+            stats.abuffer.summary(),
             stats.voxels.resolution,
             stats.voxels.filled
         );

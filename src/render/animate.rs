@@ -78,14 +78,7 @@ impl AnimatePass {
             bind_group_layouts: &[Some(&group_layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("animate"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("animate"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let pipeline = gpu.compute_pipeline(&pipeline_layout, &module, "animate");
         Some(AnimatePass {
             pipeline,
             group,

@@ -122,14 +122,7 @@ impl Pool {
             bind_group_layouts: &[None, Some(&layout)],
             immediate_size: 0,
         });
-        let census = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("pool census"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("census"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let census = gpu.compute_pipeline(&pipeline_layout, &module, "census");
         let binding = gpu
             .limits
             .max_storage_buffer_binding_size

@@ -91,14 +91,7 @@ impl ShadePass {
             bind_group_layouts: &[Some(&scene.scene_layout), Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("shade"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let pipeline = gpu.compute_pipeline(&pipeline_layout, &module, "main");
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shade params"),
             size: std::mem::size_of::<ShadeParams>() as u64,

@@ -62,6 +62,21 @@ impl AbufferStats {
     pub fn allocated_bytes(&self) -> u64 {
         self.x.allocated_bytes + self.y.allocated_bytes + self.z.allocated_bytes
     }
+
+    /// One line for people: entries, MB allocated (per axis) and how much of it is waste.
+    pub fn summary(&self) -> String {
+        let mb = |b: u64| b as f64 / 1e6;
+        format!(
+            "A-buffers {}²: {} entries, {:.2} MB allocated (x {:.2} / y {:.2} / z {:.2}), {:.2} MB of it waste",
+            self.resolution,
+            self.entries(),
+            mb(self.allocated_bytes()),
+            mb(self.x.allocated_bytes),
+            mb(self.y.allocated_bytes),
+            mb(self.z.allocated_bytes),
+            mb(self.x.waste_bytes + self.y.waste_bytes + self.z.waste_bytes)
+        )
+    }
 }
 
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]

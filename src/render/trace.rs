@@ -114,16 +114,8 @@ impl TracePass {
             ],
             immediate_size: 0,
         });
-        let pipeline = |entry: &str, pipeline_layout: &wgpu::PipelineLayout| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let pipeline =
+            |entry: &str, pipeline_layout: &wgpu::PipelineLayout| gpu.compute_pipeline(pipeline_layout, &module, entry);
         let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
         let pixels = width as u64 * height as u64;
         let dispatch_args = buffer(gpu, "trace dispatch", 16, storage | wgpu::BufferUsages::INDIRECT);

@@ -101,14 +101,7 @@ impl Voxels {
             immediate_size: 0,
         });
         let pipeline = StorageOnlyTarget::pipeline(gpu, "voxelize", &pipeline_layout, &module, &[]);
-        let census = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("voxel census"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("count_filled"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let census = gpu.compute_pipeline(&pipeline_layout, &module, "count_filled");
         Ok(Voxels {
             resolution,
             states,

@@ -521,19 +521,8 @@ fn figures(ui: &mut egui::Ui, s: &FrameStats) {
         ui.label(format!("{:.2} ms", s.timings_ms.total));
         ui.end_row();
     });
-    let a = &s.abuffer;
-    if a.resolution > 0 {
-        let mb = |b: u64| b as f64 / 1e6;
-        ui.label(format!(
-            "A-buffers {}²: {} entries, {:.1} MB (x {:.1} / y {:.1} / z {:.1}), {:.1} MB waste",
-            a.resolution,
-            a.entries(),
-            mb(a.allocated_bytes()),
-            mb(a.x.allocated_bytes),
-            mb(a.y.allocated_bytes),
-            mb(a.z.allocated_bytes),
-            mb(a.x.waste_bytes + a.y.waste_bytes + a.z.waste_bytes)
-        ));
+    if s.abuffer.resolution > 0 {
+        ui.label(s.abuffer.summary());
         ui.label(format!("voxels {}³: {} filled", s.voxels.resolution, s.voxels.filled));
     }
 }
