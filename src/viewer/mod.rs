@@ -89,7 +89,10 @@ struct State {
     last: Instant,
     frames: u32,
     stats: Option<FrameStats>,
+    /// Why the last frame failed.
     problem: Option<String>,
+    /// Why the last change of settings could not be made.
+    settings_problem: Option<String>,
 }
 
 impl ApplicationHandler for App {
@@ -227,6 +230,7 @@ impl State {
             frames: 0,
             stats: None,
             problem: None,
+            settings_problem: None,
         })
     }
 
@@ -288,7 +292,9 @@ impl State {
         let output = ctx.run_ui(input, |ui| changed = self.panel(ui, scene));
         self.egui.handle_platform_output(&self.window, output.platform_output);
         if let Some(settings) = changed {
-            self.rebuild(scene, settings)?;
+            // On failure say so and keep the current renderer (say, a grid too large for the
+            // adapter).
+            self.settings_problem = self.rebuild(scene, settings).err().map(|e| format!("{e:#}"));
         }
         let pixels_per_point = output.pixels_per_point;
         let jobs = ctx.tessellate(output.shapes, pixels_per_point);
@@ -420,7 +426,7 @@ impl State {
             }
         });
         ui.separator();
-        if let Some(problem) = &self.problem {
+        for problem in self.problem.iter().chain(&self.settings_problem) {
             ui.colored_label(egui::Color32::LIGHT_RED, problem);
         }
         if let Some(s) = &self.stats {
@@ -429,8 +435,9 @@ impl State {
     }
 
     fn rebuild(&mut self, scene: &Scene, settings: RenderSettings) -> Result<()> {
+        let renderer = Renderer::with_settings(self.gpu, scene, settings)?;
         self.painter.free_texture(&self.frame_texture);
-        self.renderer = Renderer::with_settings(self.gpu, scene, settings)?;
+        self.renderer = renderer;
         self.frame_texture = register(&mut self.painter, self.gpu, &self.renderer);
         self.settings = settings;
         Ok(())
