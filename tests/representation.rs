@@ -1,8 +1,8 @@
 //! The two-level representation against exact CPU expectations: conservative voxels (SAT),
-//! A-buffer lists (pixel-centre rasterization), the two storage modes, contention and overflow.
+//! A-buffer lists (conservative rasterization), the two storage modes, contention and overflow.
 
 mod common;
-use glam::{DVec3, UVec3, Vec3};
+use glam::{DVec2, DVec3, UVec3, Vec3};
 use srrt::Scenario;
 use srrt::render::grid::{dominant_axis, from_uvw, largest_axis, to_uvw, voxel_count, voxel_index};
 use srrt::render::pool::PoolReadback;
@@ -89,13 +89,13 @@ fn walk(pool: &PoolReadback) -> (BTreeMap<Texel, Vec<u32>>, Vec<Placed>, [u64; 3
     (lists, all, pages)
 }
 
-/// The paper's one rasterization, in f64: every triangle projected along its own dominant axis
-/// at M², pixel-centre rule; each fragment is the surface point at its texel centre, and lands
-/// in all three projections at (floor of its other two coordinates, its depth). Returns (axis,
-/// texel) → (triangle id, depth, normal) of the fragments there. Scenes of quads and cubes
-/// only: each face is two consecutive triangles, and a centre on the diagonal they share may
-/// go to either (so compare faces, id / 2); a centre on any other edge is refused, and so is a
-/// point on a texel boundary of another projection.
+/// The one rasterization, in f64: every triangle projected along its own dominant axis at M²
+/// and rasterized conservatively (every texel whose square it overlaps: the separating axis
+/// test); each fragment is the triangle's point nearest the texel centre, kept 1/64 texel
+/// inside the texel, at the plane's depth there; it lands in all three projections at (floor
+/// of its other two coordinates, its depth). Returns (axis, texel) → (triangle id, depth,
+/// normal) of the fragments there. Every overlap must be clear (by 0.01 texel) and every
+/// coordinate clear of a texel boundary, else the test geometry has to move.
 fn cpu_abuffers(scene: &Scene, m: u32) -> Expected {
     let cube = scene.bounds().enclosing_cube();
     let scale = m as f64 / cube.size as f64;
@@ -106,39 +106,46 @@ fn cpu_abuffers(scene: &Scene, m: u32) -> Expected {
         let normals = idx.map(|i| t.mesh.normals[i as usize].as_dvec3());
         let axis = largest_axis((world[1] - world[0]).cross(world[2] - world[0]));
         let g = world.map(|p| to_uvw(p - cube.min, axis).as_dvec3() * scale);
-        let area = (g[1] - g[0]).truncate().perp_dot((g[2] - g[0]).truncate());
+        let flat = g.map(|p| p.truncate());
+        let area = (flat[1] - flat[0]).perp_dot(flat[2] - flat[0]);
+        let barycentric = |p: DVec2| {
+            let w = |k: usize| (flat[(k + 2) % 3] - flat[(k + 1) % 3]).perp_dot(p - flat[(k + 1) % 3]) / area;
+            DVec3::new(w(0), w(1), w(2))
+        };
         let lo = g.iter().fold(DVec3::INFINITY, |a, &p| a.min(p));
         let hi = g.iter().fold(DVec3::NEG_INFINITY, |a, &p| a.max(p));
-        for v in (lo.y.floor() as u32)..=(hi.y.floor() as u32).min(m - 1) {
-            for u in (lo.x.floor() as u32)..=(hi.x.floor() as u32).min(m - 1) {
-                let c = glam::DVec2::new(u as f64 + 0.5, v as f64 + 0.5);
-                let edge = |a: DVec3, b: DVec3| (b - a).truncate().perp_dot(c - a.truncate()) / area;
-                let w = [edge(g[1], g[2]), edge(g[2], g[0]), edge(g[0], g[1])];
-                // Every centre must be clearly in or out (vertices snap to 1/256 texel).
-                let sibling = &t.mesh.triangles[t.local ^ 1];
-                for (k, &wk) in w.iter().enumerate() {
-                    let (ia, ib) = (idx[(k + 1) % 3], idx[(k + 2) % 3]);
-                    if sibling.contains(&ia) && sibling.contains(&ib) {
-                        continue; // the face's diagonal
-                    }
-                    let (a, b) = (g[(k + 1) % 3], g[(k + 2) % 3]);
-                    let distance = (wk * area).abs() / (b - a).truncate().length();
-                    assert!(
-                        distance > 0.01,
-                        "texel ({u},{v}) of axis {axis} is on an edge: move the test geometry"
-                    );
+        let span = |l: f64, h: f64| (l - 0.5).floor().max(0.0) as u32..=((h + 0.5).floor() as u32).min(m - 1);
+        for v in span(lo.y, hi.y) {
+            for u in span(lo.x, hi.x) {
+                let corner = DVec2::new(u as f64, v as f64);
+                let c = corner + 0.5;
+                // How far the square is inside each separating axis's half-plane.
+                let mut gaps = vec![c.x + 0.5 - lo.x, hi.x - c.x + 0.5, c.y + 0.5 - lo.y, hi.y - c.y + 0.5];
+                for k in 0..3 {
+                    let (a, b) = (flat[k], flat[(k + 1) % 3]);
+                    let inward = (b - a).perp() * area.signum();
+                    gaps.push((inward.dot(c - a) + 0.5 * (inward.x.abs() + inward.y.abs())) / inward.length());
                 }
-                if !w.iter().all(|&x| x > 0.0) {
+                assert!(
+                    gaps.iter().all(|g| g.abs() > 0.01),
+                    "texel ({u},{v}) of axis {axis} barely touches a triangle: move the test geometry"
+                );
+                if gaps.iter().any(|&g| g < 0.0) {
                     continue;
                 }
-                let depth = w[0] * g[0].z + w[1] * g[1].z + w[2] * g[2].z;
-                let fraction = depth - depth.floor();
-                assert!(
-                    fraction > 1e-3 && fraction < 1.0 - 1e-3,
-                    "a fragment of axis {axis} is on a texel boundary ({depth}): move the test geometry"
-                );
-                let n = (normals[0] * w[0] + normals[1] * w[1] + normals[2] * w[2]).normalize();
-                let point = from_uvw_f64(DVec3::new(c.x, c.y, depth), axis);
+                let on = nearest_on_triangle(flat, barycentric(c));
+                let nearest = flat[0] * on.x + flat[1] * on.y + flat[2] * on.z;
+                let s = nearest.clamp(corner + 1.0 / 64.0, corner + (1.0 - 1.0 / 64.0));
+                let depth = barycentric(s).dot(DVec3::new(g[0].z, g[1].z, g[2].z)).clamp(lo.z, hi.z);
+                for x in [s.x, s.y, depth] {
+                    let fraction = x - x.floor();
+                    assert!(
+                        fraction > 1e-3 && fraction < 1.0 - 1e-3,
+                        "a fragment of axis {axis} is on a texel boundary ({x}): move the test geometry"
+                    );
+                }
+                let n = (normals[0] * on.x + normals[1] * on.y + normals[2] * on.z).normalize();
+                let point = from_uvw_f64(DVec3::new(s.x, s.y, depth), axis);
                 for a in 0..3 {
                     let q = to_uvw(point.as_vec3(), a).as_dvec3();
                     let texel = (q.y.floor() as u32 * m + q.x.floor() as u32) as usize;
@@ -150,6 +157,27 @@ fn cpu_abuffers(scene: &Scene, m: u32) -> Expected {
     out
 }
 
+/// The barycentric coordinates of the point of triangle `g` nearest the point whose
+/// coordinates are `w`: that point inside, else the nearest point of the nearest edge.
+fn nearest_on_triangle(g: [DVec2; 3], w: DVec3) -> DVec3 {
+    if w.min_element() >= 0.0 {
+        return w;
+    }
+    let p = g[0] * w.x + g[1] * w.y + g[2] * w.z;
+    (0..3)
+        .map(|k| {
+            let (a, e) = (g[k], g[(k + 1) % 3] - g[k]);
+            let s = ((p - a).dot(e) / e.length_squared()).clamp(0.0, 1.0);
+            let mut on = DVec3::ZERO;
+            on[k] = 1.0 - s;
+            on[(k + 1) % 3] = s;
+            (p.distance(a + e * s), on)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap()
+        .1
+}
+
 /// The point whose (u, v, w) down `axis` is `q` (`from_uvw` in f64).
 fn from_uvw_f64(q: DVec3, axis: usize) -> DVec3 {
     match axis {
@@ -159,33 +187,35 @@ fn from_uvw_f64(q: DVec3, axis: usize) -> DVec3 {
     }
 }
 
+/// A cube and axis-aligned quads, every face square: a face's diagonal is then at 45° in its
+/// projection, and placed (as the sides are) so that no texel corner or coordinate is near it.
 const BOXES: &str = r#"
 [[object]]
 name = "box"
 shape = "cube"
 material = "shiny"
-scale = [1.3, 0.9, 1.1]
-translate = [0.1317, 0.0713, -0.1093]
+scale = [1.1, 1.1, 1.1]
+translate = [0.1186, 0.0732, -0.0937]
 [[object]]
 name = "floor"
 shape = "quad"
 material = "matte"
-scale = [2.9, 1.0, 2.7]
-translate = [0.0519, -0.8317, 0.0213]
+scale = [2.8, 1.0, 2.8]
+translate = [0.0717, -0.8158, 0.0296]
 [[object]]
 name = "wall"
 shape = "quad"
 material = "matte"
-scale = [1.7, 1.0, 1.9]
+scale = [1.8, 1.0, 1.8]
 rotate = [0.0, 0.0, -90.0]
-translate = [-1.3107, 0.1031, 0.2043]
+translate = [-1.33, 0.1029, 0.194]
 [[object]]
 name = "screen"
 shape = "quad"
 material = "shiny"
-scale = [0.7, 1.0, 0.6]
+scale = [0.65, 1.0, 0.65]
 rotate = [90.0, 0.0, 0.0]
-translate = [0.2039, 0.2017, 1.2711]
+translate = [0.1963, 0.1854, 1.2754]
 [material.shiny]
 diffuse = [0.75, 0.5, 0.25]
 reflectivity = 0.25

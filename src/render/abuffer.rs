@@ -1,7 +1,8 @@
 //! The fine layer: three per-axis paged linked-list A-buffers (the paper's §3.1.1, §3.2.1;
 //! `abuffer.wgsl`), in dominant-axis or all-axes mode, rebuilt every frame into the [`Pool`].
-//! One draw: each triangle rasterized once along its own dominant axis, each fragment stored
-//! in one projection (dominant) or in all three (all-axes).
+//! One draw: each triangle rasterized once, conservatively, along its own dominant axis (the
+//! edge shifting of the voxel pass, at M²), each fragment stored in one projection (dominant)
+//! or in all three (all-axes).
 
 use super::grid::{self, GridUniform};
 use super::pool::{self, Pool};
@@ -54,7 +55,7 @@ impl Abuffers {
             entries: &[
                 layout::uniform(0, wgpu::ShaderStages::VERTEX_FRAGMENT),
                 layout::storage(1, wgpu::ShaderStages::FRAGMENT, true),
-                layout::storage(2, wgpu::ShaderStages::VERTEX, true),
+                layout::storage(2, wgpu::ShaderStages::VERTEX_FRAGMENT, true),
             ],
         });
         let grid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

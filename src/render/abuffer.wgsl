@@ -2,7 +2,8 @@
 // down x, y and z, at M² texels, each a per-texel linked list of fragments.
 // One draw: as in the voxel pass (and the paper's geometry shader), each triangle is projected
 // along its own dominant axis — pulled by vertex_index / 3 — and rasterized at M², so that its
-// fragments sample the surface like an M³ voxelization (the paper's "voxel-like end result").
+// fragments sample the surface like an M³ voxelization (the paper's "voxel-like end result"),
+// here conservatively: every texel the triangle overlaps (see fs_main).
 // Each fragment is then a point that every A-buffer can hold: in dominant-axis mode (the paper)
 // it is stored only in the projection its coarse voxel names, in all-axes mode (Hu et al. 2014)
 // in all three — so dominant mode keeps exactly a third of the entries (§4.2, Table 1).
@@ -16,43 +17,102 @@
 
 struct Fragment {
     @builtin(position) clip: vec4<f32>,
-    // Depth along the rasterized axis, in texels.
-    @location(0) depth: f32,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) @interpolate(flat) triangle_id: u32,
-    @location(4) @interpolate(flat) material: u32,
-    // The axis this triangle is rasterized along.
-    @location(5) @interpolate(flat) axis: u32,
+    // The triangle's first vertex and the axis it is rasterized along.
+    @location(0) @interpolate(flat) first_vertex: u32,
+    @location(1) @interpolate(flat) axis: u32,
+}
+
+// The triangle whose first vertex is `first`, in A-buffer texels down `axis`.
+fn triangle_uvw(first: u32, axis: u32) -> array<vec3<f32>, 3> {
+    let scale = f32(grid.abuffer) / grid.box_size;
+    return array<vec3<f32>, 3>(
+        to_uvw((vertices[first].position - grid.box_min) * scale, axis),
+        to_uvw((vertices[first + 1u].position - grid.box_min) * scale, axis),
+        to_uvw((vertices[first + 2u].position - grid.box_min) * scale, axis),
+    );
 }
 
 @vertex
 fn vs_main(@builtin(vertex_index) vid: u32) -> Fragment {
     let first = vid - vid % 3u;
     let p0 = vertices[first].position;
-    let p1 = vertices[first + 1u].position;
-    let p2 = vertices[first + 2u].position;
-    let axis = largest_axis(cross(p1 - p0, p2 - p0));
-    let v = vertices[vid];
+    let axis = largest_axis(cross(vertices[first + 1u].position - p0, vertices[first + 2u].position - p0));
+    let q = conservative_corner(triangle_uvw(first, axis), vid % 3u);
     let m = f32(grid.abuffer);
-    let g = to_uvw((v.position - grid.box_min) * (m / grid.box_size), axis);
     var out: Fragment;
-    out.clip = vec4<f32>(g.x / m * 2.0 - 1.0, 1.0 - g.y / m * 2.0, 0.5, 1.0);
-    out.depth = g.z;
-    out.normal = v.normal;
-    out.uv = v.uv;
-    out.triangle_id = v.triangle_id;
-    out.material = v.material;
+    out.clip = vec4<f32>(q.x / m * 2.0 - 1.0, 1.0 - q.y / m * 2.0, 0.5, 1.0);
+    out.first_vertex = first;
     out.axis = axis;
     return out;
 }
 
+fn cross_2d(a: vec2<f32>, b: vec2<f32>) -> f32 {
+    return a.x * b.y - a.y * b.x;
+}
+
+// Barycentric coordinates of `p` in the triangle's projection (outside it, extrapolated).
+fn planar_barycentric(g: array<vec3<f32>, 3>, p: vec2<f32>) -> vec3<f32> {
+    let a = g[0].xy;
+    let b = g[1].xy;
+    let c = g[2].xy;
+    let w = vec3<f32>(cross_2d(c - b, p - b), cross_2d(a - c, p - c), cross_2d(b - a, p - a));
+    return w / cross_2d(b - a, c - a);
+}
+
+// Barycentric coordinates of the triangle's point nearest `p` in its projection: `p` itself
+// inside, else the nearest point of its nearest edge.
+fn nearest_on_triangle(g: array<vec3<f32>, 3>, p: vec2<f32>) -> vec3<f32> {
+    let inside = planar_barycentric(g, p);
+    if all(inside >= vec3<f32>(0.0)) {
+        return inside;
+    }
+    var h = g;
+    var best = vec3<f32>(1.0, 0.0, 0.0);
+    var best_distance = 3.4e38;
+    for (var k = 0u; k < 3u; k++) {
+        let a = h[k].xy;
+        let e = h[(k + 1u) % 3u].xy - a;
+        let s = clamp(dot(p - a, e) / max(dot(e, e), 1e-30), 0.0, 1.0);
+        let d = distance(a + s * e, p);
+        if d < best_distance {
+            best_distance = d;
+            best = vec3<f32>(0.0);
+            best[k] = 1.0 - s;
+            best[(k + 1u) % 3u] = s;
+        }
+    }
+    return best;
+}
+
 @fragment
 fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
-    let material = materials[in.material];
-    let diffuse = material_diffuse(material, in.uv);
-    // The surface point this fragment samples (at its texel centre), in A-buffer texels.
-    let p = from_uvw_f32(vec3<f32>(in.clip.xy, in.depth), in.axis);
+    let first = in.first_vertex;
+    let g = triangle_uvw(first, in.axis);
+    let c = in.clip.xy;
+    // The surface point this fragment samples: the triangle's point nearest the texel centre
+    // (the centre itself where the triangle covers it).
+    let on = nearest_on_triangle(g, c);
+    let v0 = vertices[first];
+    let v1 = vertices[first + 1u];
+    let v2 = vertices[first + 2u];
+    let material = materials[v0.material];
+    let diffuse = material_diffuse(material, on.x * v0.uv + on.y * v1.uv + on.z * v2.uv);
+    let lo = min(min(g[0], g[1]), g[2]);
+    let hi = max(max(g[0], g[1]), g[2]);
+    if !overlaps_bounds(c, lo.xy, hi.xy) {
+        return vec4<f32>(0.0);
+    }
+    // Conservative rasterization stores a triangle in every texel it overlaps, so that thin
+    // and small geometry (foliage, chains, far-off edges) has entries to be found — beyond the
+    // paper, which samples texel centres. The point is kept inside its texel, a hair off its
+    // sides (so that it lands in this texel, and in its voxel, which the triangle touches), on
+    // the triangle's plane within the triangle's depths.
+    let texel_min = floor(c);
+    let inset = 1.0 / 64.0;
+    let nearest = on.x * g[0].xy + on.y * g[1].xy + on.z * g[2].xy;
+    let s = clamp(nearest, texel_min + inset, texel_min + (1.0 - inset));
+    let depth = clamp(dot(planar_barycentric(g, s), vec3<f32>(g[0].z, g[1].z, g[2].z)), lo.z, hi.z);
+    let p = from_uvw_f32(vec3<f32>(s, depth), in.axis);
     let last = f32(grid.voxels - 1u);
     let cell = vec3<u32>(clamp(floor(p * (f32(grid.voxels) / f32(grid.abuffer))), vec3<f32>(0.0), vec3<f32>(last)));
     var first_axis = dominant_axis(voxel_states[voxel_index(cell, grid.voxels)]);
@@ -61,9 +121,9 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
         first_axis = 0u;
         last_axis = 2u;
     }
-    let n = unit_normal(in.normal);
+    let n = unit_normal(on.x * v0.normal + on.y * v1.normal + on.z * v2.normal);
     let sign_x = select(0u, 0x80000000u, n.x < 0.0);
-    let b = vec4<u32>(bitcast<u32>(material.reflectivity) | sign_x, bitcast<u32>(n.y), bitcast<u32>(n.z), in.triangle_id);
+    let b = vec4<u32>(bitcast<u32>(material.reflectivity) | sign_x, bitcast<u32>(n.y), bitcast<u32>(n.z), v0.triangle_id);
     let m = grid.abuffer;
     for (var axis = first_axis; axis <= last_axis; axis++) {
         // Down `axis` the point falls in texel floor(q.xy) at depth q.z: the texel names two

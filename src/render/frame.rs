@@ -316,9 +316,9 @@ impl<'g> Renderer<'g> {
             // 2. Coarse layer: conservative voxels with moving-average normals (§3.2.1).
             self.profiler
                 .scope(gpu, &mut encoder, "voxels", |enc| rep.voxels.record(enc));
-            // 3. Fine layer: every triangle rasterized once along its dominant axis; each
-            //    fragment stored in its voxel's dominant A-buffer only (selective) or in all
-            //    three (full, Hu et al.).
+            // 3. Fine layer: every triangle rasterized once, conservatively, along its dominant
+            //    axis; each fragment stored in its voxel's dominant A-buffer only (selective) or
+            //    in all three (full, Hu et al.).
             self.profiler.scope(gpu, &mut encoder, "abuffers", |enc| {
                 rep.abuffers.record(enc, &self.scene)
             });

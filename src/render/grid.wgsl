@@ -57,3 +57,44 @@ fn largest_axis(n: vec3<f32>) -> u32 {
 fn dominant_axis(state: u32) -> u32 {
     return largest_axis(unpack4x8unorm(state).xyz);
 }
+
+// Conservative rasterization by edge shifting (Hasselgren et al. 2005), shared by the voxel and
+// A-buffer passes. `g` is a triangle in pixel units of a projection (.xy across it); returns its
+// corner `k` moved out so that every pixel whose square the triangle overlaps has its centre
+// inside the enlarged triangle. With `overlaps_bounds` in the fragment stage this is the exact
+// overlap test of the triangle and the pixel square (their separating axes: the three edge
+// normals and the two pixel axes).
+fn conservative_corner(g: array<vec3<f32>, 3>, k: u32) -> vec2<f32> {
+    var h = g;
+    // Orient the edges so the interior is on their positive side.
+    let ng = cross(h[1] - h[0], h[2] - h[0]);
+    let orient = select(-1.0, 1.0, ng.z > 0.0);
+    let prev = h[(k + 2u) % 3u].xy;
+    let cur = h[k].xy;
+    let next = h[(k + 1u) % 3u].xy;
+    // Shift both edges at this corner outwards by the half-pixel extent along their normal
+    // (the pixel square's support), then meet them: the corner of the enlarged triangle.
+    var e_in = edge_line(prev, cur) * orient;
+    var e_out = edge_line(cur, next) * orient;
+    e_in.z += 0.5 * (abs(e_in.x) + abs(e_in.y)) * 1.001;
+    e_out.z += 0.5 * (abs(e_out.x) + abs(e_out.y)) * 1.001;
+    let m = cross(e_in, e_out);
+    let lo = min(min(h[0], h[1]), h[2]);
+    let hi = max(max(h[0], h[1]), h[2]);
+    // Nearly parallel edges put the corner far away; the fragment stage clips to the bounds.
+    if abs(m.z) > 1e-20 {
+        return clamp(m.xy / m.z, lo.xy - 4.0, hi.xy + 4.0);
+    }
+    return cur;
+}
+
+// The line through a and b as (a, b, c) with a·u + b·v + c = 0, positive to the left.
+fn edge_line(a: vec2<f32>, b: vec2<f32>) -> vec3<f32> {
+    return cross(vec3<f32>(a, 1.0), vec3<f32>(b, 1.0));
+}
+
+// Whether the pixel centred at `c` overlaps the bounds [lo, hi] (a hair generous).
+fn overlaps_bounds(c: vec2<f32>, lo: vec2<f32>, hi: vec2<f32>) -> bool {
+    let eps = 1e-4;
+    return all(c + 0.5 + eps >= lo) && all(c - 0.5 - eps <= hi);
+}

@@ -22,11 +22,6 @@ struct Fragment {
     @location(4) @interpolate(flat) axis: u32,
 }
 
-// The line through a and b as (a, b, c) with a·u + b·v + c = 0, positive to the left.
-fn edge_line(a: vec2<f32>, b: vec2<f32>) -> vec3<f32> {
-    return cross(vec3<f32>(a, 1.0), vec3<f32>(b, 1.0));
-}
-
 @vertex
 fn vs_main(@builtin(vertex_index) vid: u32) -> Fragment {
     let t = vid / 3u;
@@ -38,31 +33,15 @@ fn vs_main(@builtin(vertex_index) vid: u32) -> Fragment {
     let an = abs(n);
     let axis = largest_axis(n);
     let scale = f32(grid.voxels) / grid.box_size;
-    var g = array<vec3<f32>, 3>(
+    let g = array<vec3<f32>, 3>(
         to_uvw((p0 - grid.box_min) * scale, axis),
         to_uvw((p1 - grid.box_min) * scale, axis),
         to_uvw((p2 - grid.box_min) * scale, axis),
     );
-    // Orient the edges so the interior is on their positive side.
-    let ng = cross(g[1] - g[0], g[2] - g[0]);
-    let orient = select(-1.0, 1.0, ng.z > 0.0);
-    let prev = g[(k + 2u) % 3u].xy;
-    let cur = g[k].xy;
-    let next = g[(k + 1u) % 3u].xy;
-    // Shift both edges at this vertex outwards by the half-pixel extent along their normal
-    // (the pixel square's support), then meet them: the vertex of the enlarged triangle.
-    var e_in = edge_line(prev, cur) * orient;
-    var e_out = edge_line(cur, next) * orient;
-    e_in.z += 0.5 * (abs(e_in.x) + abs(e_in.y)) * 1.001;
-    e_out.z += 0.5 * (abs(e_out.x) + abs(e_out.y)) * 1.001;
-    let m = cross(e_in, e_out);
     let lo = min(min(g[0], g[1]), g[2]);
     let hi = max(max(g[0], g[1]), g[2]);
-    // Nearly parallel edges put the vertex far away; the fragment stage clips to the bounds.
-    var q = cur;
-    if abs(m.z) > 1e-20 {
-        q = clamp(m.xy / m.z, lo.xy - 4.0, hi.xy + 4.0);
-    }
+    let ng = cross(g[1] - g[0], g[2] - g[0]);
+    let q = conservative_corner(g, k);
 
     var out: Fragment;
     let size = f32(grid.voxels);
@@ -99,9 +78,7 @@ fn accumulate(index: u32, abs_normal: vec3<f32>) {
 fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
     let c = in.clip.xy; // the pixel centre, in voxel units
     let eps = 1e-4;
-    let overlaps_bounds = c.x + 0.5 + eps >= in.bounds_uv.x && c.x - 0.5 - eps <= in.bounds_uv.z
-        && c.y + 0.5 + eps >= in.bounds_uv.y && c.y - 0.5 - eps <= in.bounds_uv.w;
-    if overlaps_bounds {
+    if overlaps_bounds(c, in.bounds_uv.xy, in.bounds_uv.zw) {
         // The depths the triangle's plane takes over this pixel, within the triangle's own.
         let w_centre = in.plane.x * c.x + in.plane.y * c.y + in.plane.z;
         let half = 0.5 * (abs(in.plane.x) + abs(in.plane.y));
