@@ -11,7 +11,7 @@ pub const WGSL: &str = concat!(include_str!("pool_params.wgsl"), "\n", include_s
 /// Read-only access for the passes that search the lists (`pool_read.wgsl`).
 pub const READ_WGSL: &str = concat!(include_str!("pool_params.wgsl"), "\n", include_str!("pool_read.wgsl"));
 /// Entry storage bindings in `pool.wgsl`.
-pub const MAX_CHUNKS: usize = 12;
+pub const MAX_CHUNKS: usize = 16;
 pub const PAGE_ENTRIES: u64 = 4;
 /// Bytes of one entry: two vec4<u32> (the paper's two texels).
 pub const ENTRY_BYTES: u64 = 32;

@@ -7,7 +7,7 @@
 //
 // An entry is two vec4<u32> (32 bytes, the paper's Figure 2): (diffuse.rgb, depth) and
 // (reflectivity with sign(normal.x) in its sign bit (Equation 1), normal.y, normal.z, triangle
-// id), floats stored as their bits. The pool is split across 12 storage bindings
+// id), floats stored as their bits. The pool is split across 16 storage bindings
 // ("chunks") so that it can outgrow one binding.
 
 const APPEND_BOUND: u32 = 64u;
@@ -36,6 +36,10 @@ const HEAD_FILL: u32 = 16u; // + axis
 @group(1) @binding(13) var<storage, read_write> chunk9: array<vec4<u32>>;
 @group(1) @binding(14) var<storage, read_write> chunk10: array<vec4<u32>>;
 @group(1) @binding(15) var<storage, read_write> chunk11: array<vec4<u32>>;
+@group(1) @binding(16) var<storage, read_write> chunk12: array<vec4<u32>>;
+@group(1) @binding(17) var<storage, read_write> chunk13: array<vec4<u32>>;
+@group(1) @binding(18) var<storage, read_write> chunk14: array<vec4<u32>>;
+@group(1) @binding(19) var<storage, read_write> chunk15: array<vec4<u32>>;
 
 fn store_entry(page: u32, fill: u32, a: vec4<u32>, b: vec4<u32>) {
     let chunk = (page - 1u) / pool.chunk_pages;
@@ -53,6 +57,10 @@ fn store_entry(page: u32, fill: u32, a: vec4<u32>, b: vec4<u32>) {
         case 9u: { chunk9[i] = a; chunk9[i + 1u] = b; }
         case 10u: { chunk10[i] = a; chunk10[i + 1u] = b; }
         case 11u: { chunk11[i] = a; chunk11[i + 1u] = b; }
+        case 12u: { chunk12[i] = a; chunk12[i + 1u] = b; }
+        case 13u: { chunk13[i] = a; chunk13[i + 1u] = b; }
+        case 14u: { chunk14[i] = a; chunk14[i + 1u] = b; }
+        case 15u: { chunk15[i] = a; chunk15[i + 1u] = b; }
         default: {}
     }
 }

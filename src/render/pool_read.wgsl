@@ -15,6 +15,10 @@
 @group(1) @binding(13) var<storage, read> chunk9: array<vec4<u32>>;
 @group(1) @binding(14) var<storage, read> chunk10: array<vec4<u32>>;
 @group(1) @binding(15) var<storage, read> chunk11: array<vec4<u32>>;
+@group(1) @binding(16) var<storage, read> chunk12: array<vec4<u32>>;
+@group(1) @binding(17) var<storage, read> chunk13: array<vec4<u32>>;
+@group(1) @binding(18) var<storage, read> chunk14: array<vec4<u32>>;
+@group(1) @binding(19) var<storage, read> chunk15: array<vec4<u32>>;
 
 fn load_entry(page: u32, slot: u32) -> array<vec4<u32>, 2> {
     let chunk = (page - 1u) / pool.chunk_pages;
@@ -32,6 +36,10 @@ fn load_entry(page: u32, slot: u32) -> array<vec4<u32>, 2> {
         case 9u: { return array<vec4<u32>, 2>(chunk9[i], chunk9[i + 1u]); }
         case 10u: { return array<vec4<u32>, 2>(chunk10[i], chunk10[i + 1u]); }
         case 11u: { return array<vec4<u32>, 2>(chunk11[i], chunk11[i + 1u]); }
+        case 12u: { return array<vec4<u32>, 2>(chunk12[i], chunk12[i + 1u]); }
+        case 13u: { return array<vec4<u32>, 2>(chunk13[i], chunk13[i + 1u]); }
+        case 14u: { return array<vec4<u32>, 2>(chunk14[i], chunk14[i + 1u]); }
+        case 15u: { return array<vec4<u32>, 2>(chunk15[i], chunk15[i + 1u]); }
         default: { return array<vec4<u32>, 2>(vec4<u32>(0u), vec4<u32>(0u)); }
     }
 }
