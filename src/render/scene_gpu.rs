@@ -59,8 +59,6 @@ pub struct SceneGpu {
     pub material_layout: wgpu::BindGroupLayout,
     pub material_groups: Vec<wgpu::BindGroup>,
     pub texture_bytes: u64,
-    /// Material of each triangle, by triangle id (the A-buffer entries carry only the id).
-    pub triangle_materials: Vec<u32>,
     /// By triangle id: the index of its first vertex in `vertices` (for the trace's hits).
     pub first_vertex: wgpu::Buffer,
     pub hit_textures: HitTextures,
@@ -387,7 +385,6 @@ impl SceneGpu {
             material_layout,
             material_groups,
             texture_bytes: texture_bytes + hit_textures.bytes,
-            triangle_materials: scene.triangles().map(|t| t.mesh.triangle_materials[t.local]).collect(),
             first_vertex,
             hit_textures,
         })

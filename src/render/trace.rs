@@ -9,7 +9,6 @@ use super::scene_gpu::{SceneGpu, VERTEX_WGSL};
 use super::shading;
 use crate::gpu::{Gpu, layout};
 use bytemuck::{Pod, Zeroable};
-use wgpu::util::DeviceExt;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -52,7 +51,6 @@ pub struct TracePass {
     args_group: wgpu::BindGroup,
     /// Per pixel: reflected colour (linear) in .rgb; read by the shade pass.
     pub reflections: wgpu::Buffer,
-    triangle_materials: wgpu::Buffer,
     width: u32,
     height: u32,
 }
@@ -98,7 +96,6 @@ impl TracePass {
                 buf(7, rw),
                 buf(8, rw),
                 buf(10, rw),
-                buf(11, read),
                 buf(12, read),
                 buf(13, read),
                 wgpu::BindGroupLayoutEntry {
@@ -172,11 +169,6 @@ impl TracePass {
             counters: buffer(gpu, "trace counters", 16, storage),
             dispatch_args,
             reflections: buffer(gpu, "reflections", pixels * 16, storage),
-            triangle_materials: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("triangle materials"),
-                contents: bytemuck::cast_slice(&scene.triangle_materials),
-                usage: wgpu::BufferUsages::STORAGE,
-            }),
             width,
             height,
         }
@@ -228,7 +220,6 @@ impl TracePass {
                 b(7, &self.pixel_list),
                 b(8, &self.counters),
                 b(10, &self.reflections),
-                b(11, &self.triangle_materials),
                 b(12, &scene.vertices),
                 b(13, &scene.first_vertex),
                 wgpu::BindGroupEntry {

@@ -41,8 +41,8 @@ struct TraceParams {
 @group(3) @binding(0) var<storage, read_write> dispatch_args: array<u32>;
 // Per pixel: the reflected colour (linear) and 1 in .w where traced.
 @group(2) @binding(10) var<storage, read_write> reflections: array<vec4<f32>>;
-@group(2) @binding(11) var<storage, read> triangle_materials: array<u32>;
-// The scene's vertices (this frame's positions) and, by triangle id, its first vertex.
+// The scene's vertices (this frame's positions; each names its triangle's material) and, by
+// triangle id, its first vertex.
 @group(2) @binding(12) var<storage, read> vertices: array<Vertex>;
 @group(2) @binding(13) var<storage, read> first_vertex: array<u32>;
 // Every diffuse texture as one layer (Material.texture_layer), for sampling at hits.
@@ -98,8 +98,9 @@ struct Hit {
     normal: vec3<f32>,
     triangle_id: u32,
     // t is where the ray meets the entry's triangle's plane (else: where it passes the
-    // entry's depth).
+    // entry's depth), at these barycentric coordinates of the triangle.
     exact: bool,
+    barycentric: vec3<f32>,
 }
 
 fn decode(e: array<vec4<u32>, 2>, t: f32) -> Hit {
@@ -163,13 +164,9 @@ fn on_triangle(id: u32, o: vec3<f32>, d: vec3<f32>) -> PlaneHit {
 // The path's length up to the ray's origin (world units): the pixel's cone has spread over it.
 var<private> path_length: f32;
 
-// Triangle `id`'s diffuse texture layer sampled at barycentrics `w` of a hit `t` (world) along
-// the ray, with the mip level of the pixel's cone there, as the reference filters.
-fn texture_at(id: u32, layer: u32, w: vec3<f32>, t: f32) -> vec4<f32> {
-    let first = first_vertex[id];
-    let a = vertices[first];
-    let b = vertices[first + 1u];
-    let c = vertices[first + 2u];
+// The diffuse texture layer of triangle (a, b, c) sampled at barycentrics `w` of a hit `t`
+// (world) along the ray, with the mip level of the pixel's cone there, as the reference filters.
+fn texture_at(a: Vertex, b: Vertex, c: Vertex, layer: u32, w: vec3<f32>, t: f32) -> vec4<f32> {
     let uv = a.uv * w.x + b.uv * w.y + c.uv * w.z;
     // Texels per world unit of this triangle in the layer, times the cone's width.
     let size = f32(textureDimensions(hit_textures).x);
@@ -191,21 +188,20 @@ const ORIGIN_OFFSET: f32 = 0.02;
 const INSIDE: f32 = 1e-4;
 
 // What one texel's list holds for a ray: the nearest entry whose triangle the ray meets inside
-// the voxel's span, the nearest one met along its plane (parallel to the ray: not exact), and
-// whether an entry lay at the ray's depth but its triangle was missed.
+// the voxel's span, and the nearest one met along its plane (parallel to the ray: not exact).
 struct TexelSearch {
     inside: Hit,
     along: Hit,
-    missed: bool,
 }
 
 // Walks the list of texel `texel` (axis `axis`) for the ray o + t·d (texels), t in the voxel's
 // span [t0, t1], keeping this voxel's entries (depth layer `layer`) other than triangle `skip`.
 // An entry names its triangle, so the ray is met with that triangle exactly. `w_lo`, `w_hi`:
 // the ray's depths over the texel widened by the half-texel a fragment's depth stands for;
-// only entries there count, unless `any_depth` (a neighbour's list, where only a triangle
-// actually met counts anyway).
-fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, any_depth: bool, layer: f32,
+// only entries there count. The A-buffers are rasterized conservatively, so a triangle the
+// ray meets in this texel of the triangle's own projection is stored here (in another
+// projection, its fragments are samples a texel apart).
+fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, layer: f32,
                 to_voxels: f32, o: vec3<f32>, d: vec3<f32>, t_here: f32, t_exit: f32, t0: f32, t1: f32,
                 skip: u32) -> TexelSearch {
     let m = grid.abuffer;
@@ -215,7 +211,6 @@ fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, any_depth: bo
     var r: TexelSearch;
     r.inside = miss();
     r.along = miss();
-    r.missed = false;
     var last_id = 0xffffffffu;
     var walked = 0u;
     for (var p = 0u; p < MAX_LIST && page != 0u; p++) {
@@ -223,7 +218,7 @@ fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, any_depth: bo
             let e = load_entry(page, slot);
             let depth = bitcast<f32>(e[0].w);
             let in_voxel = floor(depth * to_voxels) == layer;
-            let at_depth = any_depth || (depth >= w_lo && depth <= w_hi);
+            let at_depth = depth >= w_lo && depth <= w_hi;
             if e[1].w == skip || !at_depth || !in_voxel {
                 continue;
             }
@@ -234,7 +229,7 @@ fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, any_depth: bo
             last_id = e[1].w;
             let plane = on_triangle(e[1].w, o, d);
             if !plane.met {
-                if !any_depth && (!r.along.found || t_here < r.along.t) {
+                if !r.along.found || t_here < r.along.t {
                     r.along = decode(e, t_here);
                 }
                 continue;
@@ -247,11 +242,11 @@ fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, any_depth: bo
             }
             let w = plane.barycentric;
             if min(w.x, min(w.y, w.z)) < -INSIDE {
-                r.missed = true;
                 continue;
             }
             r.inside = decode(e, plane.t);
             r.inside.exact = true;
+            r.inside.barycentric = w;
         }
         walked += fill;
         if walked >= MAX_LIST {
@@ -287,33 +282,13 @@ fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32,
         let t_exit = min(min(t_next.x, t_next.y), t1);
         let wa = ou.z + du.z * t;
         let wb = ou.z + du.z * t_exit;
-        let here = search_texel(axis, vec2<u32>(texel), min(wa, wb) - 0.5, max(wa, wb) + 0.5, false, cu.z,
-                                to_voxels, o, d, t, t_exit, t0, t1, skip);
+        let here = search_texel(axis, vec2<u32>(texel), min(wa, wb) - 0.5, max(wa, wb) + 0.5, cu.z, to_voxels, o,
+                                d, t, t_exit, t0, t1, skip);
         if here.inside.found {
             return here.inside;
         }
         if here.along.found {
             return here.along;
-        }
-        // A surface is here but the ray passed beside the triangle this texel sampled: the
-        // triangle it meets (a neighbour across that edge, or none at a silhouette) is in a
-        // neighbouring texel of this voxel.
-        if here.missed {
-            var best = miss();
-            for (var k = 0u; k < 9u; k++) {
-                let n = texel + vec2<f32>(f32(k % 3u) - 1.0, f32(k / 3u) - 1.0);
-                if k == 4u || any(n < lo) || any(n > hi) {
-                    continue;
-                }
-                let r = search_texel(axis, vec2<u32>(n), 0.0, 0.0, true, cu.z, to_voxels, o, d, t, t_exit, t0, t1,
-                                     skip);
-                if r.inside.found && (!best.found || r.inside.t < best.t) {
-                    best = r.inside;
-                }
-            }
-            if best.found {
-                return best;
-            }
         }
         if t_exit >= t1 {
             break;
@@ -384,12 +359,13 @@ fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
     return miss();
 }
 
-// A hit as shaded: position (world), shading normal, diffuse colour, distance (world).
+// A hit as shaded: position (world), shading normal, diffuse colour, distance (world), material.
 struct Surface {
     position: vec3<f32>,
     normal: vec3<f32>,
     diffuse: vec3<f32>,
     t: f32,
+    material: u32,
 }
 
 // The hit on its triangle: where the ray met the triangle's plane, the interpolated normal
@@ -402,23 +378,22 @@ fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     s.t = h.t / to_texels;
     s.normal = h.normal;
     s.diffuse = h.diffuse;
+    let first = first_vertex[h.triangle_id];
+    let a = vertices[first];
+    s.material = a.material;
     if !h.exact {
         return s;
     }
-    let first = first_vertex[h.triangle_id];
-    let a = vertices[first];
     let b = vertices[first + 1u];
     let c = vertices[first + 2u];
-    let e1 = b.position - a.position;
-    let e2 = c.position - a.position;
-    let w = barycentric(e1, e2, s.position - a.position);
+    let w = h.barycentric;
     let n = a.normal * w.x + b.normal * w.y + c.normal * w.z;
     if length(n) > 1e-20 {
         s.normal = normalize(n);
     }
-    let material = materials[triangle_materials[h.triangle_id]];
+    let material = materials[s.material];
     if material.texture_layer != NO_LAYER {
-        s.diffuse = material.diffuse * texture_at(h.triangle_id, material.texture_layer, w, s.t).rgb;
+        s.diffuse = material.diffuse * texture_at(a, b, c, material.texture_layer, w, s.t).rgb;
     }
     return s;
 }
@@ -454,7 +429,7 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) 
         path_length += s.t;
         let p_texels = (s.position - grid.box_min) * to_texels;
         let hn = select(s.normal, -s.normal, dot(s.normal, d) > 0.0);
-        let c = shade_surface(s.position, hn, -d, s.diffuse, triangle_materials[h.triangle_id]);
+        let c = shade_surface(s.position, hn, -d, s.diffuse, s.material);
         if bounce + 1u == min(params.bounces, MAX_BOUNCES) || h.reflectivity <= 0.0 {
             colour += weight * c;
             break;
