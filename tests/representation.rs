@@ -145,9 +145,9 @@ fn cpu_abuffers(scene: &Scene, m: u32) -> Expected {
                     );
                 }
                 let n = (normals[0] * on.x + normals[1] * on.y + normals[2] * on.z).normalize();
-                let point = from_uvw_f64(DVec3::new(s.x, s.y, depth), axis);
+                let point = from_uvw(DVec3::new(s.x, s.y, depth), axis);
                 for a in 0..3 {
-                    let q = to_uvw(point.as_vec3(), a).as_dvec3();
+                    let q = to_uvw(point, a);
                     let texel = (q.y.floor() as u32 * m + q.x.floor() as u32) as usize;
                     out.entry((a, texel)).or_default().push((t.id, q.z, n));
                 }
@@ -176,15 +176,6 @@ fn nearest_on_triangle(g: [DVec2; 3], w: DVec3) -> DVec3 {
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .unwrap()
         .1
-}
-
-/// The point whose (u, v, w) down `axis` is `q` (`from_uvw` in f64).
-fn from_uvw_f64(q: DVec3, axis: usize) -> DVec3 {
-    match axis {
-        0 => DVec3::new(q.z, q.x, q.y),
-        1 => DVec3::new(q.y, q.z, q.x),
-        _ => q,
-    }
 }
 
 /// A cube and axis-aligned quads, every face square: a face's diagonal is then at 45° in its

@@ -3,7 +3,7 @@
 
 use crate::scene::SceneBox;
 use bytemuck::{Pod, Zeroable};
-use glam::{UVec3, Vec3};
+use glam::{UVec3, Vec3, Vec3Swizzles};
 
 pub const WGSL: &str = include_str!("grid.wgsl");
 
@@ -31,20 +31,20 @@ impl GridUniform {
     }
 }
 
-/// (u, v, w) of `p` for the projection down `axis` (see `grid.wgsl`).
-pub fn to_uvw(p: Vec3, axis: usize) -> Vec3 {
+/// (u, v, w) of `p` for the projection down `axis` (see `grid.wgsl`), in any precision.
+pub fn to_uvw<V: Vec3Swizzles>(p: V, axis: usize) -> V {
     match axis {
-        0 => Vec3::new(p.y, p.z, p.x),
-        1 => Vec3::new(p.z, p.x, p.y),
+        0 => p.yzx(),
+        1 => p.zxy(),
         _ => p,
     }
 }
 
 /// The point whose (u, v, w) for the projection down `axis` is `q` (inverse of [`to_uvw`]).
-pub fn from_uvw(q: UVec3, axis: usize) -> UVec3 {
+pub fn from_uvw<V: Vec3Swizzles>(q: V, axis: usize) -> V {
     match axis {
-        0 => UVec3::new(q.z, q.x, q.y),
-        1 => UVec3::new(q.y, q.z, q.x),
+        0 => q.zxy(),
+        1 => q.yzx(),
         _ => q,
     }
 }
