@@ -148,6 +148,10 @@ struct CompareArgs {
     /// Write FLIP's error map here (PNG).
     #[arg(long)]
     diff: Option<PathBuf>,
+    /// Write where the perceptible pixels are here (PNG): the test image in grey, Yee's
+    /// perceptibly different pixels in red.
+    #[arg(long)]
+    perceptible: Option<PathBuf>,
     /// Print the figures as JSON.
     #[arg(long)]
     json: bool,
@@ -313,10 +317,13 @@ fn compare(args: CompareArgs) -> Result<()> {
     let reference = open(&args.reference)?.to_rgb8();
     let test = open(&args.test)?.to_rgb8();
     let mask = args.mask.as_deref().map(open).transpose()?.map(|m| m.to_luma8());
-    let (comparison, map) = srrt::metrics::compare(&reference, &test, mask.as_ref())
+    let (comparison, images) = srrt::metrics::compare(&reference, &test, mask.as_ref())
         .with_context(|| format!("comparing {} with {}", args.test.display(), args.reference.display()))?;
     if let Some(path) = &args.diff {
-        save_png(path, &map)?;
+        save_png(path, &images.flip)?;
+    }
+    if let Some(path) = &args.perceptible {
+        save_png(path, &images.perceptible)?;
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&comparison)?);

@@ -84,12 +84,13 @@ fn a_mask_restricts_every_figure() {
 }
 
 #[test]
-fn compare_command_prints_json_and_writes_the_error_map() {
+fn compare_command_prints_json_and_writes_the_error_maps() {
     let dir = tempfile::tempdir().unwrap();
-    let (pa, pb, diff) = (
+    let (pa, pb, diff, seen) = (
         dir.path().join("a.png"),
         dir.path().join("b.png"),
         dir.path().join("d.png"),
+        dir.path().join("p.png"),
     );
     picture(0).save(&pa).unwrap();
     picture(1).save(&pb).unwrap();
@@ -101,6 +102,8 @@ fn compare_command_prints_json_and_writes_the_error_map() {
             "--json",
             "--diff",
             diff.to_str().unwrap(),
+            "--perceptible",
+            seen.to_str().unwrap(),
         ])
         .output()
         .unwrap();
@@ -108,6 +111,14 @@ fn compare_command_prints_json_and_writes_the_error_map() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["perceptible"].as_u64().unwrap() > 0 && v["flip_mean"].as_f64().unwrap() > 0.0);
     assert_eq!(image::open(&diff).unwrap().width(), 160);
+    // The perceptible map marks exactly the pixels counted (the picture has no pure red).
+    let red = image::open(&seen)
+        .unwrap()
+        .to_rgb8()
+        .pixels()
+        .filter(|p| p.0 == [255, 0, 0])
+        .count();
+    assert_eq!(red as u64, v["perceptible"].as_u64().unwrap());
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_srrt"))
         .args(["compare", pa.to_str().unwrap(), "/nonexistent.png"])
         .output()

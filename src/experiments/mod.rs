@@ -270,10 +270,11 @@ fn run_scene(
     };
     let reference_image = reference::render(&scene, view, &reference_settings, false)?;
     let reference_seconds = t.elapsed().as_secs_f64();
-    let (quality_all, flip_map) = crate::metrics::compare(&reference_image, &selective_image, None)?;
+    let (quality_all, pictures) = crate::metrics::compare(&reference_image, &selective_image, None)?;
     let (quality_reflective, _) = crate::metrics::compare(&reference_image, &selective_image, Some(&mask))?;
     save_png(&image("reference"), &reference_image)?;
-    save_png(&image("flip"), &flip_map)?;
+    save_png(&image("flip"), &pictures.flip)?;
+    save_png(&image("perceptible"), &pictures.perceptible)?;
     bar.inc(1);
 
     Ok(SceneResults {

@@ -255,7 +255,7 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
             md,
             "- {n} (reference in {:.1} s): [selective](images/{n}_selective.png), \
              [reference](images/{n}_reference.png), [FLIP error](images/{n}_flip.png), \
-             [reflective pixels](images/{n}_mask.png)",
+             [perceptible pixels](images/{n}_perceptible.png), [reflective pixels](images/{n}_mask.png)",
             scene.reference_seconds
         );
     }

@@ -37,9 +37,23 @@ impl std::fmt::Display for Comparison {
     }
 }
 
+/// The pictures of a comparison.
+#[derive(Debug)]
+pub struct DifferenceImages {
+    /// FLIP's error map (magma colours), every pixel.
+    pub flip: RgbImage,
+    /// Where the figures' perceptible pixels are: the test image in dim grey, the pixels Yee's
+    /// metric finds perceptibly different (among those compared) in red.
+    pub perceptible: RgbImage,
+}
+
 /// Compares `test` with `reference`; `mask` (white = compared) restricts every figure. Returns
-/// the figures and FLIP's error map (magma colours).
-pub fn compare(reference: &RgbImage, test: &RgbImage, mask: Option<&GrayImage>) -> Result<(Comparison, RgbImage)> {
+/// the figures and their pictures.
+pub fn compare(
+    reference: &RgbImage,
+    test: &RgbImage,
+    mask: Option<&GrayImage>,
+) -> Result<(Comparison, DifferenceImages)> {
     let (w, h) = reference.dimensions();
     if test.dimensions() != (w, h) {
         bail!(
@@ -85,6 +99,15 @@ pub fn compare(reference: &RgbImage, test: &RgbImage, mask: Option<&GrayImage>) 
         flip_mean: flip_sum / n.max(1) as f64,
         psnr_db: (mse > 0.0).then(|| 10.0 * (255.0 * 255.0 / mse).log10()),
     };
-    let map = RgbImage::from_raw(w, h, map.to_vec()).expect("FLIP map size");
-    Ok((comparison, map))
+    let flip = RgbImage::from_raw(w, h, map.to_vec()).expect("FLIP map size");
+    let perceptible = RgbImage::from_fn(w, h, |x, y| {
+        let i = (y * w + x) as usize;
+        if included(i) && perceptible_map[i] {
+            image::Rgb([255, 0, 0])
+        } else {
+            let grey = (b[i].iter().map(|&c| c as u32).sum::<u32>() / 6) as u8;
+            image::Rgb([grey; 3])
+        }
+    });
+    Ok((comparison, DifferenceImages { flip, perceptible }))
 }
