@@ -22,13 +22,13 @@ struct Fragment {
     @location(1) @interpolate(flat) axis: u32,
 }
 
-// The triangle whose first vertex is `first`, in A-buffer texels down `axis`.
-fn triangle_uvw(first: u32, axis: u32) -> array<vec3<f32>, 3> {
+// The triangle (p0, p1, p2) in A-buffer texels down `axis`.
+fn triangle_uvw(p0: vec3<f32>, p1: vec3<f32>, p2: vec3<f32>, axis: u32) -> array<vec3<f32>, 3> {
     let scale = f32(grid.abuffer) / grid.box_size;
     return array<vec3<f32>, 3>(
-        to_uvw((vertices[first].position - grid.box_min) * scale, axis),
-        to_uvw((vertices[first + 1u].position - grid.box_min) * scale, axis),
-        to_uvw((vertices[first + 2u].position - grid.box_min) * scale, axis),
+        to_uvw((p0 - grid.box_min) * scale, axis),
+        to_uvw((p1 - grid.box_min) * scale, axis),
+        to_uvw((p2 - grid.box_min) * scale, axis),
     );
 }
 
@@ -36,8 +36,10 @@ fn triangle_uvw(first: u32, axis: u32) -> array<vec3<f32>, 3> {
 fn vs_main(@builtin(vertex_index) vid: u32) -> Fragment {
     let first = vid - vid % 3u;
     let p0 = vertices[first].position;
-    let axis = largest_axis(cross(vertices[first + 1u].position - p0, vertices[first + 2u].position - p0));
-    let q = conservative_corner(triangle_uvw(first, axis), vid % 3u);
+    let p1 = vertices[first + 1u].position;
+    let p2 = vertices[first + 2u].position;
+    let axis = largest_axis(cross(p1 - p0, p2 - p0));
+    let q = conservative_corner(triangle_uvw(p0, p1, p2, axis), vid % 3u);
     let m = f32(grid.abuffer);
     var out: Fragment;
     out.clip = vec4<f32>(q.x / m * 2.0 - 1.0, 1.0 - q.y / m * 2.0, 0.5, 1.0);
@@ -87,14 +89,14 @@ fn nearest_on_triangle(g: array<vec3<f32>, 3>, p: vec2<f32>) -> vec3<f32> {
 @fragment
 fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
     let first = in.first_vertex;
-    let g = triangle_uvw(first, in.axis);
+    let v0 = vertices[first];
+    let v1 = vertices[first + 1u];
+    let v2 = vertices[first + 2u];
+    let g = triangle_uvw(v0.position, v1.position, v2.position, in.axis);
     let c = in.clip.xy;
     // The surface point this fragment samples: the triangle's point nearest the texel centre
     // (the centre itself where the triangle covers it).
     let on = nearest_on_triangle(g, c);
-    let v0 = vertices[first];
-    let v1 = vertices[first + 1u];
-    let v2 = vertices[first + 2u];
     let material = materials[v0.material];
     let diffuse = material_diffuse(material, on.x * v0.uv + on.y * v1.uv + on.z * v2.uv);
     let lo = min(min(g[0], g[1]), g[2]);
@@ -111,7 +113,12 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
     let inset = 1.0 / 64.0;
     let nearest = on.x * g[0].xy + on.y * g[1].xy + on.z * g[2].xy;
     let s = clamp(nearest, texel_min + inset, texel_min + (1.0 - inset));
-    let depth = clamp(dot(planar_barycentric(g, s), vec3<f32>(g[0].z, g[1].z, g[2].z)), lo.z, hi.z);
+    // Off the triangle only where the clamp moved it: the plane's depth is extrapolated there.
+    var at_s = on;
+    if any(s != nearest) {
+        at_s = planar_barycentric(g, s);
+    }
+    let depth = clamp(dot(at_s, vec3<f32>(g[0].z, g[1].z, g[2].z)), lo.z, hi.z);
     let p = from_uvw_f32(vec3<f32>(s, depth), in.axis);
     let last = f32(grid.voxels - 1u);
     let cell = vec3<u32>(clamp(floor(p * (f32(grid.voxels) / f32(grid.abuffer))), vec3<f32>(0.0), vec3<f32>(last)));

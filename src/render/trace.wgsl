@@ -187,15 +187,10 @@ const ORIGIN_OFFSET: f32 = 0.02;
 // edges.
 const INSIDE: f32 = 1e-4;
 
-// What one texel's list holds for a ray: the nearest entry whose triangle the ray meets inside
-// the voxel's span, and the nearest one met along its plane (parallel to the ray: not exact).
-struct TexelSearch {
-    inside: Hit,
-    along: Hit,
-}
-
 // Walks the list of texel `texel` (axis `axis`) for the ray o + t·d (texels), t in the voxel's
-// span [t0, t1], keeping this voxel's entries (depth layer `layer`) other than triangle `skip`.
+// span [t0, t1], keeping this voxel's entries (depth layer `layer`) other than triangle `skip`;
+// returns the nearest entry whose triangle the ray meets inside that span, else the nearest
+// one whose plane runs along the ray (not exact), else a miss.
 // An entry names its triangle, so the ray is met with that triangle exactly. `w_lo`, `w_hi`:
 // the ray's depths over the texel widened by the half-texel a fragment's depth stands for;
 // only entries there count. The A-buffers are rasterized conservatively, so a triangle the
@@ -203,14 +198,13 @@ struct TexelSearch {
 // projection, its fragments are samples a texel apart).
 fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, layer: f32,
                 to_voxels: f32, o: vec3<f32>, d: vec3<f32>, t_here: f32, t_exit: f32, t0: f32, t1: f32,
-                skip: u32) -> TexelSearch {
+                skip: u32) -> Hit {
     let m = grid.abuffer;
     let head = heads[axis * m * m + texel.y * m + texel.x];
     var page = head >> 3u;
     var fill = head & 7u;
-    var r: TexelSearch;
-    r.inside = miss();
-    r.along = miss();
+    var inside = miss();
+    var along = miss();
     var last_id = 0xffffffffu;
     var walked = 0u;
     for (var p = 0u; p < MAX_LIST && page != 0u; p++) {
@@ -229,24 +223,24 @@ fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, layer: f32,
             last_id = e[1].w;
             let plane = on_triangle(e[1].w, o, d);
             if !plane.met {
-                if !r.along.found || t_here < r.along.t {
-                    r.along = decode(e, t_here);
+                if !along.found || t_here < along.t {
+                    along = decode(e, t_here);
                 }
                 continue;
             }
             // A plane met at the origin is the surface the ray leaves; only a plane met about
             // here counts: one met further on is found there, one outside the voxel in another.
             let here = plane.t >= max(t_here, t0) - 1.0 && plane.t <= min(t_exit, t1) + 1.0;
-            if plane.t <= MIN_T || !here || (r.inside.found && plane.t >= r.inside.t) {
+            if plane.t <= MIN_T || !here || (inside.found && plane.t >= inside.t) {
                 continue;
             }
             let w = plane.barycentric;
             if min(w.x, min(w.y, w.z)) < -INSIDE {
                 continue;
             }
-            r.inside = decode(e, plane.t);
-            r.inside.exact = true;
-            r.inside.barycentric = w;
+            inside = decode(e, plane.t);
+            inside.exact = true;
+            inside.barycentric = w;
         }
         walked += fill;
         if walked >= MAX_LIST {
@@ -255,7 +249,10 @@ fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, layer: f32,
         page = next_page[page];
         fill = PAGE_ENTRIES;
     }
-    return r;
+    if inside.found {
+        return inside;
+    }
+    return along;
 }
 
 // Searches voxel `cell`'s dominant A-buffer along the ray o + t·d (A-buffer texel units) for
@@ -282,13 +279,10 @@ fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32,
         let t_exit = min(min(t_next.x, t_next.y), t1);
         let wa = ou.z + du.z * t;
         let wb = ou.z + du.z * t_exit;
-        let here = search_texel(axis, vec2<u32>(texel), min(wa, wb) - 0.5, max(wa, wb) + 0.5, cu.z, to_voxels, o,
-                                d, t, t_exit, t0, t1, skip);
-        if here.inside.found {
-            return here.inside;
-        }
-        if here.along.found {
-            return here.along;
+        let h = search_texel(axis, vec2<u32>(texel), min(wa, wb) - 0.5, max(wa, wb) + 0.5, cu.z, to_voxels, o, d,
+                             t, t_exit, t0, t1, skip);
+        if h.found {
+            return h;
         }
         if t_exit >= t1 {
             break;
