@@ -342,6 +342,29 @@ impl StorageOnlyTarget {
         module: &wgpu::ShaderModule,
         buffers: &[Option<wgpu::VertexBufferLayout>],
     ) -> wgpu::RenderPipeline {
+        Self::pipeline_of(gpu, label, layout, module, buffers, &[])
+    }
+
+    /// [`StorageOnlyTarget::pipeline`] without vertex buffers, with pipeline-overridable
+    /// constants for the fragment stage.
+    pub fn pipeline_with(
+        gpu: &Gpu,
+        label: &str,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        constants: &[(&str, f64)],
+    ) -> wgpu::RenderPipeline {
+        Self::pipeline_of(gpu, label, layout, module, &[], constants)
+    }
+
+    fn pipeline_of(
+        gpu: &Gpu,
+        label: &str,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        buffers: &[Option<wgpu::VertexBufferLayout>],
+        constants: &[(&str, f64)],
+    ) -> wgpu::RenderPipeline {
         let target = wgpu::ColorTargetState {
             format: Self::FORMAT,
             blend: None,
@@ -365,7 +388,10 @@ impl StorageOnlyTarget {
             fragment: Some(wgpu::FragmentState {
                 module,
                 entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    ..Default::default()
+                },
                 targets: &[Some(target)],
             }),
             multiview_mask: None,

@@ -3,7 +3,8 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use srrt::output::{save_png, save_text};
-use srrt::render::RenderSettings;
+use srrt::render::abuffer::AbufferLayout;
+use srrt::render::{DEFAULT_ABUFFER, RenderSettings};
 use srrt::{AdapterChoice, Camera, Gpu, Renderer, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -68,6 +69,10 @@ struct ViewArgs {
     /// A-buffer resolution M.
     #[arg(long, default_value_t = 512)]
     abuffer: u32,
+    /// A-buffer layout: packed (ours: contiguous per texel, sorted by depth, exact memory) or
+    /// paged (the paper's linked lists of 4-entry pages).
+    #[arg(long, value_enum, default_value_t = AbufferLayout::Packed)]
+    layout: AbufferLayout,
     #[arg(long, default_value_t = 1)]
     bounces: u32,
     /// Render --frames frames in the window, save the last frame's image here (PNG) and exit.
@@ -106,6 +111,10 @@ struct BenchArgs {
     /// Override the voxel resolution N of every scene.
     #[arg(long)]
     voxels: Option<u32>,
+    /// The A-buffer layout of the tables and figures that use one (Table 1 and Figure 5 show
+    /// both layouts, and the layouts table compares them, whichever is chosen).
+    #[arg(long, value_enum, default_value_t = AbufferLayout::Packed)]
+    layout: AbufferLayout,
     /// Output folder (created; existing files in it are replaced).
     #[arg(long)]
     out: PathBuf,
@@ -177,8 +186,12 @@ struct RenderArgs {
     #[arg(long)]
     voxels: Option<u32>,
     /// A-buffer resolution M (M² texels per axis).
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = DEFAULT_ABUFFER)]
     abuffer: u32,
+    /// A-buffer layout: packed (ours: contiguous per texel, sorted by depth, exact memory) or
+    /// paged (the paper's linked lists of 4-entry pages).
+    #[arg(long, value_enum, default_value_t = AbufferLayout::Packed)]
+    layout: AbufferLayout,
     /// Reflection bounces per traced pixel (the paper: 1).
     #[arg(long, default_value_t = 1)]
     bounces: u32,
@@ -251,6 +264,7 @@ fn run(cli: Cli) -> Result<()> {
                 settings: RenderSettings {
                     voxels: args.voxels,
                     abuffer: args.abuffer,
+                    layout: args.layout,
                     bounces: args.bounces,
                     ..RenderSettings::new(args.width, args.height)
                 },
@@ -274,6 +288,7 @@ fn bench(choice: &AdapterChoice, args: BenchArgs) -> Result<()> {
     settings.height = args.height.unwrap_or(settings.height);
     settings.abuffer = args.abuffer.unwrap_or(settings.abuffer);
     settings.voxels = args.voxels.or(settings.voxels);
+    settings.layout = args.layout;
     let gpu = Gpu::new(choice)?;
     log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
     let command: Vec<String> = std::env::args().collect();
@@ -357,6 +372,7 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     let settings = RenderSettings {
         voxels: args.voxels,
         abuffer: args.abuffer,
+        layout: args.layout,
         bounces: args.bounces,
         ..RenderSettings::new(args.width, args.height)
     };
@@ -464,7 +480,7 @@ fn write_frame(renderer: &Renderer, args: &RenderArgs, out: &Path) -> Result<()>
             ),
             DebugView::Abuffer => (
                 "abuffer",
-                srrt::render::debug::abuffer_picture(&rep.abuffers.pool.read_back(gpu)?, rep.abuffers.resolution),
+                srrt::render::debug::abuffer_picture(&rep.abuffers.read_back(gpu)?, rep.abuffers.resolution),
             ),
         };
         save_png(&beside(suffix), &picture)?;
@@ -497,6 +513,9 @@ fn print_summary(out: &Path, stats: &srrt::FrameStats) {
             stats.voxels.resolution,
             stats.voxels.filled
         );
+    }
+    if stats.traced_pixels > 0 {
+        println!("{}", stats.trace.summary(stats.traced_pixels));
     }
     let passes: Vec<String> = stats
         .timings_ms

@@ -102,12 +102,12 @@ type Stored = Vec<(usize, u32)>;
 /// Per axis, the A-buffers' fragments split into the moving object's and the rest.
 fn entries(r: &Renderer, moving: &std::ops::Range<u32>) -> [(Stored, Stored); 3] {
     let rep = r.last_representation().unwrap();
-    let pool = rep.abuffers.pool.read_back(r.gpu()).unwrap();
-    let texels = pool.texels_per_axis as usize;
+    let lists = rep.abuffers.read_back(r.gpu()).unwrap();
+    let texels = lists.texels_per_axis as usize;
     std::array::from_fn(|axis| {
         let (mut moved, mut rest) = (Vec::new(), Vec::new());
         for texel in 0..texels {
-            for e in pool.list(axis * texels + texel).0 {
+            for e in lists.list(axis * texels + texel) {
                 let pair = (texel, e.triangle_id);
                 if moving.contains(&e.triangle_id) {
                     moved.push(pair);

@@ -15,7 +15,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if i >= job.appends {
         return;
     }
-    append(i % job.texels, 0u, vec4<u32>(i, 0u, 0u, 0u), vec4<u32>(0u, 0u, 0u, i));
+    append(i % job.texels, 0u, Entry(vec4<u32>(i, 0u, 0u, 0u), vec4<u32>(0u, 0u, 0u, i)));
 }
 "#;
 
@@ -29,7 +29,7 @@ impl Appender {
         let device = &gpu.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("contention"),
-            source: wgpu::ShaderSource::Wgsl(format!("{}\n{KERNEL}", pool::WGSL).into()),
+            source: wgpu::ShaderSource::Wgsl(format!("{}\n{KERNEL}", pool.wgsl()).into()),
         });
         let job_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: None,

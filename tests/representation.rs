@@ -13,7 +13,7 @@ use std::path::Path;
 /// (axis, texel index) of an A-buffer list.
 type Texel = (usize, usize);
 /// A stored fragment with where it is: (axis, texel, entry).
-type Placed = (usize, usize, srrt::render::pool::Entry);
+type Placed = (usize, usize, srrt::render::entries::Entry);
 /// What the CPU rasterizer expects at a texel: (triangle id, depth, normal).
 type Expected = BTreeMap<Texel, Vec<(u32, f64, DVec3)>>;
 
@@ -55,7 +55,7 @@ fn check_conservative_voxels(name: &str) {
     eprintln!("{name}: {needed} voxels overlapped, {filled} filled, {holes} holes, {extra} extra");
     assert_eq!(holes, 0, "{name}: conservative voxelization left holes");
     assert_eq!(stats.voxels.filled, filled, "{name}: census");
-    assert_eq!(stats.voxels.gave_up, 0);
+    assert_eq!(stats.voxels.saturated, 0);
     // Edge shifting over-covers near sharp corners and along the depth of steep triangles.
     assert!(extra * 4 < needed, "{name}: {extra} extra voxels for {needed} needed");
 }
@@ -382,12 +382,21 @@ fn overflowing_frame_is_rerun_with_a_grown_pool() {
         let settings = srrt::RenderSettings {
             voxels: Some(32),
             abuffer: 128,
+            layout: srrt::render::abuffer::AbufferLayout::Paged,
             initial_pool_pages: Some(pages),
             ..srrt::RenderSettings::new(16, 16)
         };
         let mut r = srrt::Renderer::with_settings(&gpu, &scene, settings).unwrap();
         let stats = r.render(&camera, "default", Scenario::Selective).unwrap();
-        let (lists, _, _) = walk(&r.last_representation().unwrap().abuffers.pool.read_back(&gpu).unwrap());
+        let (lists, _, _) = walk(
+            &r.last_representation()
+                .unwrap()
+                .abuffers
+                .pool()
+                .unwrap()
+                .read_back(&gpu)
+                .unwrap(),
+        );
         (stats, lists)
     };
     let (small, small_lists) = run(16);
@@ -397,4 +406,25 @@ fn overflowing_frame_is_rerun_with_a_grown_pool() {
     assert_eq!(large.abuffer.regrowths, 0);
     assert_eq!(small.abuffer.entries(), large.abuffer.entries());
     assert_eq!(small_lists, large_lists);
+}
+
+/// The packed layout's offsets are the exclusive prefix sum of the CPU rasterization's counts
+/// per texel (axis by axis, row by row), and its total is their sum.
+#[test]
+fn packed_offsets_are_the_prefix_sum_of_cpu_counts() {
+    let gpu = common::gpu();
+    let scene = common::scene_from_toml(BOXES, Path::new("."));
+    let m = 128;
+    let layout = srrt::render::abuffer::AbufferLayout::Packed;
+    let (stats, _, lists) = common::build_layout(&gpu, &scene, Scenario::Full, (16, m), layout);
+    let expected = cpu_abuffers(&scene, m);
+    let texels = (m * m) as usize;
+    let mut sum = 0u32;
+    for t in 0..3 * texels {
+        assert_eq!(lists.offsets[t], sum, "texel {t}");
+        sum += expected.get(&(t / texels, t % texels)).map_or(0, |v| v.len() as u32);
+    }
+    assert_eq!(lists.offsets[3 * texels], sum);
+    assert!(sum > 3000);
+    assert_eq!(stats.abuffer.entries(), sum as u64);
 }

@@ -16,6 +16,7 @@ use crate::gpu::Gpu;
 use crate::metrics::Comparison;
 use crate::output::{save_png, save_text};
 use crate::reference::{self, ReferenceSettings};
+use crate::render::abuffer::AbufferLayout;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::Camera;
 use anyhow::{Context, Result};
@@ -31,6 +32,8 @@ pub struct BenchSettings {
     pub height: u32,
     /// A-buffer resolution M.
     pub abuffer: u32,
+    /// The layout of the main measurements (the layouts table measures both).
+    pub layout: AbufferLayout,
     /// Voxel resolution N for every scene; `None`: each scene's own (the paper's 64 / 64 / 256).
     pub voxels: Option<u32>,
     pub warmup: u32,
@@ -49,7 +52,8 @@ impl BenchSettings {
             scenes,
             width: 1920,
             height: 1080,
-            abuffer: 1024,
+            abuffer: crate::render::DEFAULT_ABUFFER,
+            layout: AbufferLayout::Packed,
             voxels: None,
             warmup: 1,
             repeat: 5,
@@ -73,7 +77,8 @@ impl BenchSettings {
 
     /// Progress units (frames, and one for each reference image) that one scene takes.
     fn units_per_scene(&self) -> u64 {
-        let scenarios = 3 * (self.warmup + self.repeat) as u64;
+        // None, full and selective, then full and selective in the other layout.
+        let scenarios = 5 * (self.warmup + self.repeat) as u64;
         let sweep = self.warmup as u64 + (self.coverage_steps as u64 + 1) * self.repeat as u64;
         scenarios + sweep + 1
     }
@@ -143,6 +148,8 @@ pub struct SceneResults {
     pub none: FrameStats,
     pub full: FrameStats,
     pub selective: FrameStats,
+    /// Full and selective in the other layout than `settings.layout`.
+    pub other_layout: LayoutRun,
     pub coverage: Vec<CoveragePoint>,
     pub coverage_fit: fit::Line,
     /// Selective against the reference: all pixels, then the reflective ones.
@@ -151,7 +158,27 @@ pub struct SceneResults {
     pub reference_seconds: f64,
 }
 
+/// Scenarios `full` and `selective` in one A-buffer layout.
+#[derive(Clone, Debug, Serialize)]
+pub struct LayoutRun {
+    pub layout: AbufferLayout,
+    pub full: FrameStats,
+    pub selective: FrameStats,
+}
+
 impl SceneResults {
+    /// Full and selective in `layout` (the main run or the other one).
+    pub fn layout(&self, layout: AbufferLayout) -> LayoutRun {
+        if self.other_layout.layout == layout {
+            return self.other_layout.clone();
+        }
+        LayoutRun {
+            layout: self.selective.abuffer.layout,
+            full: self.full.clone(),
+            selective: self.selective.clone(),
+        }
+    }
+
     /// The selective view's reflective pixels, % of the screen.
     pub fn coverage_percent(&self) -> f64 {
         let s = &self.selective;
@@ -209,10 +236,15 @@ fn run_scene(
     let render_settings = RenderSettings {
         voxels: settings.voxels,
         abuffer: settings.abuffer,
+        layout: settings.layout,
         ..RenderSettings::new(settings.width, settings.height)
     };
     let mut renderer = Renderer::with_settings(gpu, &scene, render_settings)?;
     let frames = (settings.warmup, settings.repeat);
+    let other = match settings.layout {
+        AbufferLayout::Packed => AbufferLayout::Paged,
+        AbufferLayout::Paged => AbufferLayout::Packed,
+    };
     let image = |suffix: &str| out.join("images").join(format!("{}_{suffix}.png", scene.name));
 
     // Tables 1–3: the three scenarios of one static view.
@@ -227,6 +259,28 @@ fn run_scene(
     let mask = renderer.read_gbuffer()?.reflective_mask();
     save_png(&image("selective"), &selective_image)?;
     save_png(&image("mask"), &mask)?;
+
+    // The same two scenarios in the other layout, side by side (the layouts table; Table 1
+    // and Figure 5 take the paged one).
+    let other_layout = {
+        let mut r = Renderer::with_settings(
+            gpu,
+            &scene,
+            RenderSettings {
+                layout: other,
+                ..render_settings
+            },
+        )?;
+        let mut measure = |scenario: Scenario| {
+            bar.set_message(format!("{name}: {scenario} ({other})"));
+            r.measure(&camera, &view.name, scenario, frames, || bar.inc(1))
+        };
+        LayoutRun {
+            layout: other,
+            full: measure(Scenario::Full)?,
+            selective: measure(Scenario::Selective)?,
+        }
+    };
 
     // Figures 6–7: every covered pixel of a growing region traced, as if all were reflective.
     let steps = settings.coverage_steps.max(1);
@@ -283,6 +337,7 @@ fn run_scene(
         none,
         full,
         selective,
+        other_layout,
         coverage,
         coverage_fit,
         quality_all,

@@ -107,6 +107,57 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
         verdict(met)
     );
 
+    let _ = writeln!(
+        md,
+        "The packed layout (ours, `--layout packed`, the renderer's default) stores the same \
+         entries contiguously per texel: entries × 32 bytes plus 4 bytes of offset per texel, \
+         nothing lost to races or paging.\n"
+    );
+    let _ = writeln!(md, "| scene | packed: Hu / ours (MB) | packed saving |");
+    let _ = writeln!(md, "|---|---|---|");
+    for row in &t.table1 {
+        let _ = writeln!(
+            md,
+            "| {} | {:.2} / {:.2} | {:.1}% |",
+            row.scene, row.packed_all_axes_mb, row.packed_dominant_mb, row.packed_saving_percent
+        );
+    }
+
+    // The layouts side by side.
+    let _ = writeln!(md, "\n## A-buffer layouts: paged (the paper) and packed (ours)\n");
+    let _ = writeln!(
+        md,
+        "The same frames in both layouts. Per ray: entries loaded (for packed, the binary \
+         search's probes included), entries in the ray's depth window, exact triangle tests, \
+         texels visited. Speed-up: paged ray-tracing ms over this layout's; construction: this \
+         layout's construction ms over paged's.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scene | scenario | layout | construction (ms) | ray tracing (ms) | total (ms) | MB | loaded / ray | in window / ray | tests / ray | texels / ray | trace speed-up | construction ratio |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for row in &t.layouts {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.2} | {:.2} | {:.1} | {:.2}× | {:.2} |",
+            row.scene,
+            row.scenario,
+            row.layout,
+            row.construction_ms,
+            row.ray_tracing_ms,
+            row.total_ms,
+            row.allocated_mb,
+            row.loaded_per_ray,
+            row.in_window_per_ray,
+            row.exact_tests_per_ray,
+            row.texels_per_ray,
+            row.ray_tracing_speedup,
+            row.construction_ratio
+        );
+    }
+    let _ = writeln!(md);
+
     // Figure 5.
     let _ = writeln!(md, "## Figure 5: used and wasted memory per axis\n");
     let _ = writeln!(md, "![Figure 5](figure5.png)\n");
@@ -269,8 +320,8 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
     }
     let _ = writeln!(
         md,
-        "\nEvery table is also in CSV and JSON beside this report (`table1`, `figure5`, `table2`, \
-         `table3`, `coverage`, `coverage_fit`, `figure8`), and `results.json` holds every frame's \
+        "\nEvery table is also in CSV and JSON beside this report (`table1`, `figure5`, `layouts`, \
+         `table2`, `table3`, `coverage`, `coverage_fit`, `figure8`), and `results.json` holds every frame's \
          full statistics."
     );
     md

@@ -6,8 +6,9 @@ use super::{BenchResults, CoveragePoint};
 use crate::metrics::Comparison;
 use crate::output::save_text;
 use crate::render::FrameStats;
+use crate::render::abuffer::AbufferLayout;
 use crate::render::pool;
-use crate::render::stats::AxisStats;
+use crate::render::stats::{AbufferStats, AxisStats};
 use anyhow::Result;
 use serde::Serialize;
 use std::path::Path;
@@ -21,7 +22,8 @@ fn saving(ours: u64, theirs: u64) -> f64 {
     100.0 * (1.0 - ours as f64 / theirs.max(1) as f64)
 }
 
-/// Table 1: A-buffer memory, all-axes (Hu et al., scenario `full`) vs dominant (ours).
+/// Table 1: A-buffer memory, all-axes (Hu et al., scenario `full`) vs dominant (ours), in the
+/// paper's paged layout, and in the packed layout beside it.
 #[derive(Clone, Debug, Serialize)]
 pub struct MemoryRow {
     pub scene: String,
@@ -37,9 +39,35 @@ pub struct MemoryRow {
     pub all_axes_lost_mb: f64,
     pub all_axes_entries: u64,
     pub dominant_entries: u64,
+    /// The packed layout (entries × 32 bytes plus the offsets): all-axes, dominant, saving.
+    pub packed_all_axes_mb: f64,
+    pub packed_dominant_mb: f64,
+    pub packed_saving_percent: f64,
     pub paper_hu_mb: Option<f64>,
     pub paper_ours_mb: Option<f64>,
     pub paper_gain_percent: Option<f64>,
+}
+
+/// The two layouts side by side: memory, milliseconds, and the trace's work per ray.
+#[derive(Clone, Debug, Serialize)]
+pub struct LayoutRow {
+    pub scene: String,
+    pub scenario: String,
+    pub layout: String,
+    pub construction_ms: f64,
+    pub ray_tracing_ms: f64,
+    pub total_ms: f64,
+    pub entries: u64,
+    pub allocated_mb: f64,
+    pub traced_pixels: u64,
+    pub loaded_per_ray: f64,
+    pub in_window_per_ray: f64,
+    pub exact_tests_per_ray: f64,
+    pub texels_per_ray: f64,
+    /// Paged ray-tracing ms over this row's (1 for paged).
+    pub ray_tracing_speedup: f64,
+    /// This row's construction ms over paged's.
+    pub construction_ratio: f64,
 }
 
 /// Figure 5: per-axis used and wasted (paging) memory.
@@ -109,6 +137,7 @@ pub struct QualityRow {
 pub struct Tables {
     pub table1: Vec<MemoryRow>,
     pub figure5: Vec<AxisRow>,
+    pub layouts: Vec<LayoutRow>,
     pub table2: Vec<StageRow>,
     pub table3: Vec<SpeedupRow>,
     pub coverage: Vec<CoveragePoint>,
@@ -121,6 +150,7 @@ impl Tables {
         let mut t = Tables {
             table1: Vec::new(),
             figure5: Vec::new(),
+            layouts: Vec::new(),
             table2: Vec::new(),
             table3: Vec::new(),
             coverage: Vec::new(),
@@ -129,11 +159,17 @@ impl Tables {
         };
         for s in &results.scenes {
             let name = &s.scene;
-            let (hu, ours) = (&s.full.abuffer, &s.selective.abuffer);
+            let (paged, packed) = (s.layout(AbufferLayout::Paged), s.layout(AbufferLayout::Packed));
+            let (hu, ours) = (&paged.full.abuffer, &paged.selective.abuffer);
+            let packed_bytes = |a: &AbufferStats| a.pool_bytes + a.offsets_bytes;
+            let (packed_hu, packed_ours) = (
+                packed_bytes(&packed.full.abuffer),
+                packed_bytes(&packed.selective.abuffer),
+            );
             let p1 = paper.table1.get(name);
             t.table1.push(MemoryRow {
                 scene: name.clone(),
-                voxels: s.selective.voxels.resolution,
+                voxels: paged.selective.voxels.resolution,
                 all_axes_mb: mb(hu.allocated_bytes()),
                 dominant_mb: mb(ours.allocated_bytes()),
                 saving_percent: saving(ours.allocated_bytes(), hu.allocated_bytes()),
@@ -143,6 +179,9 @@ impl Tables {
                 all_axes_lost_mb: mb(hu.lost_pages * pool::PAGE_BYTES),
                 all_axes_entries: hu.entries(),
                 dominant_entries: ours.entries(),
+                packed_all_axes_mb: mb(packed_hu),
+                packed_dominant_mb: mb(packed_ours),
+                packed_saving_percent: saving(packed_ours, packed_hu),
                 paper_hu_mb: p1.map(|p| p.hu_mb),
                 paper_ours_mb: p1.map(|p| p.ours_mb),
                 paper_gain_percent: p1.map(|p| p.gain_percent),
@@ -160,6 +199,10 @@ impl Tables {
                         allocated_mb: mb(st.allocated_bytes),
                     });
                 }
+            }
+            for (p, k) in [(&paged.full, &packed.full), (&paged.selective, &packed.selective)] {
+                t.layouts.push(layout_row(p, p));
+                t.layouts.push(layout_row(k, p));
             }
             let reflective = s.coverage_percent();
             for frame in [&s.none, &s.full, &s.selective] {
@@ -198,6 +241,7 @@ impl Tables {
     pub fn write(&self, out: &Path) -> Result<()> {
         write_rows(out, "table1", &self.table1)?;
         write_rows(out, "figure5", &self.figure5)?;
+        write_rows(out, "layouts", &self.layouts)?;
         write_rows(out, "table2", &self.table2)?;
         write_rows(out, "table3", &self.table3)?;
         write_rows(out, "coverage", &self.coverage)?;
@@ -225,6 +269,30 @@ fn stage_row(f: &FrameStats, reflective_percent: f64, paper: &Paper) -> StageRow
         others_ms: t.others,
         total_ms: t.total,
         paper_total_ms,
+    }
+}
+
+/// `f` beside `paged`, the same scenario in the paged layout.
+fn layout_row(f: &FrameStats, paged: &FrameStats) -> LayoutRow {
+    let rays = f.traced_pixels.max(1) as f64;
+    let per_ray = |v: u64| v as f64 / rays;
+    let a = &f.abuffer;
+    LayoutRow {
+        scene: f.scene.clone(),
+        scenario: f.scenario.to_string(),
+        layout: a.layout.to_string(),
+        construction_ms: f.table2_ms.construction,
+        ray_tracing_ms: f.table2_ms.ray_tracing,
+        total_ms: f.table2_ms.total,
+        entries: a.entries(),
+        allocated_mb: mb(a.allocated_bytes() + a.offsets_bytes),
+        traced_pixels: f.traced_pixels,
+        loaded_per_ray: per_ray(f.trace.entries_loaded),
+        in_window_per_ray: per_ray(f.trace.entries_in_window),
+        exact_tests_per_ray: per_ray(f.trace.exact_tests),
+        texels_per_ray: per_ray(f.trace.texels_visited),
+        ray_tracing_speedup: paged.table2_ms.ray_tracing / f.table2_ms.ray_tracing.max(1e-9),
+        construction_ratio: f.table2_ms.construction / paged.table2_ms.construction.max(1e-9),
     }
 }
 

@@ -4,14 +4,15 @@
 //! edge shifting of the voxel pass, at M²), each fragment stored in one projection (dominant)
 //! or in all three (all-axes).
 
-use super::grid::{self, GridUniform};
-use super::pool::{self, Pool};
+use super::packed::{AbufferReadback, PackedLists};
+use super::pool::Pool;
 use super::scene_gpu::{MATERIAL_WGSL, SceneGpu, VERTEX_WGSL};
 use super::shading;
 use super::voxels::Voxels;
+use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
 use anyhow::Result;
-use wgpu::util::DeviceExt;
+use serde::Serialize;
 
 /// Which projections store a fragment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,12 +23,52 @@ pub enum AbufferMode {
     AllAxes,
 }
 
+/// How the entries are stored.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum AbufferLayout {
+    /// Ours: per texel, contiguous and sorted by depth (count, scan, fill, sort); exact memory,
+    /// and a search reads only its depth window.
+    #[default]
+    Packed,
+    /// The paper's (Crassin 2010): per-texel linked lists of 4-entry pages in a growable pool.
+    Paged,
+}
+
+impl std::fmt::Display for AbufferLayout {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            AbufferLayout::Packed => "packed",
+            AbufferLayout::Paged => "paged",
+        })
+    }
+}
+
+/// The entries' storage, by layout, with the rasterizations that write it.
+pub enum Storage {
+    Paged {
+        pool: Pool,
+        append: wgpu::RenderPipeline,
+    },
+    Packed {
+        lists: PackedLists,
+        count: wgpu::RenderPipeline,
+        fill: wgpu::RenderPipeline,
+    },
+}
+
+/// What the trace needs to read the entries: its WGSL (group 1), that group's layout, and the
+/// layout's texel search (`trace_paged.wgsl` or `trace_packed.wgsl`).
+pub struct ReadAccess<'a> {
+    pub wgsl: String,
+    pub layout: &'a wgpu::BindGroupLayout,
+    pub search_wgsl: &'static str,
+}
+
 pub struct Abuffers {
     pub resolution: u32,
-    pub pool: Pool,
-    pipeline: wgpu::RenderPipeline,
+    pub storage: Storage,
     /// The grid uniform (with the mode), the voxel states and the vertices (group 3).
-    grid: wgpu::Buffer,
     grid_group: wgpu::BindGroup,
     target: StorageOnlyTarget,
 }
@@ -37,9 +78,10 @@ impl Abuffers {
         gpu: &Gpu,
         scene: &SceneGpu,
         voxels: &Voxels,
+        grid: &wgpu::Buffer,
         resolution: u32,
-        capacity_pages: u32,
-        guard_pages: u32,
+        storage_layout: AbufferLayout,
+        (capacity_pages, guard_pages): (u32, u32),
     ) -> Result<Abuffers> {
         let device = &gpu.device;
         let texels = resolution as u64 * resolution as u64;
@@ -49,7 +91,6 @@ impl Abuffers {
                 gpu.limits.max_texture_dimension_2d
             );
         }
-        let pool = Pool::new(gpu, texels as u32, capacity_pages, guard_pages)?;
         let grid_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("abuffer grid"),
             entries: &[
@@ -58,82 +99,163 @@ impl Abuffers {
                 layout::storage(2, wgpu::ShaderStages::VERTEX_FRAGMENT, true),
             ],
         });
-        let grid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("abuffer grid"),
-            contents: bytemuck::bytes_of(&<GridUniform as bytemuck::Zeroable>::zeroed()),
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        });
         let grid_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("abuffer grid"),
             layout: &grid_layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: grid.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: voxels.states.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: scene.vertices.as_entire_binding(),
-                },
+                entries::bind(0, grid),
+                entries::bind(1, &voxels.states),
+                entries::bind(2, &scene.vertices),
             ],
         });
-        let module = gpu.shader(
-            "abuffer.wgsl",
-            &[
-                shading::WGSL,
-                MATERIAL_WGSL,
-                grid::WGSL,
-                VERTEX_WGSL,
-                pool::WGSL,
-                include_str!("abuffer.wgsl"),
-            ],
-        );
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("abuffer"),
-            bind_group_layouts: &[
-                Some(&scene.scene_layout),
-                Some(&pool.layout),
-                Some(&scene.material_layout),
-                Some(&grid_layout),
-            ],
-            immediate_size: 0,
-        });
-        let pipeline = StorageOnlyTarget::pipeline(gpu, "abuffer", &layout, &module, &[]);
+        // The one rasterization, storing through the layout's `store_fragment` (group 1).
+        let raster = |store_wgsl: &str, store_layout: &wgpu::BindGroupLayout, label: &str, fill: Option<bool>| {
+            let module = gpu.shader(
+                "abuffer.wgsl",
+                &[
+                    shading::WGSL,
+                    MATERIAL_WGSL,
+                    grid::WGSL,
+                    VERTEX_WGSL,
+                    store_wgsl,
+                    include_str!("abuffer.wgsl"),
+                ],
+            );
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[
+                    Some(&scene.scene_layout),
+                    Some(store_layout),
+                    Some(&scene.material_layout),
+                    Some(&grid_layout),
+                ],
+                immediate_size: 0,
+            });
+            let constants: Vec<(&str, f64)> = fill.map(|f| ("FILL", f as u8 as f64)).into_iter().collect();
+            StorageOnlyTarget::pipeline_with(gpu, label, &pipeline_layout, &module, &constants)
+        };
+        let texels = texels as u32;
+        let storage = match storage_layout {
+            AbufferLayout::Paged => {
+                let pool = Pool::new(gpu, texels, capacity_pages, guard_pages)?;
+                let append = raster(&pool.wgsl(), &pool.layout, "abuffer (paged)", None);
+                Storage::Paged { pool, append }
+            }
+            AbufferLayout::Packed => {
+                let lists = PackedLists::new(gpu, texels)?;
+                let wgsl = lists.wgsl();
+                let count = raster(&wgsl, &lists.layout, "abuffer count", Some(false));
+                let fill = raster(&wgsl, &lists.layout, "abuffer fill", Some(true));
+                Storage::Packed { lists, count, fill }
+            }
+        };
         Ok(Abuffers {
             resolution,
-            pool,
-            pipeline,
-            grid,
+            storage,
             grid_group,
             target: StorageOnlyTarget::new(gpu, resolution),
         })
     }
 
-    /// `grid` carries the mode (`all_axes`).
-    pub fn prepare(&self, gpu: &Gpu, grid: GridUniform) {
-        gpu.queue.write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));
+    pub fn layout(&self) -> AbufferLayout {
+        match self.storage {
+            Storage::Paged { .. } => AbufferLayout::Paged,
+            Storage::Packed { .. } => AbufferLayout::Packed,
+        }
     }
 
-    /// Empties the lists and rasterizes every triangle once, along its dominant axis, storing
-    /// each fragment by the mode (after the voxels are built).
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu) {
-        self.pool.record_clear(encoder);
+    /// How the trace reads this storage.
+    pub fn read_access(&self) -> ReadAccess<'_> {
+        match &self.storage {
+            Storage::Paged { pool, .. } => ReadAccess {
+                wgsl: pool.read_wgsl(),
+                layout: &pool.read_layout,
+                search_wgsl: include_str!("trace_paged.wgsl"),
+            },
+            Storage::Packed { lists, .. } => ReadAccess {
+                wgsl: lists.read_wgsl(),
+                layout: &lists.read_layout,
+                search_wgsl: include_str!("trace_packed.wgsl"),
+            },
+        }
+    }
+
+    /// The trace's group 1 (changes when the storage grows).
+    pub fn read_group(&self) -> &wgpu::BindGroup {
+        match &self.storage {
+            Storage::Paged { pool, .. } => pool.read_group(),
+            Storage::Packed { lists, .. } => lists.read_group(),
+        }
+    }
+
+    /// Rasterizes every triangle once, along its dominant axis, through `pipeline` (after the
+    /// voxels are built).
+    fn rasterize(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &SceneGpu,
+        pipeline: &wgpu::RenderPipeline,
+        store: &wgpu::BindGroup,
+    ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("abuffer"),
             color_attachments: &[Some(self.target.attachment())],
             ..Default::default()
         });
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &scene.scene_group, &[]);
-        pass.set_bind_group(1, self.pool.group(), &[]);
+        pass.set_bind_group(1, store, &[]);
         pass.set_bind_group(3, &self.grid_group, &[]);
         for draw in &scene.draws {
             pass.set_bind_group(2, &scene.material_groups[draw.material], &[]);
             pass.draw(draw.vertices.clone(), 0..1);
+        }
+    }
+
+    /// Paged: empties the lists and appends every fragment by the mode. Packed: counts the
+    /// fragments per texel ([`PackedLists::record_scan`] follows).
+    pub fn record_build(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu) {
+        match &self.storage {
+            Storage::Paged { pool, append } => {
+                pool.record_clear(encoder);
+                self.rasterize(encoder, scene, append, pool.group());
+            }
+            Storage::Packed { lists, count, .. } => {
+                lists.record_clear(encoder);
+                self.rasterize(encoder, scene, count, lists.group());
+            }
+        }
+    }
+
+    /// Every texel's entries (paged: in list order; packed: sorted), for tests and debug
+    /// images.
+    pub fn read_back(&self, gpu: &Gpu) -> Result<AbufferReadback> {
+        match &self.storage {
+            Storage::Paged { pool, .. } => Ok(pool.read_back(gpu)?.to_packed()),
+            Storage::Packed { lists, .. } => lists.read_back(gpu),
+        }
+    }
+
+    /// The packed lists, if this is that layout.
+    pub fn packed(&self) -> Option<&PackedLists> {
+        match &self.storage {
+            Storage::Packed { lists, .. } => Some(lists),
+            Storage::Paged { .. } => None,
+        }
+    }
+
+    /// The paged pool, if this is that layout.
+    pub fn pool(&self) -> Option<&Pool> {
+        match &self.storage {
+            Storage::Paged { pool, .. } => Some(pool),
+            Storage::Packed { .. } => None,
+        }
+    }
+
+    /// Packed only: writes every fragment at its texel's offset (once the storage is sized).
+    pub fn record_fill(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu) {
+        if let Storage::Packed { lists, fill, .. } = &self.storage {
+            self.rasterize(encoder, scene, fill, lists.group());
         }
     }
 }

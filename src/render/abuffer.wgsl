@@ -8,8 +8,9 @@
 // it is stored only in the projection its coarse voxel names, in all-axes mode (Hu et al. 2014)
 // in all three — so dominant mode keeps exactly a third of the entries (§4.2, Table 1).
 // Textures are sampled and alpha-tested here, as in the G-buffer.
-// Prepended by shading.wgsl (group 0), material.wgsl (group 2), grid.wgsl, vertex.wgsl and
-// pool.wgsl (group 1).
+// Each layout stores through its own store_fragment(texel, axis, entry): pool.wgsl appends to
+// the paged lists, packed.wgsl counts or fills. Prepended by shading.wgsl (group 0),
+// material.wgsl (group 2), grid.wgsl, vertex.wgsl and the layout's store (group 1).
 
 @group(3) @binding(0) var<uniform> grid: Grid;
 @group(3) @binding(1) var<storage, read> voxel_states: array<u32>;
@@ -129,16 +130,14 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
         last_axis = 2u;
     }
     let n = unit_normal(on.x * v0.normal + on.y * v1.normal + on.z * v2.normal);
-    let sign_x = select(0u, 0x80000000u, n.x < 0.0);
-    let b = vec4<u32>(bitcast<u32>(material.reflectivity) | sign_x, bitcast<u32>(n.y), bitcast<u32>(n.z), v0.triangle_id);
+    let surface = entry_surface(material.reflectivity, n, v0.triangle_id);
     let m = grid.abuffer;
     for (var axis = first_axis; axis <= last_axis; axis++) {
         // Down `axis` the point falls in texel floor(q.xy) at depth q.z: the texel names two
         // coordinates, the entry the third (the paper's Figure 2).
         let q = to_uvw(p, axis);
         let texel = min(vec2<u32>(max(q.xy, vec2<f32>(0.0))), vec2<u32>(m - 1u));
-        let a = vec4<u32>(bitcast<vec3<u32>>(diffuse), bitcast<u32>(q.z));
-        append(axis * m * m + texel.y * m + texel.x, axis, a, b);
+        store_fragment(axis * m * m + texel.y * m + texel.x, axis, make_entry(diffuse, q.z, surface));
     }
     return vec4<f32>(0.0);
 }

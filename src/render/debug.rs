@@ -1,7 +1,7 @@
 //! Pictures of the representation, so a user can look at what the rays will see.
 
 use super::grid::{dominant_axis, from_uvw, voxel_count, voxel_index};
-use super::pool::PoolReadback;
+use super::packed::AbufferReadback;
 use glam::UVec3;
 use image::{Rgb, RgbImage};
 
@@ -49,9 +49,9 @@ fn enlarge(img: RgbImage, n: u32) -> RgbImage {
 
 /// Per-axis list lengths as heat maps side by side (black empty, then blue → red → yellow up to
 /// the longest list).
-pub fn abuffer_picture(pool: &PoolReadback, m: u32) -> RgbImage {
+pub fn abuffer_picture(lists: &AbufferReadback, m: u32) -> RgbImage {
     let texels = (m * m) as usize;
-    let lengths: Vec<u32> = (0..3 * texels).map(|t| pool.list(t).0.len() as u32).collect();
+    let lengths: Vec<u32> = (0..3 * texels).map(|t| lists.len(t)).collect();
     let longest = lengths.iter().copied().max().unwrap_or(0).max(1) as f32;
     let mut img = RgbImage::new(3 * m, m);
     for (t, &len) in lengths.iter().enumerate() {

@@ -14,14 +14,15 @@
 //! covered pixel traced) and `selective` (the paper: dominant-axis A-buffers, only reflective
 //! pixels traced) also build the two-level representation and trace reflections through it.
 
-use super::abuffer::{AbufferMode, Abuffers};
+use super::abuffer::{AbufferLayout, AbufferMode, Abuffers, Storage};
 use super::animate::AnimatePass;
+use super::entries::ENTRY_BYTES;
 use super::gbuffer::{GBuffer, GBufferPass};
 use super::grid::GridUniform;
-use super::pool::{self, PoolCounters};
+use super::pool;
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
-use super::stats::{AbufferStats, AxisStats, FrameStats, Scenario, Table2, VoxelStats};
+use super::stats::{AbufferStats, AxisStats, FrameStats, Scenario, Table2, TraceStats, VoxelStats};
 use super::trace::{TracePass, TraceSet};
 use super::voxels::Voxels;
 use crate::gpu::Gpu;
@@ -38,7 +39,9 @@ pub struct RenderSettings {
     pub voxels: Option<u32>,
     /// A-buffer resolution M.
     pub abuffer: u32,
-    /// Pages the pool starts with; `None`: M²/2 (it grows as frames need).
+    /// How the A-buffers store their entries (packed: ours; paged: the paper's).
+    pub layout: AbufferLayout,
+    /// Pages the paged pool starts with; `None`: M²/2 (it grows as frames need).
     pub initial_pool_pages: Option<u32>,
     /// Tests only: pages past the pool's capacity that nothing may write.
     pub guard_pages: u32,
@@ -52,7 +55,8 @@ impl RenderSettings {
             width,
             height,
             voxels: None,
-            abuffer: 1024,
+            abuffer: DEFAULT_ABUFFER,
+            layout: AbufferLayout::Packed,
             initial_pool_pages: None,
             guard_pages: 0,
             bounces: 1,
@@ -60,11 +64,17 @@ impl RenderSettings {
     }
 }
 
+/// The paper's A-buffer resolution M.
+pub const DEFAULT_ABUFFER: u32 = 1024;
+
 /// Re-runs of an overflowing frame before giving up (each grows the pool to what was asked).
 const MAX_REGROWTHS: u32 = 4;
 
-/// The two-level scene representation (the paper's Figure 1, second row).
+/// The two-level scene representation (the paper's Figure 1, second row) and the trace through
+/// it.
 pub struct Representation {
+    /// The scene box, N and M, and the mode: one uniform for every pass that reads them.
+    grid: wgpu::Buffer,
     pub voxels: Voxels,
     pub abuffers: Abuffers,
     pub trace: TracePass,
@@ -154,14 +164,36 @@ impl<'g> Renderer<'g> {
     pub fn representation(&mut self) -> Result<&Representation> {
         if self.representation.is_none() {
             let m = self.settings.abuffer;
-            let voxels = Voxels::new(self.gpu, &self.scene, self.voxel_resolution)?;
+            let grid = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("grid"),
+                size: std::mem::size_of::<GridUniform>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let voxels = Voxels::new(self.gpu, &self.scene, &grid, self.voxel_resolution)?;
             let pages = self
                 .settings
                 .initial_pool_pages
                 .unwrap_or(((m as u64 * m as u64) / 2) as u32);
-            let abuffers = Abuffers::new(self.gpu, &self.scene, &voxels, m, pages, self.settings.guard_pages)?;
-            let trace = TracePass::new(self.gpu, &self.scene, self.width(), self.height());
+            let abuffers = Abuffers::new(
+                self.gpu,
+                &self.scene,
+                &voxels,
+                &grid,
+                m,
+                self.settings.layout,
+                (pages, self.settings.guard_pages),
+            )?;
+            let trace = TracePass::new(
+                self.gpu,
+                &self.scene,
+                &self.gbuffer,
+                &voxels,
+                &grid,
+                abuffers.read_access(),
+            );
             self.representation = Some(Representation {
+                grid,
                 voxels,
                 abuffers,
                 trace,
@@ -212,7 +244,16 @@ impl<'g> Renderer<'g> {
         let mut regrowths = 0;
         loop {
             let stats = self.render_once(camera, view_name, scenario, mode)?;
-            let Some(rep) = &mut self.representation else {
+            // Only the paged pool overflows (packed storage is sized from the count first).
+            let Some(Representation {
+                abuffers:
+                    Abuffers {
+                        storage: Storage::Paged { pool, .. },
+                        ..
+                    },
+                ..
+            }) = &mut self.representation
+            else {
                 return Ok(stats);
             };
             if mode.is_none() || stats.abuffer.overflow == 0 {
@@ -224,7 +265,6 @@ impl<'g> Renderer<'g> {
                     ..stats
                 });
             }
-            let pool = &mut rep.abuffers.pool;
             if regrowths == MAX_REGROWTHS {
                 bail!(
                     "the A-buffer pool still overflowed after {MAX_REGROWTHS} regrowths ({} pages)",
@@ -280,28 +320,28 @@ impl<'g> Renderer<'g> {
             self.representation()?;
         }
         self.gbuffer_pass.prepare(gpu, camera);
-        let representation = mode.and(self.representation.as_ref());
+        let mut representation = mode.and(self.representation.as_mut());
         self.shade_pass.prepare(gpu, camera, representation.is_some());
-        if let (Some(rep), Some(mode)) = (representation, mode) {
+        if let (Some(rep), Some(mode)) = (&representation, mode) {
             let grid = GridUniform::new(
                 self.scene_box,
                 rep.voxels.resolution,
                 rep.abuffers.resolution,
                 mode == AbufferMode::AllAxes,
             );
-            rep.voxels.prepare(gpu, grid);
-            rep.abuffers.prepare(gpu, grid);
+            gpu.queue.write_buffer(&rep.grid, 0, bytemuck::bytes_of(&grid));
             let set = match (self.coverage_region, scenario) {
                 (Some((rows, period)), _) => TraceSet::CoveredRows { rows, period },
                 (None, Scenario::Full) => TraceSet::Covered,
                 (None, _) => TraceSet::Reflective,
             };
-            rep.trace
-                .prepare(gpu, grid, set, self.settings.bounces, camera.pixel_angle());
+            rep.trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
         }
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let new_encoder = || {
+            gpu.device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") })
+        };
+        let mut encoder = new_encoder();
 
         // 0. Moving objects: the vertices at rest moved to this frame's time, on the GPU.
         if let Some(animate) = &self.animate {
@@ -312,33 +352,52 @@ impl<'g> Renderer<'g> {
         self.profiler.scope(gpu, &mut encoder, "gbuffer", |enc| {
             self.gbuffer_pass.record(enc, &self.scene, &self.gbuffer)
         });
-        if let Some(rep) = representation {
-            // 2. Coarse layer: conservative voxels with moving-average normals (§3.2.1).
+        if let Some(rep) = &mut representation {
+            // 2. Coarse layer: conservative voxels with averaged |normals| (§3.2.1).
             self.profiler
                 .scope(gpu, &mut encoder, "voxels", |enc| rep.voxels.record(enc));
             // 3. Fine layer: every triangle rasterized once, conservatively, along its dominant
             //    axis; each fragment stored in its voxel's dominant A-buffer only (selective) or
-            //    in all three (full, Hu et al.).
+            //    in all three (full, Hu et al.). Paged: appended to the lists. Packed: counted
+            //    per texel…
             self.profiler.scope(gpu, &mut encoder, "abuffers", |enc| {
-                rep.abuffers.record(enc, &self.scene)
+                rep.abuffers.record_build(enc, &self.scene)
             });
+            if let Storage::Packed { lists, .. } = &mut rep.abuffers.storage {
+                // …the counts scanned into offsets, the storage sized to exactly the count
+                //   (the one wait for the GPU inside a frame), every fragment written at its
+                //   texel's offset, and each texel sorted by depth.
+                self.profiler
+                    .scope(gpu, &mut encoder, "abuffer_scan", |enc| lists.record_scan(enc));
+                gpu.queue
+                    .submit([std::mem::replace(&mut encoder, new_encoder()).finish()]);
+                lists.reserve_counted(gpu)?;
+                self.profiler.scope(gpu, &mut encoder, "abuffer_fill", |enc| {
+                    rep.abuffers.record_fill(enc, &self.scene)
+                });
+                let lists = rep.abuffers.packed().expect("packed storage");
+                self.profiler
+                    .scope(gpu, &mut encoder, "abuffer_sort", |enc| lists.record_sort(enc));
+            }
             // Bookkeeping for the statistics (not part of the method).
             self.profiler.scope(gpu, &mut encoder, "census", |enc| {
                 rep.voxels.record_census(enc);
-                rep.abuffers.pool.record_census(enc);
+                if let Some(pool) = rep.abuffers.pool() {
+                    pool.record_census(enc);
+                }
             });
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective),
             //    compacted into a list that sizes the trace's indirect dispatch.
             self.profiler.scope(gpu, &mut encoder, "compact", |enc| {
-                rep.trace.record_compaction(gpu, enc, &self.scene, rep, &self.gbuffer)
+                rep.trace.record_compaction(enc, &self.scene)
             });
             // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2).
             self.profiler.scope(gpu, &mut encoder, "trace", |enc| {
-                rep.trace.record_trace(gpu, enc, &self.scene, rep, &self.gbuffer)
+                rep.trace.record_trace(enc, &self.scene, rep.abuffers.read_group())
             });
         }
         // 6. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).
-        let reflections = representation.map(|rep| &rep.trace.reflections);
+        let reflections = representation.as_ref().map(|rep| &rep.trace.reflections);
         self.profiler.scope(gpu, &mut encoder, "shade", |enc| {
             self.shade_pass
                 .record(gpu, enc, &self.scene, &self.gbuffer, &self.output, reflections)
@@ -349,17 +408,20 @@ impl<'g> Renderer<'g> {
         let timings = self.profiler.finish(gpu)?;
         let counters = gpu.read_buffer(&self.shade_pass.counters, 0, 4)?;
         let reflective_pixels = u32::from_le_bytes(counters[0..4].try_into().expect("4 bytes")) as u64;
-        let (abuffer, voxels, traced_pixels) = match representation {
+        let (abuffer, voxels, (traced_pixels, trace)) = match &representation {
             Some(rep) => (
-                abuffer_stats(&rep.abuffers, rep.abuffers.pool.read_counters(gpu)?),
+                abuffer_stats(gpu, &rep.abuffers)?,
                 voxel_stats(gpu, &rep.voxels)?,
-                u32::from_le_bytes(
-                    gpu.read_buffer(&rep.trace.counters, 0, 4)?[..]
-                        .try_into()
-                        .expect("4 bytes"),
-                ) as u64,
+                rep.trace.read_counters(gpu)?,
             ),
-            None => (AbufferStats::default(), VoxelStats::default(), 0),
+            None => (
+                AbufferStats {
+                    layout: self.settings.layout,
+                    ..Default::default()
+                },
+                VoxelStats::default(),
+                (0, TraceStats::default()),
+            ),
         };
 
         Ok(FrameStats {
@@ -380,6 +442,7 @@ impl<'g> Renderer<'g> {
             voxels,
             reflective_pixels,
             traced_pixels,
+            trace,
         })
     }
 
@@ -430,11 +493,14 @@ impl<'g> Renderer<'g> {
     }
 }
 
-fn abuffer_stats(abuffers: &Abuffers, c: PoolCounters) -> AbufferStats {
-    let axis = |a: usize| {
-        let entries = c.entries(a);
-        let used_bytes = entries * pool::ENTRY_BYTES;
-        let allocated_bytes = c.taken_pages[a] * pool::PAGE_BYTES;
+fn abuffer_stats(gpu: &Gpu, abuffers: &Abuffers) -> Result<AbufferStats> {
+    let stats = AbufferStats {
+        layout: abuffers.layout(),
+        resolution: abuffers.resolution,
+        ..Default::default()
+    };
+    let axis = |entries: u64, allocated_bytes: u64| {
+        let used_bytes = entries * ENTRY_BYTES;
         AxisStats {
             entries,
             used_bytes,
@@ -442,18 +508,37 @@ fn abuffer_stats(abuffers: &Abuffers, c: PoolCounters) -> AbufferStats {
             waste_bytes: allocated_bytes - used_bytes,
         }
     };
-    AbufferStats {
-        resolution: abuffers.resolution,
-        x: axis(0),
-        y: axis(1),
-        z: axis(2),
-        overflow: c.overflowed,
-        requested_pages: c.requested_pages,
-        lost_pages: c.lost_pages.iter().sum(),
-        gave_up: c.gave_up,
-        pool_bytes: abuffers.pool.capacity_bytes(),
-        regrowths: 0,
-    }
+    Ok(match &abuffers.storage {
+        Storage::Paged { pool, .. } => {
+            let c = pool.read_counters(gpu)?;
+            let paged = |a: usize| axis(c.entries(a), c.taken_pages[a] * pool::PAGE_BYTES);
+            AbufferStats {
+                x: paged(0),
+                y: paged(1),
+                z: paged(2),
+                overflow: c.overflowed,
+                requested_pages: c.requested_pages,
+                lost_pages: c.lost_pages.iter().sum(),
+                gave_up: c.gave_up,
+                pool_bytes: pool.capacity_bytes(),
+                ..stats
+            }
+        }
+        Storage::Packed { lists, .. } => {
+            let c = lists.read_counters(gpu)?;
+            let packed = |a: usize| axis(c.entries[a], c.entries[a] * ENTRY_BYTES);
+            AbufferStats {
+                x: packed(0),
+                y: packed(1),
+                z: packed(2),
+                overflow: c.overflowed,
+                gave_up: c.miscounted,
+                pool_bytes: lists.capacity_bytes(),
+                offsets_bytes: lists.offsets_bytes(),
+                ..stats
+            }
+        }
+    })
 }
 
 fn voxel_stats(gpu: &Gpu, voxels: &Voxels) -> Result<VoxelStats> {
@@ -462,6 +547,6 @@ fn voxel_stats(gpu: &Gpu, voxels: &Voxels) -> Result<VoxelStats> {
         resolution: voxels.resolution,
         filled: words[1] as u64,
         bytes: voxels.bytes(),
-        gave_up: words[0] as u64,
+        saturated: words[0] as u64,
     })
 }

@@ -3,9 +3,11 @@
 pub mod abuffer;
 pub mod animate;
 pub mod debug;
+pub mod entries;
 pub mod frame;
 pub mod gbuffer;
 pub mod grid;
+pub mod packed;
 pub mod pool;
 pub mod scene_gpu;
 pub mod shade;
@@ -14,5 +16,5 @@ pub mod stats;
 pub mod trace;
 pub mod voxels;
 
-pub use frame::{GBufferReadback, RenderSettings, Renderer};
+pub use frame::{DEFAULT_ABUFFER, GBufferReadback, RenderSettings, Renderer};
 pub use stats::{FrameStats, Scenario};

@@ -3,30 +3,23 @@
 //! The pool grows between frames from the pages the last frame *requested* (overflow included),
 //! as the paper grows its pool from the previous frame's excess.
 
+use super::entries::{self, ENTRY_BYTES, EntryStore};
 use crate::gpu::{Gpu, layout};
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
 
-pub const WGSL: &str = concat!(include_str!("pool_params.wgsl"), "\n", include_str!("pool.wgsl"));
-/// Read-only access for the passes that search the lists (`pool_read.wgsl`).
-pub const READ_WGSL: &str = concat!(include_str!("pool_params.wgsl"), "\n", include_str!("pool_read.wgsl"));
-/// Entry storage bindings in `pool.wgsl`.
-pub const MAX_CHUNKS: usize = 16;
+pub use super::entries::{Entry, GUARD_WORD};
+
 pub const PAGE_ENTRIES: u64 = 4;
-/// Bytes of one entry: two vec4<u32> (the paper's two texels).
-pub const ENTRY_BYTES: u64 = 32;
 pub const PAGE_BYTES: u64 = PAGE_ENTRIES * ENTRY_BYTES;
 const COUNTERS: usize = 20;
-/// Fill pattern of guard pages (tests only: nothing may ever write there).
-pub const GUARD_WORD: u32 = 0xdead_beef;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct PoolParams {
     capacity_pages: u32,
-    chunk_pages: u32,
     texels_per_axis: u32,
-    _pad: u32,
+    _pad: [u32; 2],
 }
 
 /// The pool's counters after a frame (see the slots in `pool.wgsl`).
@@ -55,15 +48,13 @@ impl PoolCounters {
 
 pub struct Pool {
     pub capacity_pages: u32,
-    pub chunk_pages: u32,
     pub texels_per_axis: u32,
     guard_pages: u32,
     pub heads: wgpu::Buffer,
     pub next: wgpu::Buffer,
     pub counters: wgpu::Buffer,
-    pub chunks: Vec<wgpu::Buffer>,
+    pub entries: EntryStore,
     params: wgpu::Buffer,
-    dummy: wgpu::Buffer,
     pub layout: wgpu::BindGroupLayout,
     group: Option<wgpu::BindGroup>,
     pub read_layout: wgpu::BindGroupLayout,
@@ -71,17 +62,9 @@ pub struct Pool {
     census: wgpu::ComputePipeline,
 }
 
-fn storage(label: &str, gpu: &Gpu, size: u64) -> wgpu::Buffer {
-    gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: size.max(16),
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
-}
-
 impl Pool {
-    /// Group 1 of `pool.wgsl` (`read_only` false: with the counters) or `pool_read.wgsl`.
+    /// Group 1 of [`Pool::wgsl`] (`read_only` false: with the counters) or of
+    /// [`Pool::read_wgsl`].
     fn make_layout(device: &wgpu::Device, read_only: bool) -> wgpu::BindGroupLayout {
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let entry = |binding, ty| layout::buffer(binding, stages, ty);
@@ -94,7 +77,7 @@ impl Pool {
         if !read_only {
             entries.push(entry(3, storage));
         }
-        entries.extend((0..MAX_CHUNKS as u32).map(|i| entry(4 + i, storage)));
+        entries.extend(EntryStore::layout_entries(stages, read_only));
         let label = if read_only { "pool (read)" } else { "pool" };
         device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some(label),
@@ -102,32 +85,42 @@ impl Pool {
         })
     }
 
-    pub fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-        Self::make_layout(device, false)
+    /// The appends (`pool.wgsl`, group 1) over `entries`.
+    fn appends_wgsl(entries: &EntryStore) -> String {
+        [
+            entries::ENTRY_WGSL,
+            include_str!("pool_params.wgsl"),
+            &entries.wgsl(1, false),
+            include_str!("pool.wgsl"),
+        ]
+        .join("\n")
     }
 
-    /// The layout of `pool_read.wgsl`'s group 1, for pipelines made before any pool exists.
-    pub fn read_layout_for(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-        Self::make_layout(device, true)
+    /// The appends (`pool.wgsl`, group 1) with this pool's entry storage.
+    pub fn wgsl(&self) -> String {
+        Self::appends_wgsl(&self.entries)
+    }
+
+    /// Read access for the searches (`pool_read.wgsl`, group 1).
+    pub fn read_wgsl(&self) -> String {
+        [
+            entries::ENTRY_WGSL,
+            include_str!("pool_params.wgsl"),
+            &self.entries.wgsl(1, true),
+            include_str!("pool_read.wgsl"),
+        ]
+        .join("\n")
     }
 
     /// A pool for three projections of `texels_per_axis` heads with room for `capacity_pages`.
     /// `guard_pages` (tests) adds pages past the capacity, filled with [`GUARD_WORD`].
     pub fn new(gpu: &Gpu, texels_per_axis: u32, capacity_pages: u32, guard_pages: u32) -> Result<Pool> {
         let device = &gpu.device;
-        let layout = Self::layout(device);
-        let module = gpu.shader("pool.wgsl", &[WGSL]);
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("pool census"),
-            bind_group_layouts: &[None, Some(&layout)],
-            immediate_size: 0,
-        });
-        let census = gpu.compute_pipeline(&pipeline_layout, &module, "census");
+        let layout = Self::make_layout(device, false);
         let binding = gpu
             .limits
             .max_storage_buffer_binding_size
             .min(gpu.limits.max_buffer_size);
-        let chunk_pages = (binding / PAGE_BYTES).min(1 << 28) as u32;
         let heads_bytes = 3 * texels_per_axis as u64 * 4;
         if heads_bytes > binding {
             bail!(
@@ -136,22 +129,28 @@ impl Pool {
                 binding >> 20
             );
         }
+        let entries = EntryStore::new(gpu);
+        let module = gpu.shader("pool.wgsl", &[&Self::appends_wgsl(&entries)]);
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("pool census"),
+            bind_group_layouts: &[None, Some(&layout)],
+            immediate_size: 0,
+        });
+        let census = gpu.compute_pipeline(&pipeline_layout, &module, "census");
         let mut pool = Pool {
             capacity_pages: 0,
-            chunk_pages,
             texels_per_axis,
             guard_pages,
-            heads: storage("pool heads", gpu, heads_bytes),
-            next: storage("pool links", gpu, 16),
-            counters: storage("pool counters", gpu, COUNTERS as u64 * 4),
-            chunks: Vec::new(),
+            heads: entries::storage_buffer(gpu, "pool heads", heads_bytes),
+            next: entries::storage_buffer(gpu, "pool links", 16),
+            counters: entries::storage_buffer(gpu, "pool counters", COUNTERS as u64 * 4),
+            entries,
             params: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("pool params"),
                 size: std::mem::size_of::<PoolParams>() as u64,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
-            dummy: storage("pool unused chunk", gpu, 16),
             group: None,
             read_layout: Self::make_layout(device, true),
             read_group: None,
@@ -162,9 +161,9 @@ impl Pool {
         Ok(pool)
     }
 
-    /// The most pages this adapter's bindings can hold.
+    /// The most pages this adapter's bindings can hold (a head packs the page in 29 bits).
     pub fn max_pages(&self) -> u64 {
-        (self.chunk_pages as u64 * MAX_CHUNKS as u64).min((1 << 29) - 1)
+        (self.entries.max_entries() / PAGE_ENTRIES).min((1 << 29) - 1)
     }
 
     /// Reallocates the entry storage for `capacity_pages` (its contents are not kept: the pool is
@@ -173,84 +172,56 @@ impl Pool {
         let capacity_pages = capacity_pages.max(1);
         if capacity_pages as u64 > self.max_pages() {
             bail!(
-                "the A-buffers need {} MiB of pages, more than the {} MiB that {} bindings of this adapter hold; \
+                "the A-buffers need {} MiB of pages, more than the {} MiB that this adapter's bindings hold; \
                  lower --abuffer",
                 (capacity_pages as u64 * PAGE_BYTES) >> 20,
                 (self.max_pages() * PAGE_BYTES) >> 20,
-                MAX_CHUNKS
             );
         }
         let links_bytes = (capacity_pages as u64 + 1) * 4;
         if links_bytes > gpu.limits.max_storage_buffer_binding_size {
             bail!("{capacity_pages} pages need more page links than one binding holds");
         }
-        let total = capacity_pages as u64 + self.guard_pages as u64;
-        let chunk = self.chunk_pages as u64;
-        self.chunks = (0..total.div_ceil(chunk))
-            .map(|i| {
-                let pages = (total - i * chunk).min(chunk);
-                let buffer = storage("pool entries", gpu, pages * PAGE_BYTES);
-                if self.guard_pages > 0 {
-                    let words = vec![GUARD_WORD; (pages * PAGE_BYTES / 4) as usize];
-                    gpu.queue.write_buffer(&buffer, 0, bytemuck::cast_slice(&words));
-                }
-                buffer
-            })
-            .collect();
-        self.next = storage("pool links", gpu, links_bytes);
+        self.entries.resize(
+            gpu,
+            capacity_pages as u64 * PAGE_ENTRIES,
+            self.guard_pages as u64 * PAGE_ENTRIES,
+        )?;
+        self.next = entries::storage_buffer(gpu, "pool links", links_bytes);
         self.capacity_pages = capacity_pages;
         let params = PoolParams {
             capacity_pages,
-            chunk_pages: self.chunk_pages,
             texels_per_axis: self.texels_per_axis,
-            _pad: 0,
+            _pad: [0; 2],
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-        let mut entries = vec![
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: self.params.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: self.heads.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: self.next.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: self.counters.as_entire_binding(),
-            },
+        let mut bound = vec![
+            entries::bind(0, &self.params),
+            entries::bind(1, &self.heads),
+            entries::bind(2, &self.next),
+            entries::bind(3, &self.counters),
         ];
-        for i in 0..MAX_CHUNKS {
-            let buffer = self.chunks.get(i).unwrap_or(&self.dummy);
-            entries.push(wgpu::BindGroupEntry {
-                binding: 4 + i as u32,
-                resource: buffer.as_entire_binding(),
-            });
-        }
+        bound.extend(self.entries.bind_entries());
         self.group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("pool"),
             layout: &self.layout,
-            entries: &entries,
+            entries: &bound,
         }));
-        entries.remove(3); // the counters
+        bound.remove(3); // the counters
         self.read_group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("pool (read)"),
             layout: &self.read_layout,
-            entries: &entries,
+            entries: &bound,
         }));
         Ok(())
     }
 
-    /// Bind group 1 of `pool_read.wgsl`.
+    /// Bind group 1 of [`Pool::read_wgsl`].
     pub fn read_group(&self) -> &wgpu::BindGroup {
         self.read_group.as_ref().expect("set by resize() in new()")
     }
 
-    /// Bind group 1 of `pool.wgsl`.
+    /// Bind group 1 of [`Pool::wgsl`].
     pub fn group(&self) -> &wgpu::BindGroup {
         self.group.as_ref().expect("set by resize() in new()")
     }
@@ -293,28 +264,14 @@ impl Pool {
         let words = |b: &wgpu::Buffer| -> Result<Vec<u32>> {
             Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(b, 0, b.size())?))
         };
-        let mut entries = Vec::new();
-        for c in &self.chunks {
-            entries.extend(words(c)?);
-        }
         Ok(PoolReadback {
             texels_per_axis: self.texels_per_axis,
             capacity_pages: self.capacity_pages,
             heads: words(&self.heads)?,
             next: words(&self.next)?,
-            entries,
+            entries: self.entries.read_words(gpu)?,
         })
     }
-}
-
-/// One stored fragment, decoded.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Entry {
-    pub diffuse: [f32; 3],
-    pub depth: f32,
-    pub reflectivity: f32,
-    pub normal: [f32; 3],
-    pub triangle_id: u32,
 }
 
 /// The pool's contents on the CPU.
@@ -328,21 +285,28 @@ pub struct PoolReadback {
 }
 
 impl PoolReadback {
-    pub fn entry(&self, page: u32, slot: u32) -> Entry {
-        let i = (((page - 1) as usize) * PAGE_ENTRIES as usize + slot as usize) * 8;
-        let w = &self.entries[i..i + 8];
-        let f = |k: usize| f32::from_bits(w[k]);
-        let (ny, nz) = (f(5), f(6));
-        let nx = (1.0 - ny * ny - nz * nz).max(0.0).sqrt();
-        // Equation 1: the sign bit of the reflectivity carries sign(normal.x).
-        let negative = w[4] >> 31 == 1;
-        Entry {
-            diffuse: [f(0), f(1), f(2)],
-            depth: f(3),
-            reflectivity: f32::from_bits(w[4] & 0x7fff_ffff),
-            normal: [if negative { -nx } else { nx }, ny, nz],
-            triangle_id: w[7],
+    /// The lists walked into the packed form (in list order).
+    pub fn to_packed(&self) -> super::packed::AbufferReadback {
+        let mut offsets = vec![0u32];
+        let mut words = Vec::new();
+        for texel in 0..3 * self.texels_per_axis as usize {
+            for e in self.list(texel).0 {
+                words.extend_from_slice(&e.words);
+            }
+            offsets.push((words.len() / 8) as u32);
         }
+        super::packed::AbufferReadback {
+            texels_per_axis: self.texels_per_axis,
+            offsets,
+            entries: words,
+        }
+    }
+
+    pub fn entry(&self, page: u32, slot: u32) -> Entry {
+        Entry::at(
+            &self.entries,
+            (page as usize - 1) * PAGE_ENTRIES as usize + slot as usize,
+        )
     }
 
     /// Walks the list of head `texel`: its entries and the pages it visits.

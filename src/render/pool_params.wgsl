@@ -2,9 +2,8 @@
 
 struct PoolParams {
     capacity_pages: u32,
-    chunk_pages: u32,
     texels_per_axis: u32,
-    _pad: u32,
+    _pad: vec2<u32>,
 }
 
 const PAGE_ENTRIES: u32 = 4u;

@@ -1,5 +1,6 @@
 //! What one frame did, serialised by `--stats` (the contract in DESIGN.md).
 
+use super::abuffer::AbufferLayout;
 use crate::profiler::{PassTimings, TimingSource};
 use serde::Serialize;
 
@@ -35,22 +36,27 @@ pub struct AxisStats {
 
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct AbufferStats {
+    /// How the entries are stored.
+    pub layout: AbufferLayout,
     /// Projection resolution M (M² texels per axis); 0 when none was built.
     pub resolution: u32,
     pub x: AxisStats,
     pub y: AxisStats,
     pub z: AxisStats,
     /// Fragments that found the pool full in the returned frame (0: a frame that overflowed
-    /// is re-run with a grown pool).
+    /// is re-run with a grown pool; packed storage is sized from the count first).
     pub overflow: u64,
-    /// Pages the frame asked of the pool, including any past its capacity.
+    /// Pages the frame asked of the pool, including any past its capacity (paged).
     pub requested_pages: u64,
     /// Pages taken but never linked, lost to a racing append (part of the waste).
     pub lost_pages: u64,
-    /// Appends that hit their loop bound (must be 0).
+    /// Appends that hit their loop bound (paged), or fragments the fill found and the count
+    /// did not (packed): must be 0.
     pub gave_up: u64,
-    /// Bytes of entry storage the pool holds (its capacity).
+    /// Bytes of entry storage held (its capacity; packed: exactly the entries).
     pub pool_bytes: u64,
+    /// Bytes of the packed layout's per-texel offsets (3·M² + 1 words; 0 for paged).
+    pub offsets_bytes: u64,
     /// Times this frame was re-run because the pool overflowed.
     pub regrowths: u32,
 }
@@ -70,8 +76,9 @@ impl AbufferStats {
     pub fn summary(&self) -> String {
         let mb = |b: u64| b as f64 / 1e6;
         format!(
-            "A-buffers {}²: {} entries, {:.2} MB allocated (x {:.2} / y {:.2} / z {:.2}), {:.2} MB of it waste",
+            "A-buffers {}² ({}): {} entries, {:.2} MB allocated (x {:.2} / y {:.2} / z {:.2}), {:.2} MB of it waste",
             self.resolution,
+            self.layout,
             self.entries(),
             mb(self.allocated_bytes()),
             mb(self.x.allocated_bytes),
@@ -88,8 +95,36 @@ pub struct VoxelStats {
     pub resolution: u32,
     pub filled: u64,
     pub bytes: u64,
-    /// Moving-average updates that hit their loop bound (must be 0).
-    pub gave_up: u64,
+    /// Voxels with so many fragments that their fixed-point sums may have wrapped (must be 0).
+    pub saturated: u64,
+}
+
+/// The trace's work over the frame (`trace.wgsl`'s counters), to read each layout's cost per
+/// ray.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct TraceStats {
+    /// Entries read (for packed, the binary search's probes included).
+    pub entries_loaded: u64,
+    /// Entries whose depth lay in the ray's window over their texel.
+    pub entries_in_window: u64,
+    /// Rays met with an entry's triangle.
+    pub exact_tests: u64,
+    /// Texels the 2D-DDA visited.
+    pub texels_visited: u64,
+}
+
+impl TraceStats {
+    /// One line for people: the work per traced ray.
+    pub fn summary(&self, rays: u64) -> String {
+        let per = |v: u64| v as f64 / rays.max(1) as f64;
+        format!(
+            "trace per ray: {:.1} entries loaded, {:.1} in the depth window, {:.1} exact tests, {:.1} texels",
+            per(self.entries_loaded),
+            per(self.entries_in_window),
+            per(self.exact_tests),
+            per(self.texels_visited)
+        )
+    }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -113,9 +148,11 @@ pub struct FrameStats {
     pub voxels: VoxelStats,
     pub reflective_pixels: u64,
     pub traced_pixels: u64,
+    pub trace: TraceStats,
 }
 
-/// Milliseconds grouped as the paper's Table 2: construction = voxels + A-buffers (the
+/// Milliseconds grouped as the paper's Table 2: construction = voxels + A-buffers (paged:
+/// `abuffers`; packed: `abuffers` (the count), `abuffer_scan`, `abuffer_fill`, `abuffer_sort`) (the
 /// G-buffer is the deferred geometry step), ray tracing = the trace, others = compaction,
 /// shading and (in a moving scene) moving the vertices. The statistics census is left out of every group (it serves only these numbers).
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
@@ -130,7 +167,7 @@ pub struct Table2 {
 impl From<&PassTimings> for Table2 {
     fn from(t: &PassTimings) -> Table2 {
         let ms = |names: &[&str]| names.iter().filter_map(|n| t.get(n)).fold(0.0, |a, b| a + b);
-        let construction = ms(&["voxels", "abuffers"]);
+        let construction = ms(&["voxels", "abuffers", "abuffer_scan", "abuffer_fill", "abuffer_sort"]);
         let deferred = ms(&["gbuffer"]);
         let ray_tracing = ms(&["trace"]);
         let others = ms(&["animate", "compact", "shade"]);

@@ -1,14 +1,20 @@
 //! Ray-traced reflections (the paper's §3.1.2, §3.2.2; `trace.wgsl`): compaction of the pixels
 //! to trace, indirect dispatch, and the trace through voxels and A-buffers.
 
-use super::frame::Representation;
+use super::abuffer::ReadAccess;
+use super::entries;
 use super::gbuffer::GBuffer;
-use super::grid::{self, GridUniform};
-use super::pool;
+use super::grid;
 use super::scene_gpu::{SceneGpu, VERTEX_WGSL};
 use super::shading;
+use super::stats::TraceStats;
+use super::voxels::Voxels;
 use crate::gpu::{Gpu, layout};
+use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
+
+/// Words of the trace's counters: pixels listed, then (low, high) pairs (`trace.wgsl`).
+const COUNTER_WORDS: u64 = 10;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -41,12 +47,11 @@ pub struct TracePass {
     compact: wgpu::ComputePipeline,
     prepare: wgpu::ComputePipeline,
     trace: wgpu::ComputePipeline,
-    layout: wgpu::BindGroupLayout,
+    /// Group 2: this pass's resources, the G-buffer, the voxels and the scene's vertices.
+    group: wgpu::BindGroup,
     params: wgpu::Buffer,
-    grid: wgpu::Buffer,
-    pixel_list: wgpu::Buffer,
-    /// `[pixels listed]`.
-    pub counters: wgpu::Buffer,
+    /// `[pixels listed, _, then (low, high) pairs of the work counted]`.
+    counters: wgpu::Buffer,
     dispatch_args: wgpu::Buffer,
     args_group: wgpu::BindGroup,
     /// Per pixel: reflected colour (linear) in .rgb; read by the shade pass.
@@ -65,16 +70,27 @@ fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu:
 }
 
 impl TracePass {
-    pub fn new(gpu: &Gpu, scene: &SceneGpu, width: u32, height: u32) -> TracePass {
+    /// The trace of the G-buffer's pixels through `voxels` and the entries that `entries`
+    /// reads; `grid`: the representation's grid uniform.
+    pub fn new(
+        gpu: &Gpu,
+        scene: &SceneGpu,
+        gbuffer: &GBuffer,
+        voxels: &Voxels,
+        grid: &wgpu::Buffer,
+        entries: ReadAccess,
+    ) -> TracePass {
         let device = &gpu.device;
+        let (width, height) = (gbuffer.width, gbuffer.height);
         let module = gpu.shader(
             "trace.wgsl",
             &[
                 shading::WGSL,
                 grid::WGSL,
                 VERTEX_WGSL,
-                pool::READ_WGSL,
+                &entries.wgsl,
                 include_str!("trace.wgsl"),
+                entries.search_wgsl,
             ],
         );
         let c = wgpu::ShaderStages::COMPUTE;
@@ -118,20 +134,14 @@ impl TracePass {
             label: Some("trace dispatch"),
             entries: &[buf(0, rw)],
         });
-        let pool_read = pool::Pool::read_layout_for(device);
         let trace_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("trace"),
-            bind_group_layouts: &[Some(&scene.scene_layout), Some(&pool_read), Some(&layout)],
+            bind_group_layouts: &[Some(&scene.scene_layout), Some(entries.layout), Some(&layout)],
             immediate_size: 0,
         });
         let compact_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("compact"),
-            bind_group_layouts: &[
-                Some(&scene.scene_layout),
-                Some(&pool_read),
-                Some(&layout),
-                Some(&args_layout),
-            ],
+            bind_group_layouts: &[Some(&scene.scene_layout), None, Some(&layout), Some(&args_layout)],
             immediate_size: 0,
         });
         let pipeline =
@@ -147,35 +157,62 @@ impl TracePass {
                 resource: dispatch_args.as_entire_binding(),
             }],
         });
+        let params = buffer(
+            gpu,
+            "trace params",
+            std::mem::size_of::<TraceParams>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let pixel_list = buffer(gpu, "pixels to trace", pixels * 4, storage);
+        let counters = buffer(gpu, "trace counters", COUNTER_WORDS * 4, storage);
+        let reflections = buffer(gpu, "reflections", pixels * 16, storage);
+        let view = |binding, i: usize| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(&gbuffer.views[i]),
+        };
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trace"),
+            layout: &layout,
+            entries: &[
+                entries::bind(0, &params),
+                entries::bind(1, grid),
+                entries::bind(2, &voxels.states),
+                view(3, 0),
+                view(4, 1),
+                view(5, 2),
+                view(6, 3),
+                entries::bind(7, &pixel_list),
+                entries::bind(8, &counters),
+                entries::bind(10, &reflections),
+                entries::bind(12, &scene.vertices),
+                entries::bind(13, &scene.first_vertex),
+                wgpu::BindGroupEntry {
+                    binding: 14,
+                    resource: wgpu::BindingResource::TextureView(&scene.hit_textures.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 15,
+                    resource: wgpu::BindingResource::Sampler(&scene.hit_textures.sampler),
+                },
+            ],
+        });
         TracePass {
             compact: pipeline("compact", &compact_layout),
             prepare: pipeline("prepare_dispatch", &compact_layout),
             trace: pipeline("trace", &trace_layout),
-            layout,
+            group,
             args_group,
-            params: buffer(
-                gpu,
-                "trace params",
-                std::mem::size_of::<TraceParams>() as u64,
-                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            ),
-            grid: buffer(
-                gpu,
-                "trace grid",
-                32,
-                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            ),
-            pixel_list: buffer(gpu, "pixels to trace", pixels * 4, storage),
-            counters: buffer(gpu, "trace counters", 16, storage),
+            params,
+            counters,
             dispatch_args,
-            reflections: buffer(gpu, "reflections", pixels * 16, storage),
+            reflections,
             width,
             height,
         }
     }
 
     /// `pixel_angle`: the camera's ([`crate::Camera::pixel_angle`]), for texture filtering.
-    pub fn prepare(&self, gpu: &Gpu, grid: GridUniform, set: TraceSet, bounces: u32, pixel_angle: f32) {
+    pub fn prepare(&self, gpu: &Gpu, set: TraceSet, bounces: u32, pixel_angle: f32) {
         let (all_covered, region_rows, region_period) = match set {
             TraceSet::Reflective => (false, 1, 1),
             TraceSet::Covered => (true, 1, 1),
@@ -192,76 +229,20 @@ impl TracePass {
             _pad: 0,
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
-        gpu.queue.write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));
     }
 
-    fn group(&self, gpu: &Gpu, scene: &SceneGpu, rep: &Representation, gbuffer: &GBuffer) -> wgpu::BindGroup {
-        fn b(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-            wgpu::BindGroupEntry {
-                binding,
-                resource: buffer.as_entire_binding(),
-            }
-        }
-        let t = |binding, i: usize| wgpu::BindGroupEntry {
-            binding,
-            resource: wgpu::BindingResource::TextureView(&gbuffer.views[i]),
-        };
-        gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("trace"),
-            layout: &self.layout,
-            entries: &[
-                b(0, &self.params),
-                b(1, &self.grid),
-                b(2, &rep.voxels.states),
-                t(3, 0),
-                t(4, 1),
-                t(5, 2),
-                t(6, 3),
-                b(7, &self.pixel_list),
-                b(8, &self.counters),
-                b(10, &self.reflections),
-                b(12, &scene.vertices),
-                b(13, &scene.first_vertex),
-                wgpu::BindGroupEntry {
-                    binding: 14,
-                    resource: wgpu::BindingResource::TextureView(&scene.hit_textures.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 15,
-                    resource: wgpu::BindingResource::Sampler(&scene.hit_textures.sampler),
-                },
-            ],
-        })
-    }
-
-    /// A compute pass with groups 0–2 bound (the scene, the pool, this pass's resources).
-    fn begin<'e>(
-        &self,
-        gpu: &Gpu,
-        encoder: &'e mut wgpu::CommandEncoder,
-        scene: &SceneGpu,
-        rep: &Representation,
-        gbuffer: &GBuffer,
-    ) -> wgpu::ComputePass<'e> {
-        let group = self.group(gpu, scene, rep, gbuffer);
+    /// A compute pass with groups 0 and 2 bound (the scene, this pass's resources).
+    fn begin<'e>(&self, encoder: &'e mut wgpu::CommandEncoder, scene: &SceneGpu) -> wgpu::ComputePass<'e> {
         let mut pass = encoder.begin_compute_pass(&Default::default());
         pass.set_bind_group(0, &scene.scene_group, &[]);
-        pass.set_bind_group(1, rep.abuffers.pool.read_group(), &[]);
-        pass.set_bind_group(2, &group, &[]);
+        pass.set_bind_group(2, &self.group, &[]);
         pass
     }
 
     /// Lists the pixels to trace (compaction + indirect arguments): part of "others" in Table 2.
-    pub fn record_compaction(
-        &self,
-        gpu: &Gpu,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &SceneGpu,
-        rep: &Representation,
-        gbuffer: &GBuffer,
-    ) {
+    pub fn record_compaction(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu) {
         encoder.clear_buffer(&self.counters, 0, None);
-        let mut pass = self.begin(gpu, encoder, scene, rep, gbuffer);
+        let mut pass = self.begin(encoder, scene);
         pass.set_bind_group(3, &self.args_group, &[]);
         pass.set_pipeline(&self.compact);
         pass.dispatch_workgroups(self.width.div_ceil(8), self.height.div_ceil(8), 1);
@@ -269,17 +250,27 @@ impl TracePass {
         pass.dispatch_workgroups(1, 1, 1);
     }
 
-    /// Traces the listed pixels, one invocation each (indirect: as many as were listed).
-    pub fn record_trace(
-        &self,
-        gpu: &Gpu,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &SceneGpu,
-        rep: &Representation,
-        gbuffer: &GBuffer,
-    ) {
-        let mut pass = self.begin(gpu, encoder, scene, rep, gbuffer);
+    /// Traces the listed pixels, one invocation each (indirect: as many as were listed), through
+    /// the entries bound by `entries` (the A-buffers' read group).
+    pub fn record_trace(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, entries: &wgpu::BindGroup) {
+        let mut pass = self.begin(encoder, scene);
+        pass.set_bind_group(1, entries, &[]);
         pass.set_pipeline(&self.trace);
         pass.dispatch_workgroups_indirect(&self.dispatch_args, 0);
+    }
+
+    /// The pixels traced and the work the last frame's trace counted.
+    pub fn read_counters(&self, gpu: &Gpu) -> Result<(u64, TraceStats)> {
+        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, COUNTER_WORDS * 4)?);
+        let pair = |slot: usize| w[slot] as u64 | (w[slot + 1] as u64) << 32;
+        Ok((
+            w[0] as u64,
+            TraceStats {
+                entries_loaded: pair(2),
+                entries_in_window: pair(4),
+                exact_tests: pair(6),
+                texels_visited: pair(8),
+            },
+        ))
     }
 }

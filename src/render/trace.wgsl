@@ -10,8 +10,10 @@
 // names its triangle, and the ray is met with that triangle exactly (beyond the paper, which
 // refines the hit with a binary search in the A-buffer): the hit has the reference's
 // position, normal and texture filtering instead of those of a 1/M-wide texel. Every loop has
-// a fixed bound.
-// Prepended by shading.wgsl (group 0), grid.wgsl, vertex.wgsl and pool_read.wgsl (group 1).
+// a fixed bound. Each layout brings its own texel search (search_texel in trace_paged.wgsl or
+// trace_packed.wgsl), which hands the entries it reads to consider_entry below.
+// Prepended by shading.wgsl (group 0), grid.wgsl, vertex.wgsl and the layout's read access
+// (group 1); the layout's search follows.
 
 struct TraceParams {
     width: u32,
@@ -35,7 +37,8 @@ struct TraceParams {
 @group(2) @binding(5) var g_diffuse_reflectivity: texture_2d<f32>;
 @group(2) @binding(6) var g_ray_origin_power: texture_2d<f32>;
 @group(2) @binding(7) var<storage, read_write> pixel_list: array<u32>;
-// [0]: pixels listed.
+// [0]: pixels listed; then 64-bit (low, high) frame totals of the trace's work: entries loaded
+// (TRACE_LOADED), entries in a ray's depth window, exact triangle tests, texels visited.
 @group(2) @binding(8) var<storage, read_write> trace_counters: array<atomic<u32>>;
 // Its own group: the trace reads it as its indirect arguments, which excludes storage use.
 @group(3) @binding(0) var<storage, read_write> dispatch_args: array<u32>;
@@ -54,6 +57,28 @@ const GROUP: u32 = 64u;
 // edge-on leaves a row of up to M of its fragments in one texel.
 const MAX_LIST: u32 = 4096u;
 const MAX_BOUNCES: u32 = 8u;
+
+// Counter slots (see trace.rs), each a (low, high) pair.
+const TRACE_LOADED: u32 = 2u;
+const TRACE_IN_WINDOW: u32 = 4u;
+const TRACE_EXACT_TESTS: u32 = 6u;
+const TRACE_TEXELS: u32 = 8u;
+
+// This invocation's work, added to the frame's totals once, at its end.
+var<private> work_loaded: u32;
+var<private> work_in_window: u32;
+var<private> work_exact_tests: u32;
+var<private> work_texels: u32;
+
+fn add_work(slot: u32, amount: u32) {
+    if amount == 0u {
+        return;
+    }
+    let before = atomicAdd(&trace_counters[slot], amount);
+    if before + amount < before {
+        atomicAdd(&trace_counters[slot + 1u], 1u);
+    }
+}
 
 var<workgroup> group_count: atomic<u32>;
 var<workgroup> group_base: u32;
@@ -103,18 +128,14 @@ struct Hit {
     barycentric: vec3<f32>,
 }
 
-fn decode(e: array<vec4<u32>, 2>, t: f32) -> Hit {
+fn decode(e: Entry, t: f32) -> Hit {
     var h: Hit;
     h.found = true;
     h.t = t;
-    h.diffuse = bitcast<vec3<f32>>(e[0].xyz);
-    h.reflectivity = bitcast<f32>(e[1].x & 0x7fffffffu);
-    let ny = bitcast<f32>(e[1].y);
-    let nz = bitcast<f32>(e[1].z);
-    // Equation 1: normal.x from its sign, kept in the reflectivity's sign bit.
-    let nx = sqrt(max(1.0 - ny * ny - nz * nz, 0.0));
-    h.normal = vec3<f32>(select(nx, -nx, (e[1].x >> 31u) == 1u), ny, nz);
-    h.triangle_id = e[1].w;
+    h.diffuse = entry_diffuse(e);
+    h.reflectivity = entry_reflectivity(e);
+    h.normal = entry_normal(e);
+    h.triangle_id = entry_triangle(e);
     return h;
 }
 
@@ -187,84 +208,97 @@ const ORIGIN_OFFSET: f32 = 0.02;
 // edges.
 const INSIDE: f32 = 1e-4;
 
-// Walks the list of texel `texel` (axis `axis`) for the ray o + t·d (texels), t in the voxel's
-// span [t0, t1], keeping this voxel's entries (depth layer `layer`) other than triangle `skip`;
-// returns the nearest entry whose triangle the ray meets inside that span, else the nearest
-// one whose plane runs along the ray (not exact), else a miss.
-// An entry names its triangle, so the ray is met with that triangle exactly. `w_lo`, `w_hi`:
-// the ray's depths over the texel widened by the half-texel a fragment's depth stands for;
-// only entries there count. The A-buffers are rasterized conservatively, so a triangle the
-// ray meets in this texel of the triangle's own projection is stored here (in another
-// projection, its fragments are samples a texel apart).
-fn search_texel(axis: u32, texel: vec2<u32>, w_lo: f32, w_hi: f32, layer: f32,
-                to_voxels: f32, o: vec3<f32>, d: vec3<f32>, t_here: f32, t_exit: f32, t0: f32, t1: f32,
-                skip: u32) -> Hit {
-    let m = grid.abuffer;
-    let head = heads[axis * m * m + texel.y * m + texel.x];
-    var page = head >> 3u;
-    var fill = head & 7u;
-    var inside = miss();
-    var along = miss();
-    var last_id = 0xffffffffu;
-    var walked = 0u;
-    for (var p = 0u; p < MAX_LIST && page != 0u; p++) {
-        for (var slot = 0u; slot < fill; slot++) {
-            let e = load_entry(page, slot);
-            let depth = bitcast<f32>(e[0].w);
-            let in_voxel = floor(depth * to_voxels) == layer;
-            let at_depth = depth >= w_lo && depth <= w_hi;
-            if e[1].w == skip || !at_depth || !in_voxel {
-                continue;
-            }
-            // A row of one triangle's fragments (a surface seen edge-on) is met once.
-            if e[1].w == last_id {
-                continue;
-            }
-            last_id = e[1].w;
-            let plane = on_triangle(e[1].w, o, d);
-            if !plane.met {
-                if !along.found || t_here < along.t {
-                    along = decode(e, t_here);
-                }
-                continue;
-            }
-            // A plane met at the origin is the surface the ray leaves; only a plane met about
-            // here counts: one met further on is found there, one outside the voxel in another.
-            let here = plane.t >= max(t_here, t0) - 1.0 && plane.t <= min(t_exit, t1) + 1.0;
-            if plane.t <= MIN_T || !here || (inside.found && plane.t >= inside.t) {
-                continue;
-            }
-            let w = plane.barycentric;
-            if min(w.x, min(w.y, w.z)) < -INSIDE {
-                continue;
-            }
-            inside = decode(e, plane.t);
-            inside.exact = true;
-            inside.barycentric = w;
-        }
-        walked += fill;
-        if walked >= MAX_LIST {
-            break;
-        }
-        page = next_page[page];
-        fill = PAGE_ENTRIES;
+// What a texel search looks for: the ray o + t·d (texels), the voxel's span [t0, t1] and depth
+// layer, the triangle to skip; set by search_voxel for the texels it visits.
+struct SearchContext {
+    o: vec3<f32>,
+    d: vec3<f32>,
+    t0: f32,
+    t1: f32,
+    layer: f32,
+    to_voxels: f32,
+    skip: u32,
+}
+var<private> search: SearchContext;
+
+// A texel search in progress: the nearest entry met inside its triangle, the nearest whose
+// plane runs along the ray, the last triangle tested.
+struct TexelSearch {
+    inside: Hit,
+    along: Hit,
+    last_id: u32,
+}
+
+fn texel_search() -> TexelSearch {
+    return TexelSearch(miss(), miss(), 0xffffffffu);
+}
+
+// The nearest entry whose triangle the ray meets inside the voxel's span, else the nearest one
+// whose plane runs along the ray (not exact), else a miss.
+fn texel_result(s: TexelSearch) -> Hit {
+    if s.inside.found {
+        return s.inside;
     }
-    if inside.found {
-        return inside;
+    return s.along;
+}
+
+// One entry of the texel the ray crosses over [t_here, t_exit]. `w`: the ray's depths over the
+// texel widened by the half-texel a fragment's depth stands for; only entries there, in this
+// voxel (depth layer), other than triangle `skip`, count. An entry names its triangle, so the
+// ray is met with that triangle exactly. The A-buffers are rasterized conservatively, so a
+// triangle the ray meets in this texel of the triangle's own projection is stored here (in
+// another projection, its fragments are samples a texel apart).
+fn consider_entry(s: ptr<function, TexelSearch>, e: Entry, w: vec2<f32>, t_here: f32, t_exit: f32) {
+    let depth = entry_depth(e);
+    if depth < w.x || depth > w.y {
+        return;
     }
-    return along;
+    work_in_window += 1u;
+    let id = entry_triangle(e);
+    if id == search.skip || floor(depth * search.to_voxels) != search.layer {
+        return;
+    }
+    // A row of one triangle's fragments (a surface seen edge-on) is met once.
+    if id == (*s).last_id {
+        return;
+    }
+    (*s).last_id = id;
+    work_exact_tests += 1u;
+    let plane = on_triangle(id, search.o, search.d);
+    if !plane.met {
+        if !(*s).along.found || t_here < (*s).along.t {
+            (*s).along = decode(e, t_here);
+        }
+        return;
+    }
+    // A plane met at the origin is the surface the ray leaves; only a plane met about here
+    // counts: one met further on is found there, one outside the voxel in another.
+    let here = plane.t >= max(t_here, search.t0) - 1.0 && plane.t <= min(t_exit, search.t1) + 1.0;
+    if plane.t <= MIN_T || !here || ((*s).inside.found && plane.t >= (*s).inside.t) {
+        return;
+    }
+    let b = plane.barycentric;
+    if min(b.x, min(b.y, b.z)) < -INSIDE {
+        return;
+    }
+    (*s).inside = decode(e, plane.t);
+    (*s).inside.exact = true;
+    (*s).inside.barycentric = b;
 }
 
 // Searches voxel `cell`'s dominant A-buffer along the ray o + t·d (A-buffer texel units) for
 // t in [t0, t1]: a 2D-DDA over the texels the ray crosses in that projection.
-fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, skip: u32) -> Hit {
+fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> Hit {
     let s = f32(grid.abuffer / grid.voxels);
     let ou = to_uvw(o, axis);
     let du = to_uvw(d, axis);
     let cu = to_uvw(vec3<f32>(cell), axis);
     // Only this voxel's fragments: the A-buffer pass assigns a fragment to the voxel
     // floor(depth · N/M), and so does this test, so that full and selective find the same.
-    let to_voxels = f32(grid.voxels) / f32(grid.abuffer);
+    search.to_voxels = f32(grid.voxels) / f32(grid.abuffer);
+    search.layer = cu.z;
+    search.t0 = t0;
+    search.t1 = t1;
     let lo = cu.xy * s;
     let hi = lo + vec2<f32>(s - 1.0);
     let start = ou.xy + du.xy * t0;
@@ -279,8 +313,8 @@ fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32,
         let t_exit = min(min(t_next.x, t_next.y), t1);
         let wa = ou.z + du.z * t;
         let wb = ou.z + du.z * t_exit;
-        let h = search_texel(axis, vec2<u32>(texel), min(wa, wb) - 0.5, max(wa, wb) + 0.5, cu.z, to_voxels, o, d,
-                             t, t_exit, t0, t1, skip);
+        work_texels += 1u;
+        let h = search_texel(axis, vec2<u32>(texel), vec2<f32>(min(wa, wb) - 0.5, max(wa, wb) + 0.5), t, t_exit);
         if h.found {
             return h;
         }
@@ -304,6 +338,9 @@ fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32,
 
 // The first stored surface along o + t·d (texel units, d unit length), t > 0.
 fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
+    search.o = o;
+    search.d = d;
+    search.skip = skip;
     let m = f32(grid.abuffer);
     let s = f32(grid.abuffer / grid.voxels);
     let n = grid.voxels;
@@ -327,7 +364,7 @@ fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
         let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t_leave);
         let state = voxel_states[voxel_index(vec3<u32>(cell), n)];
         if (state >> 24u) > 0u {
-            let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit, skip);
+            let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit);
             if h.found {
                 return h;
             }
@@ -436,4 +473,8 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) 
         skip = h.triangle_id;
     }
     reflections[pixel] = vec4<f32>(colour, 1.0);
+    add_work(TRACE_LOADED, work_loaded);
+    add_work(TRACE_IN_WINDOW, work_in_window);
+    add_work(TRACE_EXACT_TESTS, work_exact_tests);
+    add_work(TRACE_TEXELS, work_texels);
 }

@@ -1,20 +1,22 @@
-//! The coarse layer: conservative voxelization into an N³ grid of moving-average |normals|
-//! (the paper's §3.1.1 and §3.2.1; `voxels.wgsl`). Cleared and rebuilt every frame.
+//! The coarse layer: conservative voxelization into an N³ grid of average |normals| (the
+//! paper's §3.1.1 and §3.2.1; `voxels.wgsl`), summed exactly in fixed point so that the grid
+//! does not depend on the order of the fragments. Cleared and rebuilt every frame.
 
-use super::grid::{self, GridUniform};
 use super::scene_gpu::{self, SceneGpu};
+use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
 use anyhow::{Result, bail};
-use wgpu::util::DeviceExt;
 
 pub struct Voxels {
     pub resolution: u32,
     /// N³ packed states (see `grid.wgsl`).
     pub states: wgpu::Buffer,
-    /// `[give-ups, filled]`.
+    /// `[voxels whose sums may have wrapped, filled]`.
     pub counters: wgpu::Buffer,
-    pub grid: wgpu::Buffer,
+    /// Per voxel: fixed-point sums of |normal| x, y, z and the fragment count (N³ words each).
+    sums: [wgpu::Buffer; 4],
     pipeline: wgpu::RenderPipeline,
+    resolve: wgpu::ComputePipeline,
     census: wgpu::ComputePipeline,
     group: wgpu::BindGroup,
     target: StorageOnlyTarget,
@@ -22,7 +24,8 @@ pub struct Voxels {
 }
 
 impl Voxels {
-    pub fn new(gpu: &Gpu, scene: &SceneGpu, resolution: u32) -> Result<Voxels> {
+    /// `grid`: the grid uniform the representation shares.
+    pub fn new(gpu: &Gpu, scene: &SceneGpu, grid: &wgpu::Buffer, resolution: u32) -> Result<Voxels> {
         let device = &gpu.device;
         let bytes = (resolution as u64).pow(3) * 4;
         if resolution == 0 || bytes > gpu.limits.max_storage_buffer_binding_size {
@@ -44,10 +47,13 @@ impl Voxels {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let grid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("voxel grid"),
-            contents: bytemuck::bytes_of(&<GridUniform as bytemuck::Zeroable>::zeroed()),
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        let sums = ["voxel sums x", "voxel sums y", "voxel sums z", "voxel fragments"].map(|label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
         });
         let entry = |binding, ty| {
             // Writable storage is not allowed in vertex shaders without an extra feature.
@@ -67,6 +73,10 @@ impl Voxels {
                 entry(1, wgpu::BufferBindingType::Uniform),
                 entry(2, storage(false)),
                 entry(3, storage(false)),
+                entry(4, storage(false)),
+                entry(5, storage(false)),
+                entry(6, storage(false)),
+                entry(7, storage(false)),
             ],
         });
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -89,6 +99,10 @@ impl Voxels {
                     binding: 3,
                     resource: counters.as_entire_binding(),
                 },
+                entries::bind(4, &sums[0]),
+                entries::bind(5, &sums[1]),
+                entries::bind(6, &sums[2]),
+                entries::bind(7, &sums[3]),
             ],
         });
         let module = gpu.shader(
@@ -102,12 +116,14 @@ impl Voxels {
         });
         let pipeline = StorageOnlyTarget::pipeline(gpu, "voxelize", &pipeline_layout, &module, &[]);
         let census = gpu.compute_pipeline(&pipeline_layout, &module, "count_filled");
+        let resolve = gpu.compute_pipeline(&pipeline_layout, &module, "resolve");
         Ok(Voxels {
             resolution,
             states,
             counters,
-            grid,
+            sums,
             pipeline,
+            resolve,
             census,
             group,
             target: StorageOnlyTarget::new(gpu, resolution),
@@ -115,32 +131,37 @@ impl Voxels {
         })
     }
 
-    pub fn prepare(&self, gpu: &Gpu, grid: GridUniform) {
-        gpu.queue.write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));
+    /// Clears the sums, voxelizes every triangle and resolves the sums into the states.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
+        for sums in &self.sums {
+            encoder.clear_buffer(sums, 0, None);
+        }
+        encoder.clear_buffer(&self.counters, 0, None);
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("voxelize"),
+                color_attachments: &[Some(self.target.attachment())],
+                ..Default::default()
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.group, &[]);
+            pass.draw(0..self.triangle_vertices, 0..1);
+        }
+        self.dispatch_per_voxel(encoder, &self.resolve);
     }
 
-    /// Clears the grid and voxelizes every triangle.
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.clear_buffer(&self.states, 0, None);
-        encoder.clear_buffer(&self.counters, 0, None);
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("voxelize"),
-            color_attachments: &[Some(self.target.attachment())],
-            ..Default::default()
-        });
-        pass.set_pipeline(&self.pipeline);
+    fn dispatch_per_voxel(&self, encoder: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline) {
+        let groups = (self.resolution as u64).pow(3).div_ceil(256) as u32;
+        let (x, y) = (groups.min(65535), groups.div_ceil(65535));
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &self.group, &[]);
-        pass.draw(0..self.triangle_vertices, 0..1);
+        pass.dispatch_workgroups(x, y, 1);
     }
 
     /// Counts the filled voxels into `counters[1]`.
     pub fn record_census(&self, encoder: &mut wgpu::CommandEncoder) {
-        let groups = (self.resolution as u64).pow(3).div_ceil(256) as u32;
-        let (x, y) = (groups.min(65535), groups.div_ceil(65535));
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&self.census);
-        pass.set_bind_group(0, &self.group, &[]);
-        pass.dispatch_workgroups(x, y, 1);
+        self.dispatch_per_voxel(encoder, &self.census);
     }
 
     /// The packed states, for tests and debug images.
@@ -152,7 +173,8 @@ impl Voxels {
         )?))
     }
 
+    /// The states the trace reads and the sums that build them.
     pub fn bytes(&self) -> u64 {
-        self.states.size()
+        self.states.size() + self.sums.iter().map(|b| b.size()).sum::<u64>()
     }
 }

@@ -1,5 +1,11 @@
 // The coarse layer (the paper's §3.1.1, §3.2.1): an N³ voxel grid over the scene box, each
-// voxel holding the moving average of the |normals| of the triangles that touch it.
+// voxel holding the average of the |normals| of the triangles that touch it.
+// The paper (after Crassin & Green 2012) keeps a moving average in RGBA8, updated by a
+// compare-exchange loop; its result depends on the order in which fragments arrive, and a
+// voxel's dominant axis decides where its fragments are stored. Here each fragment adds its
+// |normal| in 20.12 fixed point to three sums and 1 to a count with atomic adds, which are
+// exact and commute, and `resolve` packs the average into the same RGBA8 state: two builds of
+// a frame agree bit for bit, whatever the order.
 // One draw, three vertices per triangle, pulled from the scene's vertex buffer: each triangle
 // is projected along its dominant axis and rasterized *conservatively* by edge shifting
 // (Hasselgren et al. 2005) with the triangle's bounding box as the clip, so that every voxel a
@@ -8,8 +14,16 @@
 @group(0) @binding(0) var<storage, read> vertices: array<Vertex>;
 @group(0) @binding(1) var<uniform> grid: Grid;
 @group(0) @binding(2) var<storage, read_write> voxels: array<atomic<u32>>;
-// [0]: compare-exchange loops that gave up (must stay 0); [1]: filled voxels (census).
+// [0]: voxels whose sums may have wrapped (more than 2^20 fragments; must stay 0);
+// [1]: filled voxels (census).
 @group(0) @binding(3) var<storage, read_write> counters: array<atomic<u32>>;
+// Per voxel: the sums of |normal| (x, y, z) in fixed point, and the fragment count.
+@group(0) @binding(4) var<storage, read_write> sum_x: array<atomic<u32>>;
+@group(0) @binding(5) var<storage, read_write> sum_y: array<atomic<u32>>;
+@group(0) @binding(6) var<storage, read_write> sum_z: array<atomic<u32>>;
+@group(0) @binding(7) var<storage, read_write> fragments: array<atomic<u32>>;
+
+const FIXED_ONE: f32 = 4096.0;
 
 struct Fragment {
     @builtin(position) clip: vec4<f32>,
@@ -56,22 +70,13 @@ fn vs_main(@builtin(vertex_index) vid: u32) -> Fragment {
     return out;
 }
 
-// Crassin & Green 2012: a lock-free moving average, one compare-exchange loop per update.
+// One fragment's |normal| into its voxel's sums: exact, in any order.
 fn accumulate(index: u32, abs_normal: vec3<f32>) {
-    var old = atomicLoad(&voxels[index]);
-    for (var i = 0u; i < 256u; i++) {
-        let count = f32(old >> 24u);
-        let average = unpack4x8unorm(old).xyz;
-        let updated = (average * count + abs_normal) / (count + 1.0);
-        let new_count = min(old >> 24u, 254u) + 1u;
-        let packed = (pack4x8unorm(vec4<f32>(updated, 0.0)) & 0x00ffffffu) | (new_count << 24u);
-        let r = atomicCompareExchangeWeak(&voxels[index], old, packed);
-        if r.exchanged {
-            return;
-        }
-        old = r.old_value;
-    }
-    atomicAdd(&counters[0], 1u);
+    let q = vec3<u32>(round(abs_normal * FIXED_ONE));
+    atomicAdd(&sum_x[index], q.x);
+    atomicAdd(&sum_y[index], q.y);
+    atomicAdd(&sum_z[index], q.z);
+    atomicAdd(&fragments[index], 1u);
 }
 
 @fragment
@@ -97,6 +102,27 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
         }
     }
     return vec4<f32>(0.0);
+}
+
+// The sums into each voxel's packed state: the average |normal| in bytes 0–2 and the count,
+// saturating at 255, in byte 3 (grid.wgsl).
+@compute @workgroup_size(256)
+fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let index = id.x + id.y * groups.x * 256u;
+    if index >= grid.voxels * grid.voxels * grid.voxels {
+        return;
+    }
+    let count = atomicLoad(&fragments[index]);
+    if count == 0u {
+        atomicStore(&voxels[index], 0u);
+        return;
+    }
+    if count > (1u << 20u) {
+        atomicAdd(&counters[0], 1u);
+    }
+    let sum = vec3<f32>(f32(atomicLoad(&sum_x[index])), f32(atomicLoad(&sum_y[index])), f32(atomicLoad(&sum_z[index])));
+    let average = sum / (f32(count) * FIXED_ONE);
+    atomicStore(&voxels[index], (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 255u) << 24u));
 }
 
 var<workgroup> filled_in_group: atomic<u32>;

@@ -6,6 +6,7 @@
 mod camera;
 
 use crate::gpu::{AdapterChoice, Gpu};
+use crate::render::abuffer::AbufferLayout;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::{Camera, Scene};
 use anyhow::{Context, Result, anyhow};
@@ -311,9 +312,7 @@ impl State {
             Debug::Voxels => {
                 crate::render::debug::voxel_picture(&rep.voxels.read_states(self.gpu)?, rep.voxels.resolution)
             }
-            _ => {
-                crate::render::debug::abuffer_picture(&rep.abuffers.pool.read_back(self.gpu)?, rep.abuffers.resolution)
-            }
+            _ => crate::render::debug::abuffer_picture(&rep.abuffers.read_back(self.gpu)?, rep.abuffers.resolution),
         };
         let image = egui::ColorImage::from_rgb([picture.width() as usize, picture.height() as usize], picture.as_raw());
         match &mut self.debug_texture {
@@ -350,7 +349,8 @@ impl State {
         });
         (settings.voxels != self.settings.voxels
             || settings.abuffer != self.settings.abuffer
-            || settings.bounces != self.settings.bounces)
+            || settings.bounces != self.settings.bounces
+            || settings.layout != self.settings.layout)
             .then_some(settings)
     }
 
@@ -383,6 +383,11 @@ impl State {
                     ui.selectable_value(&mut settings.abuffer, m, m.to_string());
                 }
             });
+        ui.horizontal(|ui| {
+            ui.label("layout");
+            ui.radio_value(&mut settings.layout, AbufferLayout::Packed, "packed");
+            ui.radio_value(&mut settings.layout, AbufferLayout::Paged, "paged");
+        });
         ui.add(egui::Slider::new(&mut settings.bounces, 1..=4).text("bounces"));
         ui.horizontal(|ui| {
             ui.label("show");
@@ -531,5 +536,8 @@ fn figures(ui: &mut egui::Ui, s: &FrameStats) {
     if s.abuffer.resolution > 0 {
         ui.label(s.abuffer.summary());
         ui.label(format!("voxels {}³: {} filled", s.voxels.resolution, s.voxels.filled));
+    }
+    if s.traced_pixels > 0 {
+        ui.label(s.trace.summary(s.traced_pixels));
     }
 }

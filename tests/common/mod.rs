@@ -2,6 +2,8 @@
 #![allow(dead_code)]
 
 use glam::{DVec3, Vec3};
+use srrt::render::abuffer::AbufferLayout;
+use srrt::render::packed::AbufferReadback;
 use srrt::scene::Scene;
 use srrt::{AdapterChoice, Gpu};
 use std::path::Path;
@@ -92,20 +94,55 @@ pub fn build_representation(
     voxels: u32,
     abuffer: u32,
 ) -> (srrt::FrameStats, Vec<u32>, srrt::render::pool::PoolReadback) {
-    let settings = srrt::RenderSettings {
-        voxels: Some(voxels),
-        abuffer,
-        ..srrt::RenderSettings::new(16, 16)
-    };
-    let mut r = srrt::Renderer::with_settings(gpu, scene, settings).unwrap();
-    let view = scene.view(None).unwrap();
-    let camera = srrt::Camera::new(view, 16, 16, scene.bounds());
-    let stats = r.render(&camera, &view.name, scenario).unwrap();
+    let mut r = representation_renderer(gpu, scene, voxels, abuffer, AbufferLayout::Paged);
+    let stats = render_default_view(&mut r, scene, scenario);
     let rep = r.last_representation().unwrap();
     (
         stats,
         rep.voxels.read_states(gpu).unwrap(),
-        rep.abuffers.pool.read_back(gpu).unwrap(),
+        rep.abuffers.pool().unwrap().read_back(gpu).unwrap(),
+    )
+}
+
+/// A 16×16 renderer of `scene` with the given representation sizes and layout.
+pub fn representation_renderer<'g>(
+    gpu: &'g Gpu,
+    scene: &Scene,
+    voxels: u32,
+    abuffer: u32,
+    layout: AbufferLayout,
+) -> srrt::Renderer<'g> {
+    let settings = srrt::RenderSettings {
+        voxels: Some(voxels),
+        abuffer,
+        layout,
+        ..srrt::RenderSettings::new(16, 16)
+    };
+    srrt::Renderer::with_settings(gpu, scene, settings).unwrap()
+}
+
+/// One frame of the scene's default view.
+pub fn render_default_view(r: &mut srrt::Renderer, scene: &Scene, scenario: srrt::Scenario) -> srrt::FrameStats {
+    let view = scene.view(None).unwrap();
+    let camera = srrt::Camera::new(view, r.width(), r.height(), scene.bounds());
+    r.render(&camera, &view.name, scenario).unwrap()
+}
+
+/// As [`build_representation`], in `layout`, with the A-buffers read back in the packed form.
+pub fn build_layout(
+    gpu: &Gpu,
+    scene: &Scene,
+    scenario: srrt::Scenario,
+    (voxels, abuffer): (u32, u32),
+    layout: AbufferLayout,
+) -> (srrt::FrameStats, Vec<u32>, AbufferReadback) {
+    let mut r = representation_renderer(gpu, scene, voxels, abuffer, layout);
+    let stats = render_default_view(&mut r, scene, scenario);
+    let rep = r.last_representation().unwrap();
+    (
+        stats,
+        rep.voxels.read_states(gpu).unwrap(),
+        rep.abuffers.read_back(gpu).unwrap(),
     )
 }
 

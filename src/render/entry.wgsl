@@ -1,0 +1,40 @@
+// One A-buffer entry, written here once for both layouts: two vec4<u32> (32 bytes, the paper's
+// Figure 2). Word 0: (diffuse.rgb, depth along the projection's axis); word 1: (reflectivity
+// with sign(normal.x) in its sign bit (Equation 1), normal.y, normal.z, triangle id). Floats
+// are stored as their bits; nothing is quantised.
+
+alias Entry = array<vec4<u32>, 2>;
+
+// Word 1, which a fragment shares among the projections that store it.
+fn entry_surface(reflectivity: f32, n: vec3<f32>, triangle_id: u32) -> vec4<u32> {
+    let sign_x = select(0u, 0x80000000u, n.x < 0.0);
+    return vec4<u32>(bitcast<u32>(reflectivity) | sign_x, bitcast<u32>(n.y), bitcast<u32>(n.z), triangle_id);
+}
+
+fn make_entry(diffuse: vec3<f32>, depth: f32, surface: vec4<u32>) -> Entry {
+    return Entry(vec4<u32>(bitcast<vec3<u32>>(diffuse), bitcast<u32>(depth)), surface);
+}
+
+fn entry_depth(e: Entry) -> f32 {
+    return bitcast<f32>(e[0].w);
+}
+
+fn entry_triangle(e: Entry) -> u32 {
+    return e[1].w;
+}
+
+fn entry_diffuse(e: Entry) -> vec3<f32> {
+    return bitcast<vec3<f32>>(e[0].xyz);
+}
+
+fn entry_reflectivity(e: Entry) -> f32 {
+    return bitcast<f32>(e[1].x & 0x7fffffffu);
+}
+
+// Equation 1: normal.x from its sign, kept in the reflectivity's sign bit.
+fn entry_normal(e: Entry) -> vec3<f32> {
+    let ny = bitcast<f32>(e[1].y);
+    let nz = bitcast<f32>(e[1].z);
+    let nx = sqrt(max(1.0 - ny * ny - nz * nz, 0.0));
+    return vec3<f32>(select(nx, -nx, (e[1].x >> 31u) == 1u), ny, nz);
+}

@@ -1,0 +1,301 @@
+//! The packed A-buffers (`packed.wgsl`): the paged lists' entries stored contiguously per
+//! texel and sorted by depth — count, scan, fill, sort. The entry storage is sized exactly
+//! from the count: nothing is lost to races and nothing is wasted, and a search reads only
+//! the entries in its depth window (binary search, `trace_packed.wgsl`).
+
+use super::entries::{self, ENTRY_BYTES, EntryStore};
+use crate::gpu::{Gpu, layout};
+use anyhow::{Result, bail};
+use bytemuck::{Pod, Zeroable};
+
+/// Texels per scan block (`SCAN_BLOCK` in `packed.wgsl`).
+const SCAN_BLOCK: u64 = 1024;
+/// Counter words: `[overflowed, miscounted, _, _, entries before axis 0, 1, 2, total]`.
+const COUNTERS: u64 = 8;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct PackedParams {
+    capacity: u32,
+    texels: u32,
+    blocks: u32,
+    _pad: u32,
+}
+
+/// The packed layout's counters after a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PackedCounters {
+    /// Entries per axis.
+    pub entries: [u64; 3],
+    /// Fragments that found the storage full (0: the frame sizes it from the count first).
+    pub overflowed: u64,
+    /// Fragments the fill saw and the count did not (must be 0).
+    pub miscounted: u64,
+}
+
+pub struct PackedLists {
+    pub texels_per_axis: u32,
+    /// Per texel: the count, then (during the fill) the slots still free.
+    counts: wgpu::Buffer,
+    /// 3·M² + 1 offsets: texel t holds entries `offsets[t] .. offsets[t + 1]`.
+    pub offsets: wgpu::Buffer,
+    block_sums: wgpu::Buffer,
+    counters: wgpu::Buffer,
+    params: wgpu::Buffer,
+    pub entries: EntryStore,
+    pub layout: wgpu::BindGroupLayout,
+    group: Option<wgpu::BindGroup>,
+    pub read_layout: wgpu::BindGroupLayout,
+    read_group: Option<wgpu::BindGroup>,
+    scan_blocks: wgpu::ComputePipeline,
+    scan_block_sums: wgpu::ComputePipeline,
+    scan_add: wgpu::ComputePipeline,
+    sort: wgpu::ComputePipeline,
+}
+
+/// Workgroups for `n` invocations of 256 (x up to 65535, then y).
+fn groups_for(n: u64) -> (u32, u32) {
+    let groups = n.div_ceil(256);
+    (groups.min(65535) as u32, groups.div_ceil(65535) as u32)
+}
+
+impl PackedLists {
+    fn make_layout(device: &wgpu::Device, read_only: bool) -> wgpu::BindGroupLayout {
+        let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let storage = wgpu::BufferBindingType::Storage { read_only };
+        let mut entries = vec![
+            layout::buffer(0, stages, wgpu::BufferBindingType::Uniform),
+            layout::buffer(2, stages, storage),
+        ];
+        if !read_only {
+            entries.push(layout::buffer(1, stages, storage));
+            entries.push(layout::buffer(3, stages, storage));
+            entries.push(layout::buffer(20, stages, storage));
+        }
+        entries.extend(EntryStore::layout_entries(stages, read_only));
+        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(if read_only { "packed (read)" } else { "packed" }),
+            entries: &entries,
+        })
+    }
+
+    fn build_wgsl(entries: &EntryStore) -> String {
+        [
+            entries::ENTRY_WGSL,
+            &entries.wgsl(1, false),
+            include_str!("packed.wgsl"),
+        ]
+        .join("\n")
+    }
+
+    /// The count and fill stores and the scan and sort kernels (group 1), for the A-buffer pass.
+    pub fn wgsl(&self) -> String {
+        Self::build_wgsl(&self.entries)
+    }
+
+    /// Read access for the searches (`packed_read.wgsl`, group 1).
+    pub fn read_wgsl(&self) -> String {
+        [
+            entries::ENTRY_WGSL,
+            &self.entries.wgsl(1, true),
+            include_str!("packed_read.wgsl"),
+        ]
+        .join("\n")
+    }
+
+    pub fn new(gpu: &Gpu, texels_per_axis: u32) -> Result<PackedLists> {
+        let device = &gpu.device;
+        let texels = 3 * texels_per_axis as u64;
+        let binding = gpu.limits.max_storage_buffer_binding_size;
+        if (texels + 1) * 4 > binding || texels + 1 > u32::MAX as u64 {
+            bail!(
+                "three {texels_per_axis}-texel A-buffers need {} MiB of offsets in one binding; the adapter allows {} MiB",
+                ((texels + 1) * 4) >> 20,
+                binding >> 20
+            );
+        }
+        let entries = EntryStore::new(gpu);
+        let layout = Self::make_layout(device, false);
+        let module = gpu.shader("packed.wgsl", &[&Self::build_wgsl(&entries)]);
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("packed"),
+            bind_group_layouts: &[None, Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |entry: &str| gpu.compute_pipeline(&pipeline_layout, &module, entry);
+        let blocks = texels.div_ceil(SCAN_BLOCK);
+        let mut lists = PackedLists {
+            texels_per_axis,
+            counts: entries::storage_buffer(gpu, "packed counts", texels * 4),
+            offsets: entries::storage_buffer(gpu, "packed offsets", (texels + 1) * 4),
+            block_sums: entries::storage_buffer(gpu, "packed scan blocks", blocks * 4),
+            counters: entries::storage_buffer(gpu, "packed counters", COUNTERS * 4),
+            params: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("packed params"),
+                size: std::mem::size_of::<PackedParams>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            entries,
+            read_layout: Self::make_layout(device, true),
+            layout,
+            group: None,
+            read_group: None,
+            scan_blocks: pipeline("scan_blocks"),
+            scan_block_sums: pipeline("scan_block_sums"),
+            scan_add: pipeline("scan_add"),
+            sort: pipeline("sort_texels"),
+        };
+        lists.resize(gpu, 0)?;
+        Ok(lists)
+    }
+
+    fn texels(&self) -> u64 {
+        3 * self.texels_per_axis as u64
+    }
+
+    /// Room for exactly `capacity` entries; binds the storage anew.
+    fn resize(&mut self, gpu: &Gpu, capacity: u64) -> Result<()> {
+        self.entries.resize(gpu, capacity, 0)?;
+        let params = PackedParams {
+            capacity: capacity as u32,
+            texels: self.texels() as u32,
+            blocks: self.texels().div_ceil(SCAN_BLOCK) as u32,
+            _pad: 0,
+        };
+        gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        let mut bound = vec![entries::bind(0, &self.params), entries::bind(2, &self.offsets)];
+        bound.extend(self.entries.bind_entries());
+        self.read_group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("packed (read)"),
+            layout: &self.read_layout,
+            entries: &bound,
+        }));
+        bound.push(entries::bind(1, &self.counts));
+        bound.push(entries::bind(3, &self.counters));
+        bound.push(entries::bind(20, &self.block_sums));
+        self.group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("packed"),
+            layout: &self.layout,
+            entries: &bound,
+        }));
+        Ok(())
+    }
+
+    /// Bind group 1 of [`PackedLists::wgsl`].
+    pub fn group(&self) -> &wgpu::BindGroup {
+        self.group.as_ref().expect("set by resize() in new()")
+    }
+
+    /// Bind group 1 of [`PackedLists::read_wgsl`].
+    pub fn read_group(&self) -> &wgpu::BindGroup {
+        self.read_group.as_ref().expect("set by resize() in new()")
+    }
+
+    /// Zero counts before the counting rasterization.
+    pub fn record_clear(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.clear_buffer(&self.counts, 0, None);
+        encoder.clear_buffer(&self.counters, 0, None);
+    }
+
+    fn dispatch(&self, encoder: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline, groups: (u32, u32)) {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(1, self.group(), &[]);
+        pass.dispatch_workgroups(groups.0, groups.1, 1);
+    }
+
+    /// The exclusive prefix sum of the counts into the offsets (and the total after them);
+    /// copies the per-axis starts into the counters.
+    pub fn record_scan(&self, encoder: &mut wgpu::CommandEncoder) {
+        let blocks = self.texels().div_ceil(SCAN_BLOCK);
+        self.dispatch(
+            encoder,
+            &self.scan_blocks,
+            (blocks.min(65535) as u32, blocks.div_ceil(65535) as u32),
+        );
+        self.dispatch(encoder, &self.scan_block_sums, (1, 1));
+        self.dispatch(encoder, &self.scan_add, groups_for(self.texels()));
+        for axis in 0..=3u64 {
+            let at = axis * self.texels_per_axis as u64 * 4;
+            encoder.copy_buffer_to_buffer(&self.offsets, at, &self.counters, (4 + axis) * 4, 4);
+        }
+    }
+
+    /// Sorts every texel's entries by depth (after the fill).
+    pub fn record_sort(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.dispatch(encoder, &self.sort, groups_for(self.texels()));
+    }
+
+    /// After the scan has run: grows the storage to exactly the counted entries if it holds
+    /// fewer (or shrinks it when it holds more than twice as many), so that the fill that
+    /// follows loses nothing. Returns the count.
+    pub fn reserve_counted(&mut self, gpu: &Gpu) -> Result<u64> {
+        let bytes = gpu.read_buffer(&self.offsets, self.texels() * 4, 4)?;
+        let total = u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as u64;
+        let capacity = self.entries.capacity;
+        if total > capacity || total < capacity / 2 {
+            log::info!("packed A-buffers: room for {capacity} → {total} entries");
+            self.resize(gpu, total)?;
+        }
+        Ok(total)
+    }
+
+    pub fn read_counters(&self, gpu: &Gpu) -> Result<PackedCounters> {
+        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, COUNTERS * 4)?);
+        Ok(PackedCounters {
+            entries: [0, 1, 2].map(|a| (w[5 + a] - w[4 + a]) as u64),
+            overflowed: w[0] as u64,
+            miscounted: w[1] as u64,
+        })
+    }
+
+    /// Bytes of the offsets (the layout's memory beside the entries).
+    pub fn offsets_bytes(&self) -> u64 {
+        self.offsets.size()
+    }
+
+    /// Bytes of entry storage held.
+    pub fn capacity_bytes(&self) -> u64 {
+        self.entries.capacity * ENTRY_BYTES
+    }
+
+    /// Offsets and entries, for tests and debug images.
+    pub fn read_back(&self, gpu: &Gpu) -> Result<AbufferReadback> {
+        let mut offsets: Vec<u32> =
+            bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.offsets, 0, self.offsets.size())?);
+        offsets.truncate(self.texels() as usize + 1);
+        Ok(AbufferReadback {
+            texels_per_axis: self.texels_per_axis,
+            offsets,
+            entries: self.entries.read_words(gpu)?,
+        })
+    }
+}
+
+/// A-buffers on the CPU in the packed form (the paged lists walked into it): texel t
+/// (axis · M² + row · M + column) holds entries `offsets[t] .. offsets[t + 1]`.
+pub struct AbufferReadback {
+    pub texels_per_axis: u32,
+    /// 3·M² + 1.
+    pub offsets: Vec<u32>,
+    /// 8 words per entry.
+    pub entries: Vec<u32>,
+}
+
+impl AbufferReadback {
+    /// The entries of texel `texel`, in stored order.
+    pub fn list(&self, texel: usize) -> Vec<entries::Entry> {
+        (self.offsets[texel] as usize..self.offsets[texel + 1] as usize)
+            .map(|i| entries::Entry::at(&self.entries, i))
+            .collect()
+    }
+
+    pub fn len(&self, texel: usize) -> u32 {
+        self.offsets[texel + 1] - self.offsets[texel]
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+}
