@@ -162,82 +162,11 @@ fn entry_before(a: Entry, b: Entry) -> bool {
 }
 
 // Step 4: each texel's entries sorted in place, one invocation per texel. Lists are short
-// (a few to a few tens of entries) with a long tail (a surface seen edge-on):
-// - up to PRIVATE_SORT entries: insertion sort in private memory, each entry read and written
-//   once;
-// - up to KEY_SORT: the depths alone are sorted (Shell sort, Knuth's gaps 1, 4, 13, 40, …) with
-//   the entries' positions, and the entries then moved along the permutation's cycles, each
-//   read and written once;
-// - longer: Shell sort of the entries in place.
-// Every loop is bounded by the list's length.
+// (a few to a few tens of entries) with a long tail (a surface seen edge-on): a list of up to
+// PRIVATE_SORT entries is sorted by insertion in private memory (each entry read and written
+// once); a longer one by Shell sort in place with Knuth's gaps (1, 4, 13, 40, …), which stays
+// sub-quadratic on the tail. Every loop is bounded by the list's length.
 const PRIVATE_SORT: u32 = 16u;
-const KEY_SORT: u32 = 1024u;
-const MOVED: u32 = 0x80000000u;
-
-// The largest of Knuth's gaps below n / 3 (at least 1).
-fn first_gap(n: u32) -> u32 {
-    var gap = 1u;
-    for (var k = 0u; k < 20u && gap < n / 3u; k++) {
-        gap = 3u * gap + 1u;
-    }
-    return gap;
-}
-
-var<private> sort_depth: array<f32, KEY_SORT>;
-var<private> sort_order: array<u32, KEY_SORT>;
-
-// Whether the entry of `depth` at list index `order` goes before the one whose key is at
-// position b (depths first; the whole entries only where the depths tie).
-fn key_before(begin: u32, depth: f32, order: u32, b: u32) -> bool {
-    if depth != sort_depth[b] {
-        return depth < sort_depth[b];
-    }
-    return entry_before(load_entry(begin + order), load_entry(begin + sort_order[b]));
-}
-
-fn sort_by_keys(begin: u32, n: u32) {
-    for (var i = 0u; i < n; i++) {
-        sort_depth[i] = load_depth(begin + i);
-        sort_order[i] = i;
-    }
-    var gap = first_gap(n);
-    for (var k = 0u; k < 21u && gap > 0u; k++) {
-        for (var i = gap; i < n; i++) {
-            let depth = sort_depth[i];
-            let order = sort_order[i];
-            var j = i;
-            for (var steps = 0u; steps < n && j >= gap; steps++) {
-                if !key_before(begin, depth, order, j - gap) {
-                    break;
-                }
-                sort_depth[j] = sort_depth[j - gap];
-                sort_order[j] = sort_order[j - gap];
-                j -= gap;
-            }
-            sort_depth[j] = depth;
-            sort_order[j] = order;
-        }
-        gap /= 3u;
-    }
-    // Position p takes the entry from sort_order[p]: follow each cycle once.
-    for (var start = 0u; start < n; start++) {
-        if (sort_order[start] & MOVED) != 0u || sort_order[start] == start {
-            continue;
-        }
-        let held = load_entry(begin + start);
-        var p = start;
-        for (var steps = 0u; steps < n; steps++) {
-            let source = sort_order[p];
-            sort_order[p] = source | MOVED;
-            if source == start {
-                store_entry(begin + p, held);
-                break;
-            }
-            store_entry(begin + p, load_entry(begin + source));
-            p = source;
-        }
-    }
-}
 
 @compute @workgroup_size(256)
 fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -265,11 +194,10 @@ fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgr
         }
         return;
     }
-    if n <= KEY_SORT {
-        sort_by_keys(begin, n);
-        return;
+    var gap = 1u;
+    for (var k = 0u; k < 20u && gap < n / 3u; k++) {
+        gap = 3u * gap + 1u;
     }
-    var gap = first_gap(n);
     for (var k = 0u; k < 21u && gap > 0u; k++) {
         for (var i = gap; i < n; i++) {
             let e = load_entry(begin + i);
