@@ -6,7 +6,7 @@ mod common;
 use glam::{Vec2, Vec3};
 use srrt::Scenario;
 use srrt::render::abuffer::AbufferLayout;
-use srrt::render::packed::AbufferReadback;
+use srrt::render::packed::{AbufferReadback, LongSort};
 use srrt::scene::{Mesh, Scene};
 
 /// A soup of `count` random triangles (fixed seed) with the sphere scene's materials and view.
@@ -57,14 +57,16 @@ fn multiset(lists: &AbufferReadback, texel: usize) -> Vec<[u32; 8]> {
     words
 }
 
-fn check_same_entries(scene: &Scene, sizes: (u32, u32)) {
+/// Returns the longest list seen.
+fn check_same_entries(scene: &Scene, sizes: (u32, u32), long_sort: LongSort) -> u32 {
     let gpu = common::gpu();
+    let mut longest = 0;
     for scenario in [Scenario::Full, Scenario::Selective] {
         let (paged_stats, paged_states, paged) =
             common::build_layout(&gpu, scene, scenario, sizes, AbufferLayout::Paged);
         let (packed_stats, packed_states, packed) =
-            common::build_layout(&gpu, scene, scenario, sizes, AbufferLayout::Packed);
-        let label = format!("{} {scenario}", scene.name);
+            common::build_layout_with(&gpu, scene, scenario, sizes, AbufferLayout::Packed, Some(long_sort));
+        let label = format!("{} {scenario} ({long_sort:?})", scene.name);
         assert_eq!(paged_states, packed_states, "{label}: the same voxels");
         let texels = 3 * packed.texels_per_axis as usize;
         assert_eq!(packed.offsets.len(), texels + 1);
@@ -80,6 +82,7 @@ fn check_same_entries(scene: &Scene, sizes: (u32, u32)) {
             );
             assert_eq!(multiset(&packed, t), multiset(&paged, t), "{label}: texel {t} entries");
             nonempty += !list.is_empty() as usize;
+            longest = longest.max(list.len() as u32);
         }
         assert!(nonempty > 100, "{label}: {nonempty} texels hold entries");
         let axes = |s: &srrt::FrameStats| [s.abuffer.x.clone(), s.abuffer.y.clone(), s.abuffer.z.clone()];
@@ -91,20 +94,27 @@ fn check_same_entries(scene: &Scene, sizes: (u32, u32)) {
         assert_eq!(packed_stats.abuffer.layout, AbufferLayout::Packed);
         assert_eq!((packed_stats.abuffer.overflow, packed_stats.abuffer.gave_up), (0, 0));
         assert_eq!(packed_stats.abuffer.pool_bytes, packed_stats.abuffer.entries() * 32);
-        assert_eq!(packed_stats.abuffer.offsets_bytes, (texels as u64 + 1) * 4);
+        // The offsets (3·M² + 1 words) and the sort queue (3·M²).
+        assert_eq!(packed_stats.abuffer.offsets_bytes, (2 * texels as u64 + 1) * 4);
     }
+    longest
 }
 
 #[test]
 fn packed_holds_the_paged_entries_sorted_random_scenes() {
     for seed in 1..=3 {
-        check_same_entries(&random_scene(seed, 40 * seed as usize), (16, 64));
+        check_same_entries(&random_scene(seed, 40 * seed as usize), (16, 64), LongSort::Invocation);
     }
 }
 
+/// Both ways of sorting long lists (more than 64 entries: a surface seen edge-on at M = 128).
 #[test]
 fn packed_holds_the_paged_entries_sorted_teapot() {
-    check_same_entries(&srrt::scene::load("teapot").unwrap(), (32, 128));
+    let teapot = srrt::scene::load("teapot").unwrap();
+    for long_sort in [LongSort::Invocation, LongSort::Workgroup] {
+        let longest = check_same_entries(&teapot, (32, 128), long_sort);
+        assert!(longest > 64, "{long_sort:?}: the longest list holds {longest} entries");
+    }
 }
 
 /// Dominant mode stores a third of all-axes mode's entries, which are the same on every axis.

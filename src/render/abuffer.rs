@@ -4,7 +4,7 @@
 //! edge shifting of the voxel pass, at M²), each fragment stored in one projection (dominant)
 //! or in all three (all-axes).
 
-use super::packed::{AbufferReadback, PackedLists};
+use super::packed::{AbufferReadback, LongSort, PackedLists};
 use super::pool::Pool;
 use super::scene_gpu::{MATERIAL_WGSL, SceneGpu, VERTEX_WGSL};
 use super::shading;
@@ -82,6 +82,7 @@ impl Abuffers {
         resolution: u32,
         storage_layout: AbufferLayout,
         (capacity_pages, guard_pages): (u32, u32),
+        long_sort: Option<LongSort>,
     ) -> Result<Abuffers> {
         let device = &gpu.device;
         let texels = resolution as u64 * resolution as u64;
@@ -142,7 +143,8 @@ impl Abuffers {
                 Storage::Paged { pool, append }
             }
             AbufferLayout::Packed => {
-                let lists = PackedLists::new(gpu, texels)?;
+                let long_sort = long_sort.unwrap_or_else(|| LongSort::for_adapter(gpu));
+                let lists = PackedLists::new(gpu, texels, long_sort)?;
                 let wgsl = lists.wgsl();
                 let count = raster(&wgsl, &lists.layout, "abuffer count", Some(false));
                 let fill = raster(&wgsl, &lists.layout, "abuffer fill", Some(true));

@@ -19,6 +19,7 @@ use super::animate::AnimatePass;
 use super::entries::ENTRY_BYTES;
 use super::gbuffer::{GBuffer, GBufferPass};
 use super::grid::GridUniform;
+use super::packed::LongSort;
 use super::pool;
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
@@ -45,6 +46,8 @@ pub struct RenderSettings {
     pub initial_pool_pages: Option<u32>,
     /// Tests only: pages past the pool's capacity that nothing may write.
     pub guard_pages: u32,
+    /// How the packed layout sorts long lists; `None`: what suits the adapter.
+    pub long_sort: Option<LongSort>,
     /// Reflection bounces per traced pixel (the paper: 1).
     pub bounces: u32,
 }
@@ -59,6 +62,7 @@ impl RenderSettings {
             layout: AbufferLayout::Packed,
             initial_pool_pages: None,
             guard_pages: 0,
+            long_sort: None,
             bounces: 1,
         }
     }
@@ -183,6 +187,7 @@ impl<'g> Renderer<'g> {
                 m,
                 self.settings.layout,
                 (pages, self.settings.guard_pages),
+                self.settings.long_sort,
             )?;
             let trace = TracePass::new(
                 self.gpu,

@@ -10,7 +10,8 @@ use bytemuck::{Pod, Zeroable};
 
 /// Texels per scan block (`SCAN_BLOCK` in `packed.wgsl`).
 const SCAN_BLOCK: u64 = 1024;
-/// Counter words: `[overflowed, miscounted, _, _, entries before axis 0, 1, 2, total]`.
+/// Counter words: `[overflowed, miscounted, short and long lists queued for the sort, entries
+/// before axis 0, 1, 2, total]`.
 const COUNTERS: u64 = 8;
 
 #[repr(C)]
@@ -35,11 +36,17 @@ pub struct PackedCounters {
 
 pub struct PackedLists {
     pub texels_per_axis: u32,
+    /// The longest list one workgroup sorts (`LONG_KEYS`).
+    long_keys: u32,
     /// Per texel: the count, then (during the fill) the slots still free.
     counts: wgpu::Buffer,
     /// 3·M² + 1 offsets: texel t holds entries `offsets[t] .. offsets[t + 1]`.
     pub offsets: wgpu::Buffer,
     block_sums: wgpu::Buffer,
+    /// The texels of two or more entries, for the sort, and its indirect arguments.
+    sort_queue: wgpu::Buffer,
+    sort_args: wgpu::Buffer,
+    sort_args_group: wgpu::BindGroup,
     counters: wgpu::Buffer,
     params: wgpu::Buffer,
     pub entries: EntryStore,
@@ -50,7 +57,30 @@ pub struct PackedLists {
     scan_blocks: wgpu::ComputePipeline,
     scan_block_sums: wgpu::ComputePipeline,
     scan_add: wgpu::ComputePipeline,
+    prepare_sort: wgpu::ComputePipeline,
     sort: wgpu::ComputePipeline,
+    sort_long: wgpu::ComputePipeline,
+    sort_long_serial: wgpu::ComputePipeline,
+    long_sort: LongSort,
+}
+
+/// How lists of more than 64 entries are sorted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LongSort {
+    /// One workgroup per list, a bitonic network in workgroup memory (for GPUs).
+    Workgroup,
+    /// One invocation per list (for CPUs, where barriers cost more than the sort).
+    Invocation,
+}
+
+impl LongSort {
+    /// What suits the adapter: one invocation per list on a CPU, a workgroup elsewhere.
+    pub fn for_adapter(gpu: &Gpu) -> LongSort {
+        match gpu.info.device_type {
+            wgpu::DeviceType::Cpu => LongSort::Invocation,
+            _ => LongSort::Workgroup,
+        }
+    }
 }
 
 /// Workgroups for `n` invocations of 256 (x up to 65535, then y).
@@ -71,6 +101,7 @@ impl PackedLists {
             entries.push(layout::buffer(1, stages, storage));
             entries.push(layout::buffer(3, stages, storage));
             entries.push(layout::buffer(20, stages, storage));
+            entries.push(layout::buffer(21, stages, storage));
         }
         entries.extend(EntryStore::layout_entries(stages, read_only));
         device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -79,10 +110,11 @@ impl PackedLists {
         })
     }
 
-    fn build_wgsl(entries: &EntryStore) -> String {
+    fn build_wgsl(entries: &EntryStore, long_keys: u32) -> String {
         [
             entries::ENTRY_WGSL,
             &entries.wgsl(1, false),
+            &format!("const LONG_KEYS: u32 = {long_keys}u;"),
             include_str!("packed.wgsl"),
         ]
         .join("\n")
@@ -90,7 +122,7 @@ impl PackedLists {
 
     /// The count and fill stores and the scan and sort kernels (group 1), for the A-buffer pass.
     pub fn wgsl(&self) -> String {
-        Self::build_wgsl(&self.entries)
+        Self::build_wgsl(&self.entries, self.long_keys)
     }
 
     /// Read access for the searches (`packed_read.wgsl`, group 1).
@@ -103,7 +135,8 @@ impl PackedLists {
         .join("\n")
     }
 
-    pub fn new(gpu: &Gpu, texels_per_axis: u32) -> Result<PackedLists> {
+    /// `long_sort`: how lists of more than 64 entries are sorted.
+    pub fn new(gpu: &Gpu, texels_per_axis: u32, long_sort: LongSort) -> Result<PackedLists> {
         let device = &gpu.device;
         let texels = 3 * texels_per_axis as u64;
         let binding = gpu.limits.max_storage_buffer_binding_size;
@@ -116,7 +149,11 @@ impl PackedLists {
         }
         let entries = EntryStore::new(gpu);
         let layout = Self::make_layout(device, false);
-        let module = gpu.shader("packed.wgsl", &[&Self::build_wgsl(&entries)]);
+        // The longest list one workgroup sorts: as many 8-byte keys as its memory holds (less a
+        // little for the list's bounds), a power of two from 256 to 4096.
+        let shared = gpu.limits.max_compute_workgroup_storage_size.saturating_sub(64) / 8;
+        let long_keys = 1 << shared.clamp(256, 4096).ilog2();
+        let module = gpu.shader("packed.wgsl", &[&Self::build_wgsl(&entries, long_keys)]);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("packed"),
             bind_group_layouts: &[None, Some(&layout)],
@@ -124,11 +161,35 @@ impl PackedLists {
         });
         let pipeline = |entry: &str| gpu.compute_pipeline(&pipeline_layout, &module, entry);
         let blocks = texels.div_ceil(SCAN_BLOCK);
+        let args_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("packed sort dispatch"),
+            entries: &[layout::storage(0, wgpu::ShaderStages::COMPUTE, false)],
+        });
+        let sort_args = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("packed sort dispatch"),
+            size: 48,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
+            mapped_at_creation: false,
+        });
+        let sort_args_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("packed sort dispatch"),
+            layout: &args_layout,
+            entries: &[entries::bind(0, &sort_args)],
+        });
+        let prepare_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("packed sort dispatch"),
+            bind_group_layouts: &[None, Some(&layout), Some(&args_layout)],
+            immediate_size: 0,
+        });
         let mut lists = PackedLists {
             texels_per_axis,
+            long_keys,
             counts: entries::storage_buffer(gpu, "packed counts", texels * 4),
             offsets: entries::storage_buffer(gpu, "packed offsets", (texels + 1) * 4),
             block_sums: entries::storage_buffer(gpu, "packed scan blocks", blocks * 4),
+            sort_queue: entries::storage_buffer(gpu, "packed sort queue", texels * 4),
+            sort_args,
+            sort_args_group,
             counters: entries::storage_buffer(gpu, "packed counters", COUNTERS * 4),
             params: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("packed params"),
@@ -144,7 +205,11 @@ impl PackedLists {
             scan_blocks: pipeline("scan_blocks"),
             scan_block_sums: pipeline("scan_block_sums"),
             scan_add: pipeline("scan_add"),
+            prepare_sort: gpu.compute_pipeline(&prepare_layout, &module, "prepare_sort"),
             sort: pipeline("sort_texels"),
+            sort_long: pipeline("sort_long"),
+            sort_long_serial: pipeline("sort_long_serial"),
+            long_sort,
         };
         lists.resize(gpu, 0)?;
         Ok(lists)
@@ -174,6 +239,7 @@ impl PackedLists {
         bound.push(entries::bind(1, &self.counts));
         bound.push(entries::bind(3, &self.counters));
         bound.push(entries::bind(20, &self.block_sums));
+        bound.push(entries::bind(21, &self.sort_queue));
         self.group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("packed"),
             layout: &self.layout,
@@ -222,9 +288,29 @@ impl PackedLists {
         }
     }
 
-    /// Sorts every texel's entries by depth (after the fill).
+    /// Sorts every queued texel's entries by depth (after the fill).
     pub fn record_sort(&self, encoder: &mut wgpu::CommandEncoder) {
-        self.dispatch(encoder, &self.sort, groups_for(self.texels()));
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.prepare_sort);
+            pass.set_bind_group(1, self.group(), &[]);
+            pass.set_bind_group(2, &self.sort_args_group, &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+        }
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_bind_group(1, self.group(), &[]);
+        pass.set_pipeline(&self.sort);
+        pass.dispatch_workgroups_indirect(&self.sort_args, 0);
+        match self.long_sort {
+            LongSort::Workgroup => {
+                pass.set_pipeline(&self.sort_long);
+                pass.dispatch_workgroups_indirect(&self.sort_args, 16);
+            }
+            LongSort::Invocation => {
+                pass.set_pipeline(&self.sort_long_serial);
+                pass.dispatch_workgroups_indirect(&self.sort_args, 32);
+            }
+        }
     }
 
     /// After the scan has run: grows the storage to exactly the counted entries if it holds
@@ -250,9 +336,9 @@ impl PackedLists {
         })
     }
 
-    /// Bytes of the offsets (the layout's memory beside the entries).
+    /// Bytes of the per-texel offsets and sort queue (the layout's memory beside the entries).
     pub fn offsets_bytes(&self) -> u64 {
-        self.offsets.size()
+        self.offsets.size() + self.sort_queue.size()
     }
 
     /// Bytes of entry storage held.

@@ -3,12 +3,14 @@
 // its depth window. Built by count, scan, fill, sort:
 // 1. the A-buffer pass (abuffer.wgsl) runs with FILL false and counts fragments per texel;
 // 2. an exclusive prefix sum over the 3·M² counts gives each texel its offset and the total
-//    (scan_blocks, scan_block_sums, scan_add: blocks of 1024 counts);
+//    (scan_blocks, scan_block_sums, scan_add: blocks of 1024 counts), and the texels with two
+//    or more entries are queued for the sort;
 // 3. the A-buffer pass runs again with FILL true and writes each fragment at its texel's offset
 //    plus a slot taken by an atomic decrement of the count (no race can lose an entry, and
 //    nothing is wasted);
-// 4. sort_texels orders each texel's entries by depth (then by their other words, so that the
-//    order does not depend on the order in which fragments arrived).
+// 4. sort_texels orders each queued texel's entries by depth (then by their other words, so
+//    that the order does not depend on the order in which fragments arrived), one invocation
+//    per queued texel (indirect: about a fifth of the texels hold two or more entries).
 // The entry storage (entries.rs) prepends this with entry.wgsl and the chunks' accessors.
 
 struct PackedParams {
@@ -28,9 +30,18 @@ struct PackedParams {
 // Counter slots: see packed.rs.
 @group(1) @binding(3) var<storage, read_write> packed_counters: array<atomic<u32>>;
 @group(1) @binding(20) var<storage, read_write> block_sums: array<u32>;
+// The texels to sort (packed_counters[QUEUED] of them).
+@group(1) @binding(21) var<storage, read_write> sort_queue: array<u32>;
+// The sort's indirect arguments; its own group, as the sort reads them as such.
+@group(2) @binding(0) var<storage, read_write> sort_args: array<u32>;
 
 const OVERFLOWED: u32 = 0u;
 const MISCOUNTED: u32 = 1u;
+// Texels queued for the sort: short lists from the queue's front, long ones from its back.
+const QUEUED: u32 = 2u;
+const QUEUED_LONG: u32 = 3u;
+// Lists longer than this are sorted by a whole workgroup (sort_long).
+const LONG_LIST: u32 = 64u;
 const SCAN_BLOCK: u32 = 1024u;
 
 override FILL: bool = false;
@@ -129,13 +140,55 @@ fn scan_block_sums(@builtin(local_invocation_index) local: u32) {
     }
 }
 
-// Step 2c: block offsets added to the local ones.
+var<workgroup> queue_count: atomic<u32>;
+var<workgroup> queue_base: u32;
+
+// Step 2c: block offsets added to the local ones; texels of two or more entries queued for
+// the sort (one atomic add per workgroup).
 @compute @workgroup_size(256)
-fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
+            @builtin(num_workgroups) groups: vec3<u32>) {
     let t = id.x + id.y * groups.x * 256u;
+    var queued = false;
     if t < packed.texels {
         offsets[t] += block_sums[t / SCAN_BLOCK];
+        let n = atomicLoad(&counts[t]);
+        queued = n >= 2u && n <= LONG_LIST;
+        // Long lists are few: one atomic add each.
+        if n > LONG_LIST {
+            sort_queue[packed.texels - 1u - atomicAdd(&packed_counters[QUEUED_LONG], 1u)] = t;
+        }
     }
+    var slot = 0u;
+    if queued {
+        slot = atomicAdd(&queue_count, 1u);
+    }
+    workgroupBarrier();
+    if local == 0u {
+        queue_base = atomicAdd(&packed_counters[QUEUED], atomicLoad(&queue_count));
+    }
+    workgroupBarrier();
+    if queued {
+        sort_queue[queue_base + slot] = t;
+    }
+}
+
+// The sorts' dispatches: one invocation per short list; one workgroup per long one
+// (sort_long), or one invocation (sort_long_serial).
+@compute @workgroup_size(1)
+fn prepare_sort() {
+    let groups = (atomicLoad(&packed_counters[QUEUED]) + 255u) / 256u;
+    sort_args[0] = min(groups, 65535u);
+    sort_args[1] = (groups + 65534u) / 65535u;
+    sort_args[2] = 1u;
+    let long_lists = atomicLoad(&packed_counters[QUEUED_LONG]);
+    sort_args[4] = min(long_lists, 65535u);
+    sort_args[5] = (long_lists + 65534u) / 65535u;
+    sort_args[6] = 1u;
+    let serial_groups = (long_lists + 63u) / 64u;
+    sort_args[8] = min(serial_groups, 65535u);
+    sort_args[9] = (serial_groups + 65534u) / 65535u;
+    sort_args[10] = 1u;
 }
 
 // Whether entry a goes before entry b: by depth, then by the other words (a total order, so
@@ -161,19 +214,18 @@ fn entry_before(a: Entry, b: Entry) -> bool {
     return ka.z < kb.z;
 }
 
-// Step 4: each texel's entries sorted in place, one invocation per texel. Lists are short
-// (a few to a few tens of entries) with a long tail (a surface seen edge-on): a list of up to
-// PRIVATE_SORT entries is sorted by insertion in private memory (each entry read and written
-// once); a longer one by Shell sort in place with Knuth's gaps (1, 4, 13, 40, …), which stays
-// sub-quadratic on the tail. Every loop is bounded by the list's length.
+// Step 4: each queued short list (2 to LONG_LIST entries) sorted in place, one invocation per
+// texel: up to PRIVATE_SORT entries by insertion in private memory (each entry read and
+// written once), longer ones by Shell sort. Every loop is bounded by the list's length.
 const PRIVATE_SORT: u32 = 16u;
 
 @compute @workgroup_size(256)
 fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let t = id.x + id.y * groups.x * 256u;
-    if t >= packed.texels {
+    let k = id.x + id.y * groups.x * 256u;
+    if k >= atomicLoad(&packed_counters[QUEUED]) {
         return;
     }
+    let t = sort_queue[k];
     let begin = offsets[t];
     let n = min(offsets[t + 1u], packed.capacity) - min(begin, packed.capacity);
     if n < 2u {
@@ -194,6 +246,11 @@ fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgr
         }
         return;
     }
+    shell_sort(begin, n);
+}
+
+// Shell sort of the list at `begin` in place, with Knuth's gaps (1, 4, 13, 40, …).
+fn shell_sort(begin: u32, n: u32) {
     var gap = 1u;
     for (var k = 0u; k < 20u && gap < n / 3u; k++) {
         gap = 3u * gap + 1u;
@@ -215,5 +272,172 @@ fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgr
             }
         }
         gap /= 3u;
+    }
+}
+
+// Step 4 for a long list (more than LONG_LIST entries): one workgroup sorts the keys (depth,
+// position) in workgroup memory with a bitonic network, then moves each entry once. Lists of
+// more than LONG_KEYS entries (a texel holding a long edge-on row in every projection at a
+// large M) fall back to one invocation's Shell sort.
+var<workgroup> long_keys: array<vec2<u32>, LONG_KEYS>;
+var<workgroup> long_list: vec2<u32>;
+
+const PADDING: u32 = 0xffffffffu;
+const MOVED: u32 = 0x80000000u;
+
+// Whether key a (depth bits, position) goes before key b of the list at `begin`; padding last.
+fn long_before(begin: u32, a: vec2<u32>, b: vec2<u32>) -> bool {
+    if a.y == PADDING || b.y == PADDING {
+        return b.y == PADDING && a.y != PADDING;
+    }
+    let da = bitcast<f32>(a.x);
+    let db = bitcast<f32>(b.x);
+    if da != db {
+        return da < db;
+    }
+    return entry_before(load_entry(begin + a.y), load_entry(begin + b.y));
+}
+
+// Moves per invocation when the entries are placed: LONG_KEYS / 256.
+const LONG_MOVES: u32 = LONG_KEYS / 256u;
+
+@compute @workgroup_size(256)
+fn sort_long(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32,
+             @builtin(num_workgroups) groups: vec3<u32>) {
+    let k = group.x + group.y * groups.x;
+    if local == 0u {
+        var list = vec2<u32>(0u, 0u);
+        if k < atomicLoad(&packed_counters[QUEUED_LONG]) {
+            let t = sort_queue[packed.texels - 1u - k];
+            let begin = offsets[t];
+            list = vec2<u32>(begin, min(offsets[t + 1u], packed.capacity) - min(begin, packed.capacity));
+        }
+        long_list = list;
+    }
+    let list = workgroupUniformLoad(&long_list);
+    let begin = list.x;
+    let n = list.y;
+    if n < 2u {
+        return;
+    }
+    if n > LONG_KEYS {
+        if local == 0u {
+            shell_sort(begin, n);
+        }
+        return;
+    }
+    var size = 2u;
+    for (var k = 0u; k < 16u && size < n; k++) {
+        size <<= 1u;
+    }
+    for (var i = local; i < size; i += 256u) {
+        var key = vec2<u32>(0x7f800000u, PADDING);
+        if i < n {
+            key = vec2<u32>(bitcast<u32>(load_depth(begin + i)), i);
+        }
+        long_keys[i] = key;
+    }
+    workgroupBarrier();
+    // Bitonic merges of runs of `run`, compare-exchanges `stride` apart.
+    for (var run = 2u; run <= size; run <<= 1u) {
+        for (var stride = run >> 1u; stride > 0u; stride >>= 1u) {
+            for (var j = local; j < size / 2u; j += 256u) {
+                let i = 2u * stride * (j / stride) + j % stride;
+                let a = long_keys[i];
+                let b = long_keys[i + stride];
+                let ascending = (i & run) == 0u;
+                if long_before(begin, b, a) == ascending {
+                    long_keys[i] = b;
+                    long_keys[i + stride] = a;
+                }
+            }
+            workgroupBarrier();
+        }
+    }
+    // Position p takes the entry at long_keys[p].y: every entry read, then every one written.
+    var moved: array<Entry, LONG_MOVES>;
+    for (var c = 0u; c < LONG_MOVES; c++) {
+        let p = local + 256u * c;
+        if p < n {
+            moved[c] = load_entry(begin + long_keys[p].y);
+        }
+    }
+    storageBarrier();
+    workgroupBarrier();
+    for (var c = 0u; c < LONG_MOVES; c++) {
+        let p = local + 256u * c;
+        if p < n {
+            store_entry(begin + p, moved[c]);
+        }
+    }
+}
+
+// Step 4 for a long list on a CPU (lavapipe), where a workgroup's barriers cost more than the
+// sort: one invocation per long list sorts the keys in its own memory (Shell sort), then moves
+// each entry once along the permutation's cycles.
+@compute @workgroup_size(64)
+fn sort_long_serial(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let k = id.x + id.y * groups.x * 64u;
+    if k >= atomicLoad(&packed_counters[QUEUED_LONG]) {
+        return;
+    }
+    let t = sort_queue[packed.texels - 1u - k];
+    let begin = offsets[t];
+    let n = min(offsets[t + 1u], packed.capacity) - min(begin, packed.capacity);
+    if n > LONG_KEYS {
+        shell_sort(begin, n);
+        return;
+    }
+    var keys: array<vec2<u32>, LONG_KEYS>;
+    // A long list is mostly a surface seen edge-on, rasterized in order: its depths run one
+    // way. Reversed where most steps go down, it is nearly sorted, which Shell sort passes over
+    // at a few compares per entry.
+    var descents = 0u;
+    for (var i = 0u; i < n; i++) {
+        keys[i] = vec2<u32>(bitcast<u32>(load_depth(begin + i)), i);
+        if i > 0u && bitcast<f32>(keys[i].x) < bitcast<f32>(keys[i - 1u].x) {
+            descents += 1u;
+        }
+    }
+    if 2u * descents > n {
+        for (var i = 0u; i < n / 2u; i++) {
+            let swap = keys[i];
+            keys[i] = keys[n - 1u - i];
+            keys[n - 1u - i] = swap;
+        }
+    }
+    var gap = 1u;
+    for (var g = 0u; g < 20u && gap < n / 3u; g++) {
+        gap = 3u * gap + 1u;
+    }
+    for (var g = 0u; g < 21u && gap > 0u; g++) {
+        for (var i = gap; i < n; i++) {
+            let key = keys[i];
+            var j = i;
+            for (var steps = 0u; steps < n && j >= gap && long_before(begin, key, keys[j - gap]); steps++) {
+                keys[j] = keys[j - gap];
+                j -= gap;
+            }
+            keys[j] = key;
+        }
+        gap /= 3u;
+    }
+    // Position p takes the entry at keys[p].y: follow each cycle once (MOVED marks the done).
+    for (var start = 0u; start < n; start++) {
+        if (keys[start].y & MOVED) != 0u || keys[start].y == start {
+            continue;
+        }
+        let held = load_entry(begin + start);
+        var p = start;
+        for (var steps = 0u; steps < n; steps++) {
+            let source = keys[p].y;
+            keys[p].y = source | MOVED;
+            if source == start {
+                store_entry(begin + p, held);
+                break;
+            }
+            store_entry(begin + p, load_entry(begin + source));
+            p = source;
+        }
     }
 }

@@ -55,7 +55,8 @@ pub struct AbufferStats {
     pub gave_up: u64,
     /// Bytes of entry storage held (its capacity; packed: exactly the entries).
     pub pool_bytes: u64,
-    /// Bytes of the packed layout's per-texel offsets (3·M² + 1 words; 0 for paged).
+    /// Bytes of the packed layout's per-texel offsets and sort queue (3·M² + 1 and 3·M² words;
+    /// 0 for paged).
     pub offsets_bytes: u64,
     /// Times this frame was re-run because the pool overflowed.
     pub regrowths: u32,

@@ -3,7 +3,7 @@
 
 use glam::{DVec3, Vec3};
 use srrt::render::abuffer::AbufferLayout;
-use srrt::render::packed::AbufferReadback;
+use srrt::render::packed::{AbufferReadback, LongSort};
 use srrt::scene::Scene;
 use srrt::{AdapterChoice, Gpu};
 use std::path::Path;
@@ -112,10 +112,23 @@ pub fn representation_renderer<'g>(
     abuffer: u32,
     layout: AbufferLayout,
 ) -> srrt::Renderer<'g> {
+    representation_renderer_with(gpu, scene, voxels, abuffer, layout, None)
+}
+
+/// [`representation_renderer`] with the packed layout's long lists sorted as `long_sort` says.
+pub fn representation_renderer_with<'g>(
+    gpu: &'g Gpu,
+    scene: &Scene,
+    voxels: u32,
+    abuffer: u32,
+    layout: AbufferLayout,
+    long_sort: Option<LongSort>,
+) -> srrt::Renderer<'g> {
     let settings = srrt::RenderSettings {
         voxels: Some(voxels),
         abuffer,
         layout,
+        long_sort,
         ..srrt::RenderSettings::new(16, 16)
     };
     srrt::Renderer::with_settings(gpu, scene, settings).unwrap()
@@ -133,10 +146,22 @@ pub fn build_layout(
     gpu: &Gpu,
     scene: &Scene,
     scenario: srrt::Scenario,
-    (voxels, abuffer): (u32, u32),
+    sizes: (u32, u32),
     layout: AbufferLayout,
 ) -> (srrt::FrameStats, Vec<u32>, AbufferReadback) {
-    let mut r = representation_renderer(gpu, scene, voxels, abuffer, layout);
+    build_layout_with(gpu, scene, scenario, sizes, layout, None)
+}
+
+/// [`build_layout`] with the packed layout's long lists sorted as `long_sort` says.
+pub fn build_layout_with(
+    gpu: &Gpu,
+    scene: &Scene,
+    scenario: srrt::Scenario,
+    (voxels, abuffer): (u32, u32),
+    layout: AbufferLayout,
+    long_sort: Option<LongSort>,
+) -> (srrt::FrameStats, Vec<u32>, AbufferReadback) {
+    let mut r = representation_renderer_with(gpu, scene, voxels, abuffer, layout, long_sort);
     let stats = render_default_view(&mut r, scene, scenario);
     let rep = r.last_representation().unwrap();
     (
