@@ -57,6 +57,18 @@ pub enum Storage {
     },
 }
 
+/// How the entries are stored and the storage's initial size.
+#[derive(Clone, Copy, Debug)]
+pub struct StorageSettings {
+    pub layout: AbufferLayout,
+    /// Paged: the pages the pool starts with (it grows as frames need).
+    pub initial_pages: u32,
+    /// Paged, tests only: pages past the pool's capacity that nothing may write.
+    pub guard_pages: u32,
+    /// Packed: how long lists are sorted; `None`: what suits the adapter.
+    pub long_sort: Option<LongSort>,
+}
+
 /// What the trace needs to read the entries: its WGSL (group 1), that group's layout, and the
 /// layout's texel search (`trace_paged.wgsl` or `trace_packed.wgsl`).
 pub struct ReadAccess<'a> {
@@ -80,9 +92,7 @@ impl Abuffers {
         voxels: &Voxels,
         grid: &wgpu::Buffer,
         resolution: u32,
-        storage_layout: AbufferLayout,
-        (capacity_pages, guard_pages): (u32, u32),
-        long_sort: Option<LongSort>,
+        storage: StorageSettings,
     ) -> Result<Abuffers> {
         let device = &gpu.device;
         let texels = resolution as u64 * resolution as u64;
@@ -136,14 +146,14 @@ impl Abuffers {
             StorageOnlyTarget::pipeline_with(gpu, label, &pipeline_layout, &module, &constants)
         };
         let texels = texels as u32;
-        let storage = match storage_layout {
+        let storage = match storage.layout {
             AbufferLayout::Paged => {
-                let pool = Pool::new(gpu, texels, capacity_pages, guard_pages)?;
+                let pool = Pool::new(gpu, texels, storage.initial_pages, storage.guard_pages)?;
                 let append = raster(&pool.wgsl(), &pool.layout, "abuffer (paged)", None);
                 Storage::Paged { pool, append }
             }
             AbufferLayout::Packed => {
-                let long_sort = long_sort.unwrap_or_else(|| LongSort::for_adapter(gpu));
+                let long_sort = storage.long_sort.unwrap_or_else(|| LongSort::for_adapter(gpu));
                 let lists = PackedLists::new(gpu, texels, long_sort)?;
                 let wgsl = lists.wgsl();
                 let count = raster(&wgsl, &lists.layout, "abuffer count", Some(false));

@@ -14,7 +14,7 @@
 //! covered pixel traced) and `selective` (the paper: dominant-axis A-buffers, only reflective
 //! pixels traced) also build the two-level representation and trace reflections through it.
 
-use super::abuffer::{AbufferLayout, AbufferMode, Abuffers, Storage};
+use super::abuffer::{AbufferLayout, AbufferMode, Abuffers, Storage, StorageSettings};
 use super::animate::AnimatePass;
 use super::entries::ENTRY_BYTES;
 use super::gbuffer::{GBuffer, GBufferPass};
@@ -185,9 +185,12 @@ impl<'g> Renderer<'g> {
                 &voxels,
                 &grid,
                 m,
-                self.settings.layout,
-                (pages, self.settings.guard_pages),
-                self.settings.long_sort,
+                StorageSettings {
+                    layout: self.settings.layout,
+                    initial_pages: pages,
+                    guard_pages: self.settings.guard_pages,
+                    long_sort: self.settings.long_sort,
+                },
             )?;
             let trace = TracePass::new(
                 self.gpu,
