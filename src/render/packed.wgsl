@@ -374,7 +374,10 @@ fn sort_long(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_
 
 // Step 4 for a long list on a CPU (lavapipe), where a workgroup's barriers cost more than the
 // sort: one invocation per long list sorts the keys in its own memory (Shell sort), then moves
-// each entry once along the permutation's cycles.
+// each entry once along the permutation's cycles. Up to SERIAL_KEYS entries: a larger private
+// array takes llvmpipe minutes to compile; longer lists are Shell-sorted in place.
+const SERIAL_KEYS: u32 = 256u;
+
 @compute @workgroup_size(64)
 fn sort_long_serial(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let k = id.x + id.y * groups.x * 64u;
@@ -384,11 +387,11 @@ fn sort_long_serial(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_w
     let t = sort_queue[packed.texels - 1u - k];
     let begin = offsets[t];
     let n = min(offsets[t + 1u], packed.capacity) - min(begin, packed.capacity);
-    if n > LONG_KEYS {
+    if n > SERIAL_KEYS {
         shell_sort(begin, n);
         return;
     }
-    var keys: array<vec2<u32>, LONG_KEYS>;
+    var keys: array<vec2<u32>, SERIAL_KEYS>;
     // A long list is mostly a surface seen edge-on, rasterized in order: its depths run one
     // way. Reversed where most steps go down, it is nearly sorted, which Shell sort passes over
     // at a few compares per entry.
