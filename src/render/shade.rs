@@ -6,6 +6,7 @@ use super::shading;
 use crate::gpu::{Gpu, layout};
 use crate::scene::Camera;
 use bytemuck::{Pod, Zeroable};
+use std::cell::RefCell;
 
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
@@ -26,6 +27,8 @@ pub struct ShadePass {
     pub counters: wgpu::Buffer,
     /// Bound in frames that trace nothing.
     no_reflections: wgpu::Buffer,
+    /// Group 1 and the reflections buffer it binds (`None`: `no_reflections`).
+    group: RefCell<Option<(Option<wgpu::Buffer>, wgpu::BindGroup)>>,
 }
 
 /// The sRGB output image, written by the shade pass.
@@ -113,6 +116,7 @@ impl ShadePass {
         ShadePass {
             pipeline,
             layout,
+            group: RefCell::new(None),
             params,
             counters,
             no_reflections,
@@ -139,40 +143,46 @@ impl ShadePass {
         output: &Output,
         reflections: Option<&wgpu::Buffer>,
     ) {
-        let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shade"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&gbuffer.views[0]),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&gbuffer.views[1]),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&gbuffer.views[2]),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&output.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: self.params.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: self.counters.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 6,
-                    resource: reflections.unwrap_or(&self.no_reflections).as_entire_binding(),
-                },
-            ],
-        });
+        // Built when the reflections buffer changes (its other inputs are fixed), not per frame.
+        let mut cached = self.group.borrow_mut();
+        if cached.as_ref().is_none_or(|(key, _)| key.as_ref() != reflections) {
+            let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("shade"),
+                layout: &self.layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&gbuffer.views[0]),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&gbuffer.views[1]),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::TextureView(&gbuffer.views[2]),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::TextureView(&output.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: self.params.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: self.counters.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: reflections.unwrap_or(&self.no_reflections).as_entire_binding(),
+                    },
+                ],
+            });
+            *cached = Some((reflections.cloned(), group));
+        }
+        let group = &cached.as_ref().expect("just built").1;
         encoder.clear_buffer(&self.counters, 0, None);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("shade"),
@@ -180,7 +190,7 @@ impl ShadePass {
         });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &scene.scene_group, &[]);
-        pass.set_bind_group(1, &group, &[]);
+        pass.set_bind_group(1, group, &[]);
         pass.dispatch_workgroups(gbuffer.width.div_ceil(8), gbuffer.height.div_ceil(8), 1);
     }
 }
