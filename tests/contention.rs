@@ -152,3 +152,112 @@ fn a_full_pool_drops_and_counts_but_never_writes_past_its_end() {
     assert_eq!(c.overflowed, 0);
     assert_eq!(stored_ids(&gpu, &pool), (0..appends).collect::<Vec<_>>());
 }
+
+/// The packed layout's count and fill from a compute shader, where lavapipe's invocations do
+/// race on one texel: every entry lands exactly once in its texel's range, and the sort
+/// orders each range by depth (lists of 64, 256 and 2048 entries: the short, the long sorted
+/// by one invocation on CPUs, the long sorted by a workgroup).
+const PACKED_KERNEL: &str = r#"
+struct Job { appends: u32, texels: u32 }
+@group(0) @binding(0) var<uniform> job: Job;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x + id.y * 65535u * 64u;
+    if i >= job.appends {
+        return;
+    }
+    // Depths in no order (a multiplicative hash), a few of them equal.
+    let depth = f32((i * 2654435761u) >> 20u);
+    store_fragment(i % job.texels, 0u, make_entry(vec3<f32>(0.0), depth, vec4<u32>(0u, 0u, 0u, i)));
+}
+"#;
+
+#[test]
+fn packed_fill_places_every_entry_once_under_contention() {
+    use srrt::render::packed::{LongSort, PackedLists};
+    let gpu = common::gpu();
+    let appends = 1u32 << 18;
+    for long_sort in [LongSort::Invocation, LongSort::Workgroup] {
+        let mut lists = PackedLists::new(&gpu, 4096, long_sort).unwrap();
+        let device = &gpu.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("packed contention"),
+            source: wgpu::ShaderSource::Wgsl(format!("{}\n{PACKED_KERNEL}", lists.wgsl()).into()),
+        });
+        let job_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: None,
+            entries: &[srrt::gpu::layout::uniform(0, wgpu::ShaderStages::COMPUTE)],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: None,
+            bind_group_layouts: &[Some(&job_layout), Some(&lists.layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |fill: f64| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("packed contention"),
+                layout: Some(&layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("FILL", fill)],
+                    ..Default::default()
+                },
+                cache: None,
+            })
+        };
+        let (count, fill) = (pipeline(0.0), pipeline(1.0));
+        for texels in [4096u32, 1024, 128] {
+            let job = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: None,
+                contents: bytemuck::cast_slice(&[appends, texels, 0, 0]),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let job_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &job_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: job.as_entire_binding(),
+                }],
+            });
+            let run = |enc: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline, lists: &PackedLists| {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &job_group, &[]);
+                pass.set_bind_group(1, lists.group(), &[]);
+                let groups = appends.div_ceil(64);
+                pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
+            };
+            let mut enc = device.create_command_encoder(&Default::default());
+            lists.record_clear(&mut enc);
+            run(&mut enc, &count, &lists);
+            lists.record_scan(&mut enc);
+            gpu.queue.submit([enc.finish()]);
+            assert_eq!(lists.reserve_counted(&gpu).unwrap(), appends as u64);
+            let mut enc = device.create_command_encoder(&Default::default());
+            run(&mut enc, &fill, &lists);
+            lists.record_sort(&mut enc);
+            gpu.queue.submit([enc.finish()]);
+            let c = lists.read_counters(&gpu).unwrap();
+            assert_eq!((c.overflowed, c.miscounted), (0, 0), "{texels} texels");
+            assert_eq!(c.entries, [appends as u64, 0, 0]);
+            let back = lists.read_back(&gpu).unwrap();
+            for t in 0..texels as usize {
+                let list = back.list(t);
+                let mut ids: Vec<u32> = list.iter().map(|e| e.triangle_id).collect();
+                assert!(
+                    list.windows(2).all(|w| w[0].depth <= w[1].depth),
+                    "{long_sort:?}, {texels} texels: texel {t} sorted"
+                );
+                ids.sort_unstable();
+                let expected: Vec<u32> = (t as u32..appends).step_by(texels as usize).collect();
+                assert_eq!(
+                    ids, expected,
+                    "{long_sort:?}, {texels} texels: texel {t} holds its ids once"
+                );
+            }
+        }
+    }
+}

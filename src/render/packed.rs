@@ -69,7 +69,8 @@ pub struct PackedLists {
 pub enum LongSort {
     /// One workgroup per list, a bitonic network in workgroup memory (for GPUs).
     Workgroup,
-    /// One invocation per list (for CPUs, where barriers cost more than the sort).
+    /// One invocation per list of up to 256 entries, a workgroup per longer one (for CPUs,
+    /// where barriers cost more than the sort).
     Invocation,
 }
 
@@ -207,7 +208,24 @@ impl PackedLists {
             scan_add: pipeline("scan_add"),
             prepare_sort: gpu.compute_pipeline(&prepare_layout, &module, "prepare_sort"),
             sort: pipeline("sort_texels"),
-            sort_long: pipeline("sort_long"),
+            // On CPUs one invocation sorts what it can (up to 256 entries), a workgroup the rest.
+            sort_long: device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("sort_long"),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some("sort_long"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[(
+                        "WORKGROUP_FROM",
+                        match long_sort {
+                            LongSort::Workgroup => 65.0,
+                            LongSort::Invocation => 257.0,
+                        },
+                    )],
+                    ..Default::default()
+                },
+                cache: None,
+            }),
             sort_long_serial: pipeline("sort_long_serial"),
             long_sort,
         };
@@ -309,6 +327,8 @@ impl PackedLists {
             LongSort::Invocation => {
                 pass.set_pipeline(&self.sort_long_serial);
                 pass.dispatch_workgroups_indirect(&self.sort_args, 32);
+                pass.set_pipeline(&self.sort_long);
+                pass.dispatch_workgroups_indirect(&self.sort_args, 16);
             }
         }
     }

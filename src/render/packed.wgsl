@@ -275,10 +275,12 @@ fn shell_sort(begin: u32, n: u32) {
     }
 }
 
-// Step 4 for a long list (more than LONG_LIST entries): one workgroup sorts the keys (depth,
-// position) in workgroup memory with a bitonic network, then moves each entry once. Lists of
-// more than LONG_KEYS entries (a texel holding a long edge-on row in every projection at a
-// large M) fall back to one invocation's Shell sort.
+// Step 4 for a long list (at least WORKGROUP_FROM entries): one workgroup sorts the keys
+// (depth, position) in workgroup memory with a bitonic network, then moves each entry once;
+// each invocation's loops stay short. Lists of more than LONG_KEYS entries (a texel holding a
+// long edge-on row in every projection at a large M) fall back to one invocation's Shell sort,
+// which on llvmpipe can stop short of sorted (see sort_long_serial).
+override WORKGROUP_FROM: u32 = 65u;
 var<workgroup> long_keys: array<vec2<u32>, LONG_KEYS>;
 var<workgroup> long_list: vec2<u32>;
 
@@ -317,7 +319,7 @@ fn sort_long(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_
     let list = workgroupUniformLoad(&long_list);
     let begin = list.x;
     let n = list.y;
-    if n < 2u {
+    if n < max(WORKGROUP_FROM, 2u) {
         return;
     }
     if n > LONG_KEYS {
@@ -373,9 +375,11 @@ fn sort_long(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_
 }
 
 // Step 4 for a long list on a CPU (lavapipe), where a workgroup's barriers cost more than the
-// sort: one invocation per long list sorts the keys in its own memory (Shell sort), then moves
-// each entry once along the permutation's cycles. Up to SERIAL_KEYS entries: a larger private
-// array takes llvmpipe minutes to compile; longer lists are Shell-sorted in place.
+// sort: one invocation per long list of up to SERIAL_KEYS entries sorts the keys in its own
+// memory (Shell sort), then moves each entry once along the permutation's cycles. Longer lists
+// are left to sort_long: llvmpipe ends an invocation's loops after 65,535 iterations in all
+// (LP_MAX_TGSI_LOOP_ITERATIONS), which one invocation's sort of a longer list can exceed, and a
+// larger private array takes it minutes to compile.
 const SERIAL_KEYS: u32 = 256u;
 
 @compute @workgroup_size(64)
@@ -388,7 +392,6 @@ fn sort_long_serial(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_w
     let begin = offsets[t];
     let n = min(offsets[t + 1u], packed.capacity) - min(begin, packed.capacity);
     if n > SERIAL_KEYS {
-        shell_sort(begin, n);
         return;
     }
     var keys: array<vec2<u32>, SERIAL_KEYS>;
