@@ -214,6 +214,11 @@ fn entry_before(a: Entry, b: Entry) -> bool {
     return ka.z < kb.z;
 }
 
+// The entries of texel t that the storage holds (all of them unless it overflowed).
+fn list_length(t: u32) -> u32 {
+    return min(offsets[t + 1u], packed.capacity) - min(offsets[t], packed.capacity);
+}
+
 // Step 4: each queued short list (2 to LONG_LIST entries) sorted in place, one invocation per
 // texel: up to PRIVATE_SORT entries by insertion in private memory (each entry read and
 // written once), longer ones by Shell sort. Every loop is bounded by the list's length.
@@ -227,7 +232,7 @@ fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgr
     }
     let t = sort_queue[k];
     let begin = offsets[t];
-    let n = min(offsets[t + 1u], packed.capacity) - min(begin, packed.capacity);
+    let n = list_length(t);
     if n < 2u {
         return;
     }
@@ -311,8 +316,7 @@ fn sort_long(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_
         var list = vec2<u32>(0u, 0u);
         if k < atomicLoad(&packed_counters[QUEUED_LONG]) {
             let t = sort_queue[packed.texels - 1u - k];
-            let begin = offsets[t];
-            list = vec2<u32>(begin, min(offsets[t + 1u], packed.capacity) - min(begin, packed.capacity));
+            list = vec2<u32>(offsets[t], list_length(t));
         }
         long_list = list;
     }
@@ -390,7 +394,7 @@ fn sort_long_serial(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_w
     }
     let t = sort_queue[packed.texels - 1u - k];
     let begin = offsets[t];
-    let n = min(offsets[t + 1u], packed.capacity) - min(begin, packed.capacity);
+    let n = list_length(t);
     if n > SERIAL_KEYS {
         return;
     }
