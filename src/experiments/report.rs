@@ -110,7 +110,8 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
     let _ = writeln!(
         md,
         "The packed layout (ours, `--layout packed`, the renderer's default) stores the same \
-         entries contiguously per texel: entries × 32 bytes plus 4 bytes of offset per texel, \
+         entries contiguously per texel: entries × 32 bytes plus 8 bytes per texel (its offset and \
+         a slot of the sort queue), \
          nothing lost to races or paging.\n"
     );
     let _ = writeln!(md, "| scene | packed: Hu / ours (MB) | packed saving |");
