@@ -233,6 +233,7 @@ enum DebugView {
 }
 
 fn main() {
+    quiet_missing_runtime_dir();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("srrt=info,warn"))
         .format_timestamp(None)
         .init();
@@ -272,6 +273,17 @@ fn run(cli: Cli) -> Result<()> {
             };
             srrt::viewer::run(scene, options)
         }
+    }
+}
+
+/// Mesa's Vulkan drivers (through libwayland) print "error: XDG_RUNTIME_DIR is invalid or not
+/// set in the environment." on a machine without a desktop session, though nothing is wrong
+/// for a headless renderer: point it at the temporary directory so that a clean run prints no
+/// error. A desktop session's own directory is kept.
+fn quiet_missing_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none_or(|d| !std::path::Path::new(&d).is_dir()) {
+        // SAFETY: called first thing in main, before any other thread exists.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
     }
 }
 

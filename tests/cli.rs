@@ -238,3 +238,35 @@ fn frames_write_a_numbered_sequence_and_json_lines() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("3 frames") && text.contains("p95"), "{text}");
 }
+
+/// A clean headless run prints no line that starts with "error", even where the environment
+/// names no XDG runtime directory (Mesa's drivers complain about it through libwayland).
+#[test]
+fn a_clean_headless_run_prints_no_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("quiet.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_srrt"))
+        .args([
+            "render",
+            "--scenario",
+            "selective",
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "--abuffer",
+            "128",
+        ])
+        .args(["--out", png.to_str().unwrap()])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .expect("srrt runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for stream in [&out.stdout, &out.stderr] {
+        let text = String::from_utf8_lossy(stream);
+        assert!(
+            !text.lines().any(|l| l.trim_start().to_lowercase().starts_with("error")),
+            "{text}"
+        );
+    }
+}
