@@ -204,6 +204,18 @@ fn malformed_gltf_is_named() {
     assert!(e.contains("broken.gltf") && e.contains("glTF"), "{e}");
 }
 
+/// A primitive naming an accessor the file lacks is refused, naming the file and the index
+/// (the `gltf` crate's own validation panicked on it).
+#[test]
+fn gltf_with_a_missing_accessor_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let gltf = r#"{"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}], "meshes": [{"primitives": [{"attributes": {"POSITION": 7}}]}]}"#;
+    let p = write(dir.path(), "missing-accessor.gltf", gltf);
+    let e = error_of(scene::load(p.to_str().unwrap()));
+    assert!(e.contains("missing-accessor.gltf") && e.contains("accessor 7"), "{e}");
+}
+
 #[test]
 fn malformed_toml_names_file_and_line() {
     let dir = tempfile::tempdir().unwrap();

@@ -16,7 +16,38 @@ use glam::{Mat4, Vec2, Vec3};
 use std::collections::HashMap;
 use std::path::Path;
 
+/// What the `gltf` crate's own validation indexes without a bounds check (it panics on a
+/// primitive whose POSITION names a missing accessor): every accessor a primitive names must
+/// exist before the document is validated.
+fn check_accessor_indices(root: &::gltf::json::Root) -> Result<()> {
+    let accessors = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let targets = primitive.targets.iter().flatten();
+            let named = primitive
+                .attributes
+                .values()
+                .chain(&primitive.indices)
+                .chain(targets.flat_map(|t| [&t.positions, &t.normals, &t.tangents].into_iter().flatten()));
+            for index in named {
+                if index.value() >= accessors {
+                    anyhow::bail!(
+                        "meshes[{m}].primitives[{p}] names accessor {}, but the file has {accessors} accessors",
+                        index.value()
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 pub fn load(path: &Path) -> Result<SceneBuilder> {
+    let bytes = std::fs::read(path).map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
+    let unchecked = ::gltf::Gltf::from_slice_without_validation(&bytes)
+        .map_err(|e| anyhow!("{}: cannot load glTF: {e}", path.display()))?;
+    check_accessor_indices(unchecked.document.as_json())
+        .map_err(|e| anyhow!("{}: invalid glTF: {e}", path.display()))?;
     let (doc, buffers, images) =
         ::gltf::import(path).map_err(|e| anyhow!("{}: cannot load glTF: {e}", path.display()))?;
     let mut builder = SceneBuilder::default();
