@@ -1,8 +1,10 @@
-//! The fine layer: three per-axis paged linked-list A-buffers (the paper's §3.1.1, §3.2.1;
-//! `abuffer.wgsl`), in dominant-axis or all-axes mode, rebuilt every frame into the [`Pool`].
-//! One draw: each triangle rasterized once, conservatively, along its own dominant axis (the
-//! edge shifting of the voxel pass, at M²), each fragment stored in one projection (dominant)
-//! or in all three (all-axes).
+//! The fine layer: three per-axis A-buffers (the paper's §3.1.1, §3.2.1; `abuffer.wgsl`), in
+//! dominant-axis or all-axes mode, rebuilt every frame, in one of two layouts: packed (ours,
+//! [`PackedLists`]: counted, scanned, filled and sorted by depth per texel) or paged (the
+//! paper's linked lists in the [`Pool`]). One draw (two for packed: count, then fill): each
+//! triangle rasterized once, conservatively, along its own dominant axis (the edge shifting of
+//! the voxel pass, at M²), each fragment stored in one projection (dominant) or in all three
+//! (all-axes).
 
 use super::packed::{AbufferReadback, LongSort, PackedLists};
 use super::pool::Pool;
