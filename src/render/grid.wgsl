@@ -2,8 +2,9 @@
 // and the axis conventions of both. For a projection down `axis`, a point has coordinates
 // (u, v, w): u, v across the projection and w, the depth, along the axis:
 //   axis 0 (x): (y, z, x)    axis 1 (y): (z, x, y)    axis 2 (z): (x, y, z)
-// A voxel's packed state is Crassin & Green's RGBA8 moving average: the average of |normal|
-// in bytes 0–2 and a saturating count in byte 3.
+// A voxel's packed state has the layout of Crassin & Green's RGBA8 moving average: the average
+// of |normal| in bytes 0–2 and a saturating count in byte 3 (voxels.wgsl resolves it from
+// exact sums).
 
 struct Grid {
     box_min: vec3<f32>,
