@@ -111,10 +111,25 @@ struct BenchArgs {
     /// Override the voxel resolution N of every scene.
     #[arg(long)]
     voxels: Option<u32>,
+    /// The coverage sweep's steps (Figures 6–7): 1/N of the screen each (the paper: 32).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    coverage_steps: Option<u32>,
     /// The A-buffer layout of the tables and figures that use one (Table 1 and Figure 5 show
     /// both layouts, and the layouts table compares them, whichever is chosen).
     #[arg(long, value_enum, default_value_t = AbufferLayout::Packed)]
     layout: AbufferLayout,
+    /// The scenario of the coverage sweep (Figures 6–7) and of Figure 8: selective (the
+    /// paper's), full or bvh. The peers table measures every scenario whichever is chosen.
+    #[arg(long, value_enum, default_value_t = Scenario::Selective)]
+    scenario: Scenario,
+    /// A moving scene whose view `flythrough` (else its first) the peers table measures in
+    /// motion. Default: sponza-animated (quick: sphere-animated).
+    #[arg(long)]
+    flythrough: Option<String>,
+    /// Frames of the flythrough, spread over its first 10 seconds; 0 leaves it out. Default: 5
+    /// (quick: 2).
+    #[arg(long)]
+    flythrough_frames: Option<u32>,
     /// Output folder (created; existing files in it are replaced).
     #[arg(long)]
     out: PathBuf,
@@ -140,9 +155,21 @@ struct ReferenceArgs {
     /// Seconds into the animation (moving objects and camera paths), as `render --time`.
     #[arg(long, default_value_t = 0.0)]
     time: f32,
-    /// Output image (PNG).
+    /// Instead of an image: trace exactly the reflection rays that `render --scenario
+    /// selective` traces (made from the G-buffer, rendered on the GPU at this size) with Embree
+    /// on every core, closest hits only, and report rays per second.
     #[arg(long)]
-    out: PathBuf,
+    reflection_rays: bool,
+    /// With --reflection-rays: A-buffer resolution M of the render whose rays are traced (the
+    /// rays start a fixed fraction of an A-buffer texel off their surface).
+    #[arg(long, default_value_t = DEFAULT_ABUFFER, requires = "reflection_rays")]
+    abuffer: u32,
+    /// With --reflection-rays: also write the figures as JSON here.
+    #[arg(long, requires = "reflection_rays")]
+    stats: Option<PathBuf>,
+    /// Output image (PNG).
+    #[arg(long, required_unless_present = "reflection_rays")]
+    out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -175,7 +202,8 @@ struct RenderArgs {
     #[arg(long)]
     view: Option<String>,
     /// none: deferred shading only; full: Hu et al. 2014, every pixel traced; selective: the
-    /// paper, reflective pixels only.
+    /// paper, reflective pixels only; bvh: the peer, the reflective pixels traced through a BVH
+    /// (built on the CPU, traversed on the GPU) instead of the rasterized representation.
     #[arg(long, value_enum, default_value_t = Scenario::Selective)]
     scenario: Scenario,
     #[arg(long, default_value_t = 1920)]
@@ -253,6 +281,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Render(args) => render(&choice, args),
         Command::Compare(args) => compare(args),
+        Command::Reference(args) if args.reflection_rays => reflection_rays(&choice, args),
         Command::Reference(args) => reference(args),
         Command::Bench(args) => bench(&choice, args),
         Command::View(args) => {
@@ -300,7 +329,11 @@ fn bench(choice: &AdapterChoice, args: BenchArgs) -> Result<()> {
     settings.height = args.height.unwrap_or(settings.height);
     settings.abuffer = args.abuffer.unwrap_or(settings.abuffer);
     settings.voxels = args.voxels.or(settings.voxels);
+    settings.coverage_steps = args.coverage_steps.unwrap_or(settings.coverage_steps);
     settings.layout = args.layout;
+    settings.scenario = args.scenario;
+    settings.flythrough = args.flythrough.unwrap_or(settings.flythrough);
+    settings.flythrough_frames = args.flythrough_frames.unwrap_or(settings.flythrough_frames);
     let gpu = Gpu::new(choice)?;
     log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
     let command: Vec<String> = std::env::args().collect();
@@ -325,10 +358,11 @@ fn reference(args: ReferenceArgs) -> Result<()> {
         bounces: args.bounces,
     };
     let image = srrt::reference::render(&scene, view, &settings, true)?;
-    save_png(&args.out, &image)?;
+    let out = args.out.expect("clap requires --out without --reflection-rays");
+    save_png(&out, &image)?;
     println!(
         "{}: reference of {} {}×{}, {} spp, {} bounce(s), in {:.1} s",
-        args.out.display(),
+        out.display(),
         scene.name,
         args.width,
         args.height,
@@ -336,6 +370,40 @@ fn reference(args: ReferenceArgs) -> Result<()> {
         args.bounces,
         t0.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+/// `reference --reflection-rays`: Embree on the rays the renderer traces.
+fn reflection_rays(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
+    let scene = srrt::scene::load(&args.scene)?;
+    let view = scene.view(args.view.as_deref())?.at(args.time);
+    let gpu = Gpu::new(choice)?;
+    let settings = RenderSettings {
+        abuffer: args.abuffer,
+        ..RenderSettings::new(args.width, args.height)
+    };
+    let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;
+    renderer.set_time(args.time);
+    let camera = Camera::new(&view, args.width, args.height, scene.bounds_at(args.time));
+    // The G-buffer is the same in every scenario; `none` makes it without tracing.
+    renderer.render(&camera, &view.name, Scenario::None)?;
+    let rays = renderer.reflection_rays()?;
+    let (_, stats) = srrt::reference::trace_rays(&scene.at(args.time), &rays);
+    println!(
+        "{} {}×{}: {} reflection rays traced by Embree on {} threads in {:.1} ms ({:.2} Mrays/s; BVH built in {:.1} ms), {} hit",
+        scene.name,
+        args.width,
+        args.height,
+        stats.rays,
+        stats.threads,
+        stats.trace_ms,
+        stats.mrays_per_s,
+        stats.build_ms,
+        stats.hits
+    );
+    if let Some(path) = &args.stats {
+        save_text(path, &serde_json::to_string_pretty(&stats)?)?;
+    }
     Ok(())
 }
 
@@ -525,6 +593,9 @@ fn print_summary(out: &Path, stats: &srrt::FrameStats) {
             stats.voxels.resolution,
             stats.voxels.filled
         );
+    }
+    if stats.bvh.nodes > 0 {
+        println!("{}", stats.bvh.summary());
     }
     if stats.traced_pixels > 0 {
         println!("{}", stats.trace.summary(stats.traced_pixels));

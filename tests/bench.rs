@@ -36,6 +36,7 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
         "coverage",
         "coverage_fit",
         "figure8",
+        "peers",
     ] {
         let csv = std::fs::read_to_string(out.join(format!("{name}.csv"))).unwrap();
         let rows = json(&out, name);
@@ -46,12 +47,12 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
             "{name}: a header and one line per row"
         );
     }
-    for chart in ["figure5", "coverage_sphere"] {
+    for chart in ["figure5", "coverage_sphere", "peers_sphere", "peers_sphere-animated"] {
         let png = image::open(out.join(format!("{chart}.png"))).unwrap();
         assert_eq!((png.width(), png.height()), (960, 540), "{chart}");
         assert!(out.join(format!("{chart}.svg")).exists());
     }
-    for image in ["selective", "reference", "flip", "mask"] {
+    for image in ["selective", "bvh", "reference", "flip", "mask"] {
         let png = image::open(out.join("images").join(format!("sphere_{image}.png"))).unwrap();
         assert_eq!((png.width(), png.height()), (320, 180), "{image}");
     }
@@ -65,6 +66,36 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
         "{t1}"
     );
     assert_eq!(t1["paper_gain_percent"], 64.11);
+
+    // The peers: per scene (static) and the flythrough, the representation in both layouts, the
+    // GPU BVH and Embree; selective, bvh and Embree trace the same rays, full more; ratios are
+    // over the first row, selective.
+    let peers = json(&out, "peers");
+    let names: Vec<&str> = peers.iter().map(|r| r["peer"].as_str().unwrap()).collect();
+    let each = [
+        "selective (packed)",
+        "full (packed)",
+        "selective (paged)",
+        "full (paged)",
+        "bvh",
+        "embree",
+    ];
+    assert_eq!(names, [each, each].concat(), "static, then flythrough");
+    let motions: Vec<&str> = peers.iter().map(|r| r["motion"].as_str().unwrap()).collect();
+    assert_eq!(motions, [["static"; 6], ["flythrough"; 6]].concat());
+    for rows in peers.chunks(6) {
+        let rays: Vec<u64> = rows.iter().map(|r| r["rays"].as_u64().unwrap()).collect();
+        assert!(
+            rays[0] > 0 && rays[1] > rays[0] && rays[4] == rays[0] && rays[5] == rays[0],
+            "{rays:?}"
+        );
+        assert_eq!(rows[0]["trace_over_selective"], 1.0);
+        assert!(rows[4]["memory_mb"].as_f64().unwrap() > 0.0 && rows[5]["memory_mb"].is_null());
+        assert!(rows.iter().all(|r| r["mrays_per_s"].as_f64().unwrap() > 0.0));
+    }
+    // A static BVH is built once (in the warm-up); a moving one every frame.
+    assert_eq!(peers[4]["construction_ms"], 0.0);
+    assert!(peers[10]["construction_ms"].as_f64().unwrap() > 0.0);
 
     // Table 2: the three scenarios; full traces every covered pixel, selective fewer, none none.
     let t2 = json(&out, "table2");

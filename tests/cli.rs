@@ -270,3 +270,41 @@ fn a_clean_headless_run_prints_no_error() {
         );
     }
 }
+
+/// Scenario `bvh` (the contract: `bvh.build_ms`, `bvh.nodes`, `bvh.bytes`) and Embree on the
+/// same rays (`reference --reflection-rays`): both trace the reflective pixels.
+#[test]
+fn bvh_and_embree_trace_the_reflective_pixels() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, json) = (dir.path().join("bvh.png"), dir.path().join("bvh.json"));
+    let size = ["--width", "160", "--height", "90"];
+    let mut args = vec!["render", "--scenario", "bvh", "--out", png.to_str().unwrap()];
+    args.extend(["--stats", json.to_str().unwrap()]);
+    args.extend(size);
+    let out = srrt(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(stats["scenario"], "bvh");
+    let bvh = &stats["bvh"];
+    assert!(bvh["build_ms"].as_f64().unwrap() > 0.0, "{bvh}");
+    let nodes = bvh["nodes"].as_u64().unwrap();
+    assert!(nodes > 1000 && bvh["bytes"].as_u64().unwrap() >= 64 * nodes, "{bvh}");
+    let reflective = stats["reflective_pixels"].as_u64().unwrap();
+    assert!(reflective > 0);
+    assert_eq!(stats["traced_pixels"].as_u64(), Some(reflective));
+    assert!(stats["trace"]["nodes_visited"].as_u64().unwrap() > reflective);
+    // The abuffer is not built: no construction but the tree's (kept after the warm-up).
+    assert_eq!(stats["abuffer"]["resolution"], 0);
+
+    let rays_json = dir.path().join("rays.json");
+    let mut args = vec!["reference", "--reflection-rays", "--stats", rays_json.to_str().unwrap()];
+    args.extend(size);
+    let out = srrt(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Mrays/s"));
+    let rays: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&rays_json).unwrap()).unwrap();
+    assert_eq!(rays["rays"].as_u64(), Some(reflective), "the same rays: {rays}");
+    let hits = rays["hits"].as_u64().unwrap();
+    assert!(hits > 0 && hits <= reflective, "{rays}");
+    assert!(rays["mrays_per_s"].as_f64().unwrap() > 0.0);
+}

@@ -1,7 +1,9 @@
 //! The paper's evaluation (§4) as one command, `srrt bench`: Table 1 and Figure 5 (A-buffer
 //! memory), Tables 2–3 (per-stage milliseconds of the three scenarios and their speed-ups),
 //! Figures 6–7 (ray-tracing time against screen coverage) and Figure 8 (the method against the
-//! exact reference), written as CSV, JSON, charts and a `report.md`.
+//! exact reference), and beyond the paper the peers table (the method beside a GPU BVH and
+//! Embree on the same rays, on static views and a flythrough in motion), written as CSV, JSON,
+//! charts and a `report.md`.
 //!
 //! Measured as the paper measures (§4.3.1): a static camera, pools pre-grown by warm-up frames
 //! (which also compile the shaders), each figure the median of R frames.
@@ -40,9 +42,19 @@ pub struct BenchSettings {
     pub repeat: u32,
     /// The screen-coverage sweep runs in steps of 1/`coverage_steps` of the screen (the paper: 32).
     pub coverage_steps: u32,
+    /// The scenario of the coverage sweep (Figures 6–7) and of Figure 8 (the paper's:
+    /// `selective`; `bvh` and `full` measure the others the same way).
+    pub scenario: Scenario,
+    /// A moving scene whose view `flythrough` (else its first) the peers table also measures in
+    /// motion, and over how many frames (spread over [`FLYTHROUGH_SECONDS`]); 0 frames: none.
+    pub flythrough: String,
+    pub flythrough_frames: u32,
     /// `quick` or `paper`.
     pub preset: String,
 }
+
+/// The stretch of animation the flythrough's frames are spread over.
+pub const FLYTHROUGH_SECONDS: f32 = 10.0;
 
 impl BenchSettings {
     /// The paper's settings (§4): 1920×1080, A-buffers 1024², the scenes' own voxel grids,
@@ -58,6 +70,9 @@ impl BenchSettings {
             warmup: 1,
             repeat: 5,
             coverage_steps: 32,
+            scenario: Scenario::Selective,
+            flythrough: "sponza-animated".into(),
+            flythrough_frames: 5,
             preset: "paper".into(),
         }
     }
@@ -70,6 +85,8 @@ impl BenchSettings {
             abuffer: 256,
             voxels: Some(32),
             repeat: 1,
+            flythrough: "sphere-animated".into(),
+            flythrough_frames: 2,
             preset: "quick".into(),
             ..BenchSettings::paper(scenes)
         }
@@ -77,10 +94,18 @@ impl BenchSettings {
 
     /// Progress units (frames, and one for each reference image) that one scene takes.
     fn units_per_scene(&self) -> u64 {
-        // None, full and selective, then full and selective in the other layout.
-        let scenarios = 5 * (self.warmup + self.repeat) as u64;
+        // None, full and selective, full and selective in the other layout, bvh; Embree.
+        let scenarios = 6 * (self.warmup + self.repeat) as u64 + 1;
         let sweep = self.warmup as u64 + (self.coverage_steps as u64 + 1) * self.repeat as u64;
         scenarios + sweep + 1
+    }
+
+    /// Progress units of the flythrough: five scenarios' frames (and warm-up).
+    fn units_of_flythrough(&self) -> u64 {
+        match self.flythrough_frames {
+            0 => 0,
+            n => 5 * (self.warmup + n) as u64,
+        }
     }
 }
 
@@ -156,6 +181,86 @@ pub struct SceneResults {
     pub quality_all: Comparison,
     pub quality_reflective: Comparison,
     pub reference_seconds: f64,
+    /// The method and its peers on this static view.
+    pub peers: Peers,
+}
+
+/// The method and its peers on one scene: the representation's scenarios in each layout, the
+/// GPU BVH, and Embree on the CPU tracing the same rays as `selective`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Peers {
+    pub scene: String,
+    pub view: String,
+    /// Frames measured: a static view's median, or a flythrough's mean over its frames.
+    pub frames: u32,
+    pub moving: bool,
+    pub runs: Vec<PeerRun>,
+}
+
+/// One peer's figures (per frame).
+#[derive(Clone, Debug, Serialize)]
+pub struct PeerRun {
+    /// `full (packed)`, `selective (paged)`, `bvh`, `embree`, …
+    pub peer: String,
+    /// Where it ran: the adapter, or the CPU's threads.
+    pub device: String,
+    /// Building what the rays run through, per frame (a static BVH: 0 after its first frame).
+    pub construction_ms: f64,
+    pub trace_ms: f64,
+    /// The whole frame (none for Embree, which only traces).
+    pub total_ms: Option<f64>,
+    pub rays: u64,
+    /// What the rays run through: voxels, A-buffers and offsets; the BVH (Embree does not say).
+    pub memory_bytes: Option<u64>,
+    /// One build of the BVH (GPU BVH, Embree), whether or not a frame repeats it.
+    pub build_ms: Option<f64>,
+}
+
+impl PeerRun {
+    fn of_frame(peer: String, f: &FrameStats) -> PeerRun {
+        let bvh = f.scenario == Scenario::Bvh;
+        let representation = f.abuffer.pool_bytes + f.abuffer.offsets_bytes + f.voxels.bytes;
+        PeerRun {
+            peer,
+            device: f.adapter.clone(),
+            construction_ms: f.table2_ms.construction,
+            trace_ms: f.table2_ms.ray_tracing,
+            total_ms: Some(f.table2_ms.total),
+            rays: f.traced_pixels,
+            memory_bytes: Some(if bvh { f.bvh.bytes } else { representation }),
+            build_ms: bvh.then_some(f.bvh.build_ms),
+        }
+    }
+
+    fn of_embree(stats: &reference::RayTraceStats, rebuilt: bool) -> PeerRun {
+        PeerRun {
+            peer: "embree".into(),
+            device: format!("CPU, {} threads", stats.threads),
+            construction_ms: if rebuilt { stats.build_ms } else { 0.0 },
+            trace_ms: stats.trace_ms,
+            total_ms: None,
+            rays: stats.rays,
+            memory_bytes: None,
+            build_ms: Some(stats.build_ms),
+        }
+    }
+
+    /// The mean of one peer's frames.
+    fn mean(runs: &[PeerRun]) -> PeerRun {
+        let n = runs.len().max(1) as f64;
+        let mean = |f: fn(&PeerRun) -> f64| runs.iter().map(f).sum::<f64>() / n;
+        let mean_opt = |f: fn(&PeerRun) -> Option<f64>| runs.iter().map(f).sum::<Option<f64>>().map(|v| v / n);
+        PeerRun {
+            peer: runs[0].peer.clone(),
+            device: runs[0].device.clone(),
+            construction_ms: mean(|r| r.construction_ms),
+            trace_ms: mean(|r| r.trace_ms),
+            total_ms: mean_opt(|r| r.total_ms),
+            rays: (runs.iter().map(|r| r.rays).sum::<u64>() as f64 / n).round() as u64,
+            memory_bytes: runs.iter().filter_map(|r| r.memory_bytes).max(),
+            build_ms: mean_opt(|r| r.build_ms),
+        }
+    }
 }
 
 /// Scenarios `full` and `selective` in one A-buffer layout.
@@ -192,6 +297,8 @@ pub struct BenchResults {
     pub settings: BenchSettings,
     pub machine: Machine,
     pub scenes: Vec<SceneResults>,
+    /// The peers in motion (`settings.flythrough`), once measured.
+    pub flythrough: Option<Peers>,
     pub seconds: f64,
 }
 
@@ -200,7 +307,11 @@ pub struct BenchResults {
 pub fn run(gpu: &Gpu, settings: &BenchSettings, command: &str, out: &Path) -> Result<BenchResults> {
     let t0 = Instant::now();
     std::fs::create_dir_all(out.join("images")).with_context(|| format!("cannot create {}", out.display()))?;
-    let bar = indicatif::ProgressBar::new(settings.units_per_scene() * settings.scenes.len() as u64).with_style(
+    if settings.scenario == Scenario::None {
+        anyhow::bail!("--scenario none traces nothing: the coverage sweep and Figure 8 need full, selective or bvh");
+    }
+    let units = settings.units_per_scene() * settings.scenes.len() as u64 + settings.units_of_flythrough();
+    let bar = indicatif::ProgressBar::new(units).with_style(
         indicatif::ProgressStyle::with_template("{msg:32} {bar:30} {pos}/{len} ({elapsed}, eta {eta})")
             .expect("valid template"),
     );
@@ -209,12 +320,21 @@ pub fn run(gpu: &Gpu, settings: &BenchSettings, command: &str, out: &Path) -> Re
         settings: settings.clone(),
         machine: Machine::describe(gpu),
         scenes: Vec::new(),
+        flythrough: None,
         seconds: 0.0,
     };
     for name in &settings.scenes {
         let scene =
             run_scene(gpu, settings, name, out, &bar).with_context(|| format!("benchmarking scene '{name}'"))?;
         results.scenes.push(scene);
+        results.seconds = t0.elapsed().as_secs_f64();
+        write_outputs(&results, out)?;
+    }
+    if settings.flythrough_frames > 0 {
+        let name = &settings.flythrough;
+        let peers = run_flythrough(gpu, settings, name, &bar)
+            .with_context(|| format!("benchmarking the flythrough of '{name}'"))?;
+        results.flythrough = Some(peers);
         results.seconds = t0.elapsed().as_secs_f64();
         write_outputs(&results, out)?;
     }
@@ -241,10 +361,7 @@ fn run_scene(
     };
     let mut renderer = Renderer::with_settings(gpu, &scene, render_settings)?;
     let frames = (settings.warmup, settings.repeat);
-    let other = match settings.layout {
-        AbufferLayout::Packed => AbufferLayout::Paged,
-        AbufferLayout::Paged => AbufferLayout::Packed,
-    };
+    let other = other_layout(settings.layout);
     let image = |suffix: &str| out.join("images").join(format!("{}_{suffix}.png", scene.name));
 
     // Tables 1–3: the three scenarios of one static view.
@@ -254,11 +371,31 @@ fn run_scene(
     };
     let none = measure(&mut renderer, Scenario::None)?;
     let full = measure(&mut renderer, Scenario::Full)?;
+    let bvh = measure(&mut renderer, Scenario::Bvh)?;
+    let bvh_image = image::DynamicImage::ImageRgba8(renderer.read_output()?).to_rgb8();
     let selective = measure(&mut renderer, Scenario::Selective)?;
     let selective_image = image::DynamicImage::ImageRgba8(renderer.read_output()?).to_rgb8();
     let mask = renderer.read_gbuffer()?.reflective_mask();
     save_png(&image("selective"), &selective_image)?;
+    save_png(&image("bvh"), &bvh_image)?;
     save_png(&image("mask"), &mask)?;
+    // Embree on the rays `selective` just traced (median of the measured repeats).
+    bar.set_message(format!("{name}: embree"));
+    let rays = renderer.reflection_rays()?;
+    let mut embree: Vec<reference::RayTraceStats> = (0..settings.repeat.max(1))
+        .map(|_| reference::trace_rays(&scene, &rays).1)
+        .collect();
+    embree.sort_by(|a, b| a.trace_ms.total_cmp(&b.trace_ms));
+    let embree = embree.swap_remove(embree.len() / 2);
+    bar.inc(1);
+    let judged_image = match settings.scenario {
+        Scenario::Selective => selective_image.clone(),
+        Scenario::Bvh => bvh_image,
+        other => {
+            renderer.measure(&camera, &view.name, other, (0, 1), || ())?;
+            image::DynamicImage::ImageRgba8(renderer.read_output()?).to_rgb8()
+        }
+    };
 
     // The same two scenarios in the other layout, side by side (the layouts table; Table 1
     // and Figure 5 take the paged one).
@@ -281,6 +418,21 @@ fn run_scene(
             selective: measure(Scenario::Selective)?,
         }
     };
+    let layout_label = |scenario: Scenario, layout: AbufferLayout| format!("{scenario} ({layout})");
+    let peers = Peers {
+        scene: scene.name.clone(),
+        view: view.name.clone(),
+        frames: settings.repeat,
+        moving: false,
+        runs: vec![
+            PeerRun::of_frame(layout_label(Scenario::Selective, settings.layout), &selective),
+            PeerRun::of_frame(layout_label(Scenario::Full, settings.layout), &full),
+            PeerRun::of_frame(layout_label(Scenario::Selective, other), &other_layout.selective),
+            PeerRun::of_frame(layout_label(Scenario::Full, other), &other_layout.full),
+            PeerRun::of_frame("bvh".into(), &bvh),
+            PeerRun::of_embree(&embree, false),
+        ],
+    };
 
     // Figures 6–7: every covered pixel of a growing region traced, as if all were reflective.
     let steps = settings.coverage_steps.max(1);
@@ -295,7 +447,7 @@ fn run_scene(
         let stats = renderer.measure(
             &camera,
             &view.name,
-            Scenario::Selective,
+            settings.scenario,
             (warmup, settings.repeat),
             || bar.inc(1),
         )?;
@@ -313,7 +465,8 @@ fn run_scene(
     let xy: Vec<(f64, f64)> = coverage.iter().map(|p| (p.coverage_percent, p.trace_ms)).collect();
     let coverage_fit = fit::Line::least_squares(&xy);
 
-    // Figure 8: the selective image against the exact reference.
+    // Figure 8: the image of `settings.scenario` (the paper's: selective) against the exact
+    // reference.
     bar.set_message(format!("{name}: reference"));
     let t = Instant::now();
     let reference_settings = ReferenceSettings {
@@ -324,8 +477,8 @@ fn run_scene(
     };
     let reference_image = reference::render(&scene, view, &reference_settings, false)?;
     let reference_seconds = t.elapsed().as_secs_f64();
-    let (quality_all, pictures) = crate::metrics::compare(&reference_image, &selective_image, None)?;
-    let (quality_reflective, _) = crate::metrics::compare(&reference_image, &selective_image, Some(&mask))?;
+    let (quality_all, pictures) = crate::metrics::compare(&reference_image, &judged_image, None)?;
+    let (quality_reflective, _) = crate::metrics::compare(&reference_image, &judged_image, Some(&mask))?;
     save_png(&image("reference"), &reference_image)?;
     save_png(&image("flip"), &pictures.flip)?;
     save_png(&image("perceptible"), &pictures.perceptible)?;
@@ -343,7 +496,76 @@ fn run_scene(
         quality_all,
         quality_reflective,
         reference_seconds,
+        peers,
     })
+}
+
+/// The peers in motion: `settings.flythrough_frames` frames of the scene's flythrough (spread
+/// over [`FLYTHROUGH_SECONDS`]) in every scenario that traces, each layout, and Embree rebuilding
+/// its BVH every frame for the rays `selective` traced; each the mean over the frames.
+fn run_flythrough(gpu: &Gpu, settings: &BenchSettings, name: &str, bar: &indicatif::ProgressBar) -> Result<Peers> {
+    bar.set_message(format!("{name}: loading"));
+    let scene = crate::scene::load(name)?;
+    let view = scene.view(Some("flythrough")).or_else(|_| scene.view(None))?;
+    let n = settings.flythrough_frames;
+    let times: Vec<f32> = (0..n).map(|i| FLYTHROUGH_SECONDS * i as f32 / n as f32).collect();
+    let base = RenderSettings {
+        voxels: settings.voxels,
+        abuffer: settings.abuffer,
+        ..RenderSettings::new(settings.width, settings.height)
+    };
+    let other = other_layout(settings.layout);
+    let mut runs = Vec::new();
+    let mut embree = Vec::new();
+    for (layout, scenario) in [
+        (settings.layout, Scenario::Selective),
+        (settings.layout, Scenario::Full),
+        (other, Scenario::Selective),
+        (other, Scenario::Full),
+        (settings.layout, Scenario::Bvh),
+    ] {
+        bar.set_message(format!("{name}: flythrough, {scenario} ({layout})"));
+        let mut renderer = Renderer::with_settings(gpu, &scene, RenderSettings { layout, ..base })?;
+        let camera_at = |t: f32| Camera::new(&view.at(t), settings.width, settings.height, scene.bounds_at(t));
+        // Warm-up at a time that is not measured: every measured frame is one in motion (a
+        // BVH kept from the warm-up would make the first one free).
+        renderer.set_time(FLYTHROUGH_SECONDS);
+        for _ in 0..settings.warmup {
+            renderer.render(&camera_at(FLYTHROUGH_SECONDS), &view.name, scenario)?;
+            bar.inc(1);
+        }
+        let mut frames = Vec::new();
+        for &t in &times {
+            renderer.set_time(t);
+            let stats = renderer.render(&camera_at(t), &view.name, scenario)?;
+            bar.inc(1);
+            let label = match scenario {
+                Scenario::Bvh => "bvh".to_string(),
+                _ => format!("{scenario} ({layout})"),
+            };
+            frames.push(PeerRun::of_frame(label, &stats));
+            if scenario == Scenario::Selective && layout == settings.layout {
+                let rays = renderer.reflection_rays()?;
+                embree.push(PeerRun::of_embree(&reference::trace_rays(&scene.at(t), &rays).1, true));
+            }
+        }
+        runs.push(PeerRun::mean(&frames));
+    }
+    runs.push(PeerRun::mean(&embree));
+    Ok(Peers {
+        scene: scene.name.clone(),
+        view: view.name.clone(),
+        frames: n,
+        moving: true,
+        runs,
+    })
+}
+
+fn other_layout(layout: AbufferLayout) -> AbufferLayout {
+    match layout {
+        AbufferLayout::Packed => AbufferLayout::Paged,
+        AbufferLayout::Paged => AbufferLayout::Packed,
+    }
 }
 
 /// Writes every table (CSV and JSON), chart and the report for what has been measured so far.
@@ -359,17 +581,41 @@ fn write_outputs(results: &BenchResults, out: &Path) -> Result<()> {
             let a = &s.selective.abuffer;
             [("x", &a.x), ("y", &a.y), ("z", &a.z)].map(|(axis, st)| plot::Bar {
                 label: format!("{} {axis}", s.scene),
-                used: mb(st.used_bytes),
-                waste: mb(st.waste_bytes),
+                bottom: mb(st.used_bytes),
+                top: mb(st.waste_bytes),
             })
         })
         .collect();
-    plot::used_and_waste(
+    plot::stacked_bars(
         &out.join("figure5"),
         "A-buffer memory per axis, dominant mode (Figure 5)",
         "MB",
+        ["used", "waste (paging)"],
         &bars,
     )?;
+    for peers in results.scenes.iter().map(|s| &s.peers).chain(&results.flythrough) {
+        let bars: Vec<plot::Bar> = peers
+            .runs
+            .iter()
+            .map(|r| plot::Bar {
+                label: r.peer.clone(),
+                bottom: r.construction_ms,
+                top: r.trace_ms,
+            })
+            .collect();
+        let what = if peers.moving {
+            "flythrough, mean per frame"
+        } else {
+            "static view, median frame"
+        };
+        plot::stacked_bars(
+            &out.join(peers_chart(&peers.scene)),
+            &format!("{}: the method and its peers ({what})", peers.scene),
+            "ms per frame",
+            ["construction", "ray tracing"],
+            &bars,
+        )?;
+    }
     for s in &results.scenes {
         let points: Vec<(f64, f64)> = s.coverage.iter().map(|p| (p.coverage_percent, p.trace_ms)).collect();
         plot::points_and_line(
@@ -385,6 +631,11 @@ fn write_outputs(results: &BenchResults, out: &Path) -> Result<()> {
     }
     save_text(&out.join("results.json"), &serde_json::to_string_pretty(results)?)?;
     save_text(&out.join("report.md"), &report::markdown(results, &tables, &paper))
+}
+
+/// The peers chart's file stem for a scene.
+fn peers_chart(scene: &str) -> PathBuf {
+    PathBuf::from(format!("peers_{scene}"))
 }
 
 /// The coverage chart's file stem for a scene.

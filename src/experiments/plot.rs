@@ -7,23 +7,24 @@ use plotters::prelude::*;
 use std::path::Path;
 
 const SIZE: (u32, u32) = (960, 540);
-const USED: RGBColor = RGBColor(31, 119, 180);
-const WASTE: RGBColor = RGBColor(255, 127, 14);
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+const ORANGE: RGBColor = RGBColor(255, 127, 14);
 
-/// One bar of a stacked used/waste chart.
+/// One bar of a chart of two stacked parts.
 pub struct Bar {
     pub label: String,
-    pub used: f64,
-    pub waste: f64,
+    pub bottom: f64,
+    pub top: f64,
 }
 
-/// Figure 5: per-axis A-buffer memory, used stacked under waste, as `stem.svg` and `stem.png`.
-pub fn used_and_waste(stem: &Path, title: &str, y_label: &str, bars: &[Bar]) -> Result<()> {
+/// Bars of two stacked parts named `legend` (Figure 5: used under waste; the peers: construction
+/// under ray tracing), as `stem.svg` and `stem.png`.
+pub fn stacked_bars(stem: &Path, title: &str, y_label: &str, legend: [&str; 2], bars: &[Bar]) -> Result<()> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(drawing)?;
-        let top = bars.iter().map(|b| b.used + b.waste).fold(0.0, f64::max).max(1e-9) * 1.1;
+        let top = bars.iter().map(|b| b.bottom + b.top).fold(0.0, f64::max).max(1e-9) * 1.1;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 22))
             .margin(16)
@@ -52,19 +53,25 @@ pub fn used_and_waste(stem: &Path, title: &str, y_label: &str, bars: &[Bar]) -> 
             r
         };
         chart
-            .draw_series(bars.iter().enumerate().map(|(i, b)| rect(i, 0.0, b.used, USED)))
+            .draw_series(
+                bars.iter()
+                    .enumerate()
+                    .filter(|(_, b)| b.bottom > 0.0)
+                    .map(|(i, b)| rect(i, 0.0, b.bottom, BLUE)),
+            )
             .map_err(drawing)?
-            .label("used")
-            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 12, y + 6)], USED.filled()));
+            .label(legend[0])
+            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 12, y + 6)], BLUE.filled()));
         chart
             .draw_series(
                 bars.iter()
                     .enumerate()
-                    .map(|(i, b)| rect(i, b.used, b.used + b.waste, WASTE)),
+                    .filter(|(_, b)| b.top > 0.0)
+                    .map(|(i, b)| rect(i, b.bottom, b.bottom + b.top, ORANGE)),
             )
             .map_err(drawing)?
-            .label("waste (paging)")
-            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 12, y + 6)], WASTE.filled()));
+            .label(legend[1])
+            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 12, y + 6)], ORANGE.filled()));
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
@@ -115,16 +122,16 @@ pub fn points_and_line(
             .draw_series(
                 [(0.0, intercept), (x_max, intercept + slope * x_max)]
                     .windows(2)
-                    .map(|w| PathElement::new(w.to_vec(), WASTE.stroke_width(2))),
+                    .map(|w| PathElement::new(w.to_vec(), ORANGE.stroke_width(2))),
             )
             .map_err(drawing)?
             .label("least-squares line")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], WASTE.stroke_width(2)));
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], ORANGE.stroke_width(2)));
         chart
-            .draw_series(points.iter().map(|&p| Circle::new(p, 4, USED.filled())))
+            .draw_series(points.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))
             .map_err(drawing)?
             .label("measured")
-            .legend(|(x, y)| Circle::new((x + 8, y), 4, USED.filled()));
+            .legend(|(x, y)| Circle::new((x + 8, y), 4, BLUE.filled()));
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperLeft)

@@ -3,7 +3,7 @@
 
 use super::paper::Paper;
 use super::tables::Tables;
-use super::{BenchResults, coverage_chart};
+use super::{BenchResults, coverage_chart, peers_chart};
 use std::fmt::Write;
 
 /// The targets of the bench (ISSUES: `srrt bench`), checked against a run.
@@ -17,6 +17,58 @@ fn verdict(met: bool) -> &'static str {
 
 fn opt(v: Option<f64>, digits: usize) -> String {
     v.map(|v| format!("{v:.digits$}")).unwrap_or_else(|| "–".into())
+}
+
+/// The method beside the GPU BVH and Embree.
+fn peers_section(md: &mut String, r: &BenchResults, t: &Tables) {
+    let _ = writeln!(md, "## Peers: the method beside a GPU BVH and Embree\n");
+    let _ = writeln!(
+        md,
+        "The same reflection rays through each: the representation (`selective`, `full`, in each \
+         layout), a BVH built on the CPU (obvhs: PLOC, once for a static scene, every frame for a \
+         moving one) and traversed on the same adapter (`bvh`), and Embree on the CPU's cores \
+         (closest hits only, no alpha test, no shading: `srrt reference --reflection-rays`). \
+         Construction = what the frame rebuilds (the representation every frame; a static \
+         scene's BVH only once: its build is the build column); static rows are the median \
+         frame, flythrough rows the mean over {} frames in motion. Ratios are over the first \
+         row of each scene (`selective`, main layout).\n",
+        r.settings.flythrough_frames
+    );
+    let _ = writeln!(
+        md,
+        "| scene | motion | peer | device | construction (ms) | trace (ms) | total (ms) | rays | Mrays/s | MB | build (ms) | construction × | trace × | total × | memory × |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for row in &t.peers {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.1} | {:.1} | {} | {} | {:.3} | {} | {} | {:.3} | {:.3} | {} | {} |",
+            row.scene,
+            row.motion,
+            row.peer,
+            row.device,
+            row.construction_ms,
+            row.trace_ms,
+            opt(row.total_ms, 1),
+            row.rays,
+            row.mrays_per_s,
+            opt(row.memory_mb, 2),
+            opt(row.build_ms, 1),
+            row.construction_over_selective,
+            row.trace_over_selective,
+            opt(row.total_over_selective, 3),
+            opt(row.memory_over_selective, 3)
+        );
+    }
+    let _ = writeln!(md);
+    for peers in r.scenes.iter().map(|s| &s.peers).chain(&r.flythrough) {
+        let _ = writeln!(
+            md,
+            "![{} peers]({}.png)\n",
+            peers.scene,
+            peers_chart(&peers.scene).display()
+        );
+    }
 }
 
 pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
@@ -159,6 +211,8 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
     }
     let _ = writeln!(md);
 
+    peers_section(&mut md, r, t);
+
     // Figure 5.
     let _ = writeln!(md, "## Figure 5: used and wasted memory per axis\n");
     let _ = writeln!(md, "![Figure 5](figure5.png)\n");
@@ -274,7 +328,7 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
     );
 
     // Figure 8.
-    let _ = writeln!(md, "## Figure 8: selective against the exact reference\n");
+    let _ = writeln!(md, "## Figure 8: {} against the exact reference\n", s.scenario);
     let _ = writeln!(
         md,
         "Reference: `srrt reference` (Embree on the CPU; same camera, pixel centres, shading and \
@@ -306,6 +360,7 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
         let _ = writeln!(
             md,
             "- {n} (reference in {:.1} s): [selective](images/{n}_selective.png), \
+             [bvh](images/{n}_bvh.png), \
              [reference](images/{n}_reference.png), [FLIP error](images/{n}_flip.png), \
              [perceptible pixels](images/{n}_perceptible.png), [reflective pixels](images/{n}_mask.png)",
             scene.reference_seconds
@@ -322,7 +377,7 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
     let _ = writeln!(
         md,
         "\nEvery table is also in CSV and JSON beside this report (`table1`, `figure5`, `layouts`, \
-         `table2`, `table3`, `coverage`, `coverage_fit`, `figure8`), and `results.json` holds every frame's \
+         `peers`, `table2`, `table3`, `coverage`, `coverage_fit`, `figure8`), and `results.json` holds every frame's \
          full statistics."
     );
     md

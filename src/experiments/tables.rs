@@ -2,7 +2,7 @@
 //! figures beside ours where it published them.
 
 use super::paper::Paper;
-use super::{BenchResults, CoveragePoint};
+use super::{BenchResults, CoveragePoint, Peers};
 use crate::metrics::Comparison;
 use crate::output::save_text;
 use crate::render::FrameStats;
@@ -68,6 +68,29 @@ pub struct LayoutRow {
     pub ray_tracing_speedup: f64,
     /// This row's construction ms over paged's.
     pub construction_ratio: f64,
+}
+
+/// The peers table: the method beside the GPU BVH and Embree, per frame, and each over
+/// `selective` in the main layout (the first run of a scene).
+#[derive(Clone, Debug, Serialize)]
+pub struct PeerRow {
+    pub scene: String,
+    /// `static` (the median frame of the default view) or `flythrough` (the mean per frame).
+    pub motion: &'static str,
+    pub frames: u32,
+    pub peer: String,
+    pub device: String,
+    pub construction_ms: f64,
+    pub trace_ms: f64,
+    pub total_ms: Option<f64>,
+    pub rays: u64,
+    pub mrays_per_s: f64,
+    pub memory_mb: Option<f64>,
+    pub build_ms: Option<f64>,
+    pub construction_over_selective: f64,
+    pub trace_over_selective: f64,
+    pub total_over_selective: Option<f64>,
+    pub memory_over_selective: Option<f64>,
 }
 
 /// Figure 5: per-axis used and wasted (paging) memory.
@@ -138,6 +161,7 @@ pub struct Tables {
     pub table1: Vec<MemoryRow>,
     pub figure5: Vec<AxisRow>,
     pub layouts: Vec<LayoutRow>,
+    pub peers: Vec<PeerRow>,
     pub table2: Vec<StageRow>,
     pub table3: Vec<SpeedupRow>,
     pub coverage: Vec<CoveragePoint>,
@@ -151,6 +175,7 @@ impl Tables {
             table1: Vec::new(),
             figure5: Vec::new(),
             layouts: Vec::new(),
+            peers: Vec::new(),
             table2: Vec::new(),
             table3: Vec::new(),
             coverage: Vec::new(),
@@ -219,6 +244,7 @@ impl Tables {
                 paper_selective_over_full: p3.map(|p| p.selective_over_full),
                 paper_none_over_selective: p3.map(|p| p.none_over_selective),
             });
+            t.peers.extend(peer_rows(&s.peers));
             t.coverage.extend(s.coverage.iter().cloned());
             let full_screen_ms = s.coverage.last().map_or(0.0, |p| p.trace_ms);
             t.coverage_fit.push(FitRow {
@@ -234,6 +260,9 @@ impl Tables {
                 t.figure8.push(quality_row(name, pixels, c, paper_percent));
             }
         }
+        if let Some(flythrough) = &results.flythrough {
+            t.peers.extend(peer_rows(flythrough));
+        }
         t
     }
 
@@ -242,6 +271,7 @@ impl Tables {
         write_rows(out, "table1", &self.table1)?;
         write_rows(out, "figure5", &self.figure5)?;
         write_rows(out, "layouts", &self.layouts)?;
+        write_rows(out, "peers", &self.peers)?;
         write_rows(out, "table2", &self.table2)?;
         write_rows(out, "table3", &self.table3)?;
         write_rows(out, "coverage", &self.coverage)?;
@@ -294,6 +324,37 @@ fn layout_row(f: &FrameStats, paged: &FrameStats) -> LayoutRow {
         ray_tracing_speedup: paged.table2_ms.ray_tracing / f.table2_ms.ray_tracing.max(1e-9),
         construction_ratio: f.table2_ms.construction / paged.table2_ms.construction.max(1e-9),
     }
+}
+
+fn peer_rows(p: &Peers) -> Vec<PeerRow> {
+    let Some(selective) = p.runs.first() else {
+        return Vec::new();
+    };
+    let over = |a: f64, b: f64| a / b.max(1e-9);
+    p.runs
+        .iter()
+        .map(|r| PeerRow {
+            scene: p.scene.clone(),
+            motion: if p.moving { "flythrough" } else { "static" },
+            frames: p.frames,
+            peer: r.peer.clone(),
+            device: r.device.clone(),
+            construction_ms: r.construction_ms,
+            trace_ms: r.trace_ms,
+            total_ms: r.total_ms,
+            rays: r.rays,
+            mrays_per_s: r.rays as f64 / (r.trace_ms * 1e3).max(1e-9),
+            memory_mb: r.memory_bytes.map(mb),
+            build_ms: r.build_ms,
+            construction_over_selective: over(r.construction_ms, selective.construction_ms),
+            trace_over_selective: over(r.trace_ms, selective.trace_ms),
+            total_over_selective: r.total_ms.zip(selective.total_ms).map(|(a, b)| over(a, b)),
+            memory_over_selective: r
+                .memory_bytes
+                .zip(selective.memory_bytes)
+                .map(|(a, b)| over(a as f64, b as f64)),
+        })
+        .collect()
 }
 
 fn quality_row(scene: &str, pixels: &'static str, c: &Comparison, paper: Option<f64>) -> QualityRow {

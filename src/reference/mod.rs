@@ -10,6 +10,7 @@
 //! Embree filter callback would do, without a callback.
 
 use crate::render::shading::{encode_srgb8, shade_surface, srgb_to_linear};
+use crate::render::trace::ReflectionRay;
 use crate::scene::{Camera, Scene, Texture, View};
 use anyhow::{Result, bail};
 use cgmath::Vector3;
@@ -150,14 +151,9 @@ fn v3(v: Vec3) -> Vector3<f32> {
     Vector3::new(v.x, v.y, v.z)
 }
 
-/// Renders `view` of `scene`; `progress` shows a bar on the terminal.
-pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool) -> Result<image::RgbImage> {
-    if s.width == 0 || s.height == 0 || s.spp == 0 {
-        bail!("the image size and the samples per pixel must be positive");
-    }
-    let flat = Flat::new(scene);
-    let device = Device::new();
-    let mut mesh = TriangleMesh::unanimated(&device, flat.triangles.len(), flat.positions.len());
+/// The scene's triangles in one Embree scene (primID = the scene's triangle id), to commit.
+fn embree_scene<'d>(device: &'d Device, flat: &Flat) -> embree::Scene<'d> {
+    let mut mesh = TriangleMesh::unanimated(device, flat.triangles.len(), flat.positions.len());
     {
         let mut vertices = mesh.vertex_buffer.map();
         for (i, p) in flat.positions.iter().enumerate() {
@@ -170,9 +166,87 @@ pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool)
     }
     let mut geometry = Geometry::Triangle(mesh);
     geometry.commit();
-    let mut embree_scene = embree::Scene::new(&device);
+    let mut embree_scene = embree::Scene::new(device);
     embree_scene.attach_geometry(geometry);
-    let committed = embree_scene.commit();
+    embree_scene
+}
+
+/// Embree's nearest hit of o + t·d past `t_min`, re-cast past triangle `skip`: (id, t, and
+/// the hit's barycentric u, v).
+fn closest_hit(
+    scene: &embree::CommittedScene,
+    o: Vec3,
+    d: Vec3,
+    t_min: f32,
+    skip: u32,
+) -> Option<(u32, f32, f32, f32)> {
+    let mut t_start = t_min;
+    for _ in 0..ALPHA_RECASTS {
+        let mut rh = RayHit::new(Ray::segment(v3(o), v3(d), t_start, f32::INFINITY));
+        let mut ctx = IntersectContext::incoherent();
+        scene.intersect(&mut ctx, &mut rh);
+        if !rh.hit.hit() {
+            return None;
+        }
+        let t = rh.ray.tfar;
+        if rh.hit.primID != skip {
+            return Some((rh.hit.primID, t, rh.hit.u, rh.hit.v));
+        }
+        t_start = t * (1.0 + 1e-6) + 1e-7;
+    }
+    None
+}
+
+/// Embree on a renderer's rays (the peers table): how long the intersections alone took.
+#[derive(Clone, Debug, Default, serde::Serialize, PartialEq)]
+pub struct RayTraceStats {
+    pub rays: u64,
+    pub hits: u64,
+    /// Building Embree's BVH (commit), ms.
+    pub build_ms: f64,
+    /// Tracing the rays (closest hit, no shading), ms.
+    pub trace_ms: f64,
+    pub mrays_per_s: f64,
+    pub threads: usize,
+}
+
+/// Traces `rays` through `scene` (posed at the time the rays were made) with Embree on every
+/// core: closest hits only, no alpha test and no shading, timed apart from building. Returns
+/// each ray's hit (triangle id, distance) and the timings.
+pub fn trace_rays(scene: &Scene, rays: &[ReflectionRay]) -> (Vec<Option<(u32, f32)>>, RayTraceStats) {
+    let flat = Flat::new(scene);
+    let device = Device::new();
+    let start = std::time::Instant::now();
+    let unbuilt = embree_scene(&device, &flat);
+    let committed = unbuilt.commit();
+    let build_ms = start.elapsed().as_secs_f64() * 1e3;
+    let start = std::time::Instant::now();
+    let hits: Vec<Option<(u32, f32)>> = rays
+        .par_iter()
+        .with_min_len(256)
+        .map(|r| closest_hit(&committed, r.origin, r.direction, r.t_min, r.skip).map(|(id, t, _, _)| (id, t)))
+        .collect();
+    let trace_ms = start.elapsed().as_secs_f64() * 1e3;
+    let stats = RayTraceStats {
+        rays: rays.len() as u64,
+        hits: hits.iter().flatten().count() as u64,
+        build_ms,
+        trace_ms,
+        mrays_per_s: rays.len() as f64 / (trace_ms * 1e3).max(1e-9),
+        threads: rayon::current_num_threads(),
+    };
+    (hits, stats)
+}
+
+/// Renders `view` of `scene`; `progress` shows a bar on the terminal.
+pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool) -> Result<image::RgbImage> {
+    if s.width == 0 || s.height == 0 || s.spp == 0 {
+        bail!("the image size and the samples per pixel must be positive");
+    }
+    let flat = Flat::new(scene);
+    let device = Device::new();
+    let unbuilt = embree_scene(&device, &flat);
+    let committed = unbuilt.commit();
 
     let camera = Camera::new(view, s.width, s.height, scene.bounds());
     let epsilon = scene.bounds().diagonal() * 1e-5;
@@ -319,22 +393,8 @@ impl Tracer<'_> {
 
     /// Embree's closest hit past `t0`, re-cast past triangle `skip`.
     fn cast(&self, o: Vec3, d: Vec3, t0: f32, skip: u32) -> Option<SurfaceHit> {
-        let mut t_start = t0;
-        for _ in 0..ALPHA_RECASTS {
-            let mut rh = RayHit::new(Ray::segment(v3(o), v3(d), t_start, f32::INFINITY));
-            let mut ctx = IntersectContext::incoherent();
-            self.committed.intersect(&mut ctx, &mut rh);
-            if !rh.hit.hit() {
-                return None;
-            }
-            let t = rh.ray.tfar;
-            if rh.hit.primID == skip {
-                t_start = t * (1.0 + 1e-6) + 1e-7;
-                continue;
-            }
-            return Some(self.resolve(rh.hit.primID, rh.hit.u, rh.hit.v, o + d * t, t, d));
-        }
-        None
+        let (triangle, t, u, v) = closest_hit(self.committed, o, d, t0, skip)?;
+        Some(self.resolve(triangle, u, v, o + d * t, t, d))
     }
 
     fn resolve(&self, triangle: u32, u: f32, v: f32, p: Vec3, t: f32, d: Vec3) -> SurfaceHit {

@@ -13,18 +13,20 @@
 //! Scenario `none` runs the left branch only; `full` (Hu et al. 2014: all-axes A-buffers, every
 //! covered pixel traced) and `selective` (the paper: dominant-axis A-buffers, only reflective
 //! pixels traced) also build the two-level representation and trace reflections through it.
+//! The peer, `bvh`, traces the same pixels as `selective` through a BVH built on the CPU.
 
 use super::abuffer::{AbufferLayout, AbufferMode, Abuffers, Storage, StorageSettings};
 use super::animate::AnimatePass;
+use super::bvh::{Bvh, BvhGeometry};
 use super::entries::ENTRY_BYTES;
-use super::gbuffer::{GBuffer, GBufferPass};
+use super::gbuffer::{GBuffer, GBufferPass, GBufferReadback};
 use super::grid::GridUniform;
 use super::packed::LongSort;
 use super::pool;
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
-use super::stats::{AbufferStats, AxisStats, FrameStats, Scenario, Table2, TraceStats, VoxelStats};
-use super::trace::{TracePass, TraceSet};
+use super::stats::{AbufferStats, AxisStats, BvhStats, FrameStats, Scenario, Table2, TraceStats, VoxelStats};
+use super::trace::{ReflectionRay, TracePass, TraceSet, Traversal, reflection_rays};
 use super::voxels::Voxels;
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
@@ -84,6 +86,23 @@ pub struct Representation {
     pub trace: TracePass,
 }
 
+/// Scenario `bvh`: the BVH and the trace through it.
+pub struct BvhTrace {
+    /// The scene box and M (the rays' texel units, as the representation's trace measures them).
+    grid: wgpu::Buffer,
+    pub bvh: Bvh,
+    pub trace: TracePass,
+}
+
+fn grid_buffer(gpu: &Gpu) -> wgpu::Buffer {
+    gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("grid"),
+        size: std::mem::size_of::<GridUniform>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
 pub struct Renderer<'g> {
     gpu: &'g Gpu,
     settings: RenderSettings,
@@ -98,6 +117,9 @@ pub struct Renderer<'g> {
     gbuffer_pass: GBufferPass,
     shade_pass: ShadePass,
     representation: Option<Representation>,
+    /// What scenario `bvh` builds its tree from, until it first runs; then its tree and trace.
+    bvh_geometry: Option<BvhGeometry>,
+    bvh: Option<BvhTrace>,
     profiler: Profiler,
     /// The screen-coverage experiment's region: `rows` in every `period` (see
     /// [`TraceSet::CoveredRows`]).
@@ -106,28 +128,6 @@ pub struct Renderer<'g> {
     animate: Option<AnimatePass>,
     /// Seconds into the animation.
     time: f32,
-}
-
-/// The G-buffer read back to the CPU, one `[f32; 4]` per pixel and target, row-major.
-pub struct GBufferReadback {
-    pub width: u32,
-    pub height: u32,
-    pub position_id: Vec<[f32; 4]>,
-    pub normal_material: Vec<[f32; 4]>,
-    pub diffuse_reflectivity: Vec<[f32; 4]>,
-    pub ray_origin_power: Vec<[f32; 4]>,
-}
-
-impl GBufferReadback {
-    /// The reflective pixels (covered, reflectivity > 0: the ones `selective` traces) white on
-    /// black, for `compare --mask`.
-    pub fn reflective_mask(&self) -> image::GrayImage {
-        image::GrayImage::from_fn(self.width, self.height, |x, y| {
-            let i = (y * self.width + x) as usize;
-            let reflective = self.position_id[i][3] >= 0.0 && self.diffuse_reflectivity[i][3] > 0.0;
-            image::Luma([if reflective { 255 } else { 0 }])
-        })
-    }
 }
 
 impl<'g> Renderer<'g> {
@@ -156,6 +156,8 @@ impl<'g> Renderer<'g> {
             gbuffer_pass: GBufferPass::new(gpu, &scene_gpu),
             shade_pass: ShadePass::new(gpu, &scene_gpu),
             representation: None,
+            bvh_geometry: Some(BvhGeometry::new(scene)),
+            bvh: None,
             profiler: Profiler::new(gpu, 16),
             coverage_region: None,
             animate,
@@ -168,12 +170,7 @@ impl<'g> Renderer<'g> {
     pub fn representation(&mut self) -> Result<&Representation> {
         if self.representation.is_none() {
             let m = self.settings.abuffer;
-            let grid = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("grid"),
-                size: std::mem::size_of::<GridUniform>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+            let grid = grid_buffer(self.gpu);
             let voxels = Voxels::new(self.gpu, &self.scene, &grid, self.voxel_resolution)?;
             let pages = self
                 .settings
@@ -196,9 +193,11 @@ impl<'g> Renderer<'g> {
                 self.gpu,
                 &self.scene,
                 &self.gbuffer,
-                &voxels,
                 &grid,
-                abuffers.read_access(),
+                Traversal::Representation {
+                    voxels: &voxels,
+                    entries: abuffers.read_access(),
+                },
             );
             self.representation = Some(Representation {
                 grid,
@@ -208,6 +207,18 @@ impl<'g> Renderer<'g> {
             });
         }
         Ok(self.representation.as_ref().expect("just built"))
+    }
+
+    /// Scenario `bvh`'s tree and trace, made on first use (its tree is built by the frame).
+    fn bvh_trace(&mut self) -> &mut BvhTrace {
+        if self.bvh.is_none() {
+            let geometry = self.bvh_geometry.take().expect("the geometry until the BVH is made");
+            let bvh = Bvh::new(self.gpu, geometry);
+            let grid = grid_buffer(self.gpu);
+            let trace = TracePass::new(self.gpu, &self.scene, &self.gbuffer, &grid, Traversal::Bvh(&bvh.layout));
+            self.bvh = Some(BvhTrace { grid, bvh, trace });
+        }
+        self.bvh.as_mut().expect("just made")
     }
 
     /// Moves the scene's moving meshes to `t` seconds for the frames that follow; the scene
@@ -245,7 +256,7 @@ impl<'g> Renderer<'g> {
             );
         }
         let mode = match scenario {
-            Scenario::None => None,
+            Scenario::None | Scenario::Bvh => None,
             Scenario::Full => Some(AbufferMode::AllAxes),
             Scenario::Selective => Some(AbufferMode::Dominant),
         };
@@ -327,9 +338,28 @@ impl<'g> Renderer<'g> {
         if mode.is_some() {
             self.representation()?;
         }
+        let set = match (self.coverage_region, scenario) {
+            (Some((rows, period)), _) => TraceSet::CoveredRows { rows, period },
+            (None, Scenario::Full) => TraceSet::Covered,
+            (None, _) => TraceSet::Reflective,
+        };
+        let bvh_stats = if scenario == Scenario::Bvh {
+            let (scene_box, voxels, abuffer, time) =
+                (self.scene_box, self.voxel_resolution, self.settings.abuffer, self.time);
+            let bvh = self.bvh_trace();
+            // The tree of the scene at this frame's time (built on the CPU; kept while nothing
+            // moves).
+            let stats = bvh.bvh.update(gpu, time)?;
+            let grid = GridUniform::new(scene_box, voxels, abuffer, false);
+            gpu.queue.write_buffer(&bvh.grid, 0, bytemuck::bytes_of(&grid));
+            stats
+        } else {
+            BvhStats::default()
+        };
         self.gbuffer_pass.prepare(gpu, camera);
         let mut representation = mode.and(self.representation.as_mut());
-        self.shade_pass.prepare(gpu, camera, representation.is_some());
+        let bvh = (scenario == Scenario::Bvh).then_some(self.bvh.as_ref()).flatten();
+        self.shade_pass.prepare(gpu, camera, scenario.traces());
         if let (Some(rep), Some(mode)) = (&representation, mode) {
             let grid = GridUniform::new(
                 self.scene_box,
@@ -338,13 +368,8 @@ impl<'g> Renderer<'g> {
                 mode == AbufferMode::AllAxes,
             );
             gpu.queue.write_buffer(&rep.grid, 0, bytemuck::bytes_of(&grid));
-            let set = match (self.coverage_region, scenario) {
-                (Some((rows, period)), _) => TraceSet::CoveredRows { rows, period },
-                (None, Scenario::Full) => TraceSet::Covered,
-                (None, _) => TraceSet::Reflective,
-            };
-            rep.trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
         }
+
         let new_encoder = || {
             gpu.device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") })
@@ -394,18 +419,29 @@ impl<'g> Renderer<'g> {
                     pool.record_census(enc);
                 }
             });
-            // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective),
-            //    compacted into a list that sizes the trace's indirect dispatch.
+        }
+        // The trace and what it runs through: the representation, or the BVH.
+        let tracer = match (&representation, bvh) {
+            (Some(rep), _) => Some((&rep.trace, rep.abuffers.read_group())),
+            (None, Some(b)) => Some((&b.trace, &b.bvh.group)),
+            (None, None) => None,
+        };
+        if let Some((trace, _)) = tracer {
+            trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
+        }
+        if let Some((trace, traversal)) = tracer {
+            // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,
+            //    bvh), compacted into a list that sizes the trace's indirect dispatch.
             self.profiler.scope(gpu, &mut encoder, "compact", |enc| {
-                rep.trace.record_compaction(enc, &self.scene)
+                trace.record_compaction(enc, &self.scene)
             });
-            // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2).
+            // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2); or the BVH.
             self.profiler.scope(gpu, &mut encoder, "trace", |enc| {
-                rep.trace.record_trace(enc, &self.scene, rep.abuffers.read_group())
+                trace.record_trace(enc, &self.scene, traversal)
             });
         }
         // 6. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).
-        let reflections = representation.as_ref().map(|rep| &rep.trace.reflections);
+        let reflections = tracer.map(|(trace, _)| &trace.reflections);
         self.profiler.scope(gpu, &mut encoder, "shade", |enc| {
             self.shade_pass
                 .record(gpu, enc, &self.scene, &self.gbuffer, &self.output, reflections)
@@ -413,23 +449,27 @@ impl<'g> Renderer<'g> {
 
         self.profiler.resolve(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
-        let timings = self.profiler.finish(gpu)?;
+        let mut timings = self.profiler.finish(gpu)?;
+        if bvh_stats.rebuilt {
+            // CPU time, before the GPU's passes.
+            timings.passes.insert(0, ("bvh_build".into(), bvh_stats.build_ms));
+            timings.total += bvh_stats.build_ms;
+        }
         let counters = gpu.read_buffer(&self.shade_pass.counters, 0, 4)?;
         let reflective_pixels = u32::from_le_bytes(counters[0..4].try_into().expect("4 bytes")) as u64;
-        let (abuffer, voxels, (traced_pixels, trace)) = match &representation {
-            Some(rep) => (
-                abuffer_stats(gpu, &rep.abuffers)?,
-                voxel_stats(gpu, &rep.voxels)?,
-                rep.trace.read_counters(gpu)?,
-            ),
+        let (abuffer, voxels) = match &representation {
+            Some(rep) => (abuffer_stats(gpu, &rep.abuffers)?, voxel_stats(gpu, &rep.voxels)?),
             None => (
                 AbufferStats {
                     layout: self.settings.layout,
                     ..Default::default()
                 },
                 VoxelStats::default(),
-                (0, TraceStats::default()),
             ),
+        };
+        let (traced_pixels, trace) = match tracer {
+            Some((t, _)) => t.read_counters(gpu)?,
+            None => (0, TraceStats::default()),
         };
 
         Ok(FrameStats {
@@ -451,6 +491,7 @@ impl<'g> Renderer<'g> {
             reflective_pixels,
             traced_pixels,
             trace,
+            bvh: bvh_stats,
         })
     }
 
@@ -474,6 +515,13 @@ impl<'g> Renderer<'g> {
         let data = self.gpu.read_texture(&self.output.texture)?;
         image::RgbaImage::from_raw(self.width(), self.height(), data)
             .ok_or_else(|| anyhow::anyhow!("output readback has the wrong size"))
+    }
+
+    /// The first-bounce reflection rays that the last frame's `selective` or `bvh` traced (or
+    /// would have traced, from its G-buffer).
+    pub fn reflection_rays(&self) -> Result<Vec<ReflectionRay>> {
+        let texel = self.scene_box.size / self.settings.abuffer as f32;
+        Ok(reflection_rays(&self.read_gbuffer()?, texel))
     }
 
     /// The last frame's G-buffer.

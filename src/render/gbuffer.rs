@@ -228,3 +228,25 @@ impl GBufferPass {
         }
     }
 }
+
+/// The G-buffer read back to the CPU, one `[f32; 4]` per pixel and target, row-major.
+pub struct GBufferReadback {
+    pub width: u32,
+    pub height: u32,
+    pub position_id: Vec<[f32; 4]>,
+    pub normal_material: Vec<[f32; 4]>,
+    pub diffuse_reflectivity: Vec<[f32; 4]>,
+    pub ray_origin_power: Vec<[f32; 4]>,
+}
+
+impl GBufferReadback {
+    /// The reflective pixels (covered, reflectivity > 0: the ones `selective` traces) white on
+    /// black, for `compare --mask`.
+    pub fn reflective_mask(&self) -> image::GrayImage {
+        image::GrayImage::from_fn(self.width, self.height, |x, y| {
+            let i = (y * self.width + x) as usize;
+            let reflective = self.position_id[i][3] >= 0.0 && self.diffuse_reflectivity[i][3] > 0.0;
+            image::Luma([if reflective { 255 } else { 0 }])
+        })
+    }
+}

@@ -2,6 +2,7 @@
 
 pub mod abuffer;
 pub mod animate;
+pub mod bvh;
 pub mod debug;
 pub mod entries;
 pub mod frame;
@@ -16,5 +17,6 @@ pub mod stats;
 pub mod trace;
 pub mod voxels;
 
-pub use frame::{DEFAULT_ABUFFER, GBufferReadback, RenderSettings, Renderer};
+pub use frame::{DEFAULT_ABUFFER, RenderSettings, Renderer};
+pub use gbuffer::GBufferReadback;
 pub use stats::{FrameStats, Scenario};

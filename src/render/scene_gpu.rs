@@ -71,7 +71,9 @@ pub const HIT_TEXTURE_SIZE: u32 = 1024;
 /// the texture of whatever triangle a ray hits, and a compute pass cannot bind one texture per
 /// material (binding arrays are an optional feature that lavapipe lacks). Each layer is its
 /// texture's mip chain at S×S, S the largest side halved to at most [`HIT_TEXTURE_SIZE`]: the
-/// texture's own levels from the one of that size on, else its level 0 resampled.
+/// texture's own levels from the one of that size on, else its level 0 resampled. A material
+/// with an alpha mask gets a layer of its own, the mask's red channel in its alpha, so that a
+/// tracer that meets triangles (scenario `bvh`) alpha-tests as the rasterizer does.
 pub struct HitTextures {
     pub view: wgpu::TextureView,
     pub sampler: wgpu::Sampler,
@@ -82,25 +84,29 @@ impl HitTextures {
     /// Uploads the layers; returns them and each material's layer (or [`NO_LAYER`]).
     fn new(gpu: &Gpu, scene: &Scene, sampler: wgpu::Sampler) -> (HitTextures, Vec<u32>) {
         let max_layers = gpu.limits.max_texture_array_layers as usize;
-        let mut layers: Vec<usize> = Vec::new();
+        // (diffuse texture, alpha mask) of each layer.
+        let mut layers: Vec<(usize, Option<usize>)> = Vec::new();
         let material_layers = scene
             .materials
             .iter()
             .map(|m| match m.diffuse_texture {
-                Some(t) if scene.textures[t].srgb => match layers.iter().position(|&l| l == t) {
-                    Some(layer) => layer as u32,
-                    None if layers.len() < max_layers => {
-                        layers.push(t);
-                        layers.len() as u32 - 1
+                Some(t) if scene.textures[t].srgb => {
+                    let key = (t, m.alpha_texture);
+                    match layers.iter().position(|&l| l == key) {
+                        Some(layer) => layer as u32,
+                        None if layers.len() < max_layers => {
+                            layers.push(key);
+                            layers.len() as u32 - 1
+                        }
+                        None => NO_LAYER,
                     }
-                    None => NO_LAYER,
-                },
+                }
                 _ => NO_LAYER,
             })
             .collect();
         let largest = layers
             .iter()
-            .map(|&t| scene.textures[t].width().max(scene.textures[t].height()))
+            .map(|&(t, _)| scene.textures[t].width().max(scene.textures[t].height()))
             .max()
             .unwrap_or(1);
         // Halved as mip levels halve, so that the largest textures keep their own levels.
@@ -111,7 +117,20 @@ impl HitTextures {
         let chains: Vec<Vec<crate::scene::MipLevel>> = if layers.is_empty() {
             vec![Texture::from_rgba("white", 1, 1, vec![255; 4], true).levels]
         } else {
-            layers.iter().map(|&t| scene.textures[t].square_levels(size)).collect()
+            layers
+                .iter()
+                .map(|&(t, mask)| {
+                    let mut chain = scene.textures[t].square_levels(size);
+                    if let Some(mask) = mask {
+                        for (level, mask_level) in chain.iter_mut().zip(scene.textures[mask].square_levels(size)) {
+                            for (texel, m) in level.rgba.chunks_exact_mut(4).zip(mask_level.rgba.chunks_exact(4)) {
+                                texel[3] = m[0];
+                            }
+                        }
+                    }
+                    chain
+                })
+                .collect()
         };
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("hit textures"),

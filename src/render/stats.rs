@@ -13,6 +13,16 @@ pub enum Scenario {
     Full,
     /// The paper: dominant-axis A-buffers, only reflective pixels traced.
     Selective,
+    /// The peer: the reflective pixels traced through a BVH (built on the CPU, traversed on
+    /// the GPU) instead of voxels and A-buffers.
+    Bvh,
+}
+
+impl Scenario {
+    /// Whether the frame traces reflections.
+    pub fn traces(self) -> bool {
+        self != Scenario::None
+    }
 }
 
 impl std::fmt::Display for Scenario {
@@ -21,6 +31,7 @@ impl std::fmt::Display for Scenario {
             Scenario::None => "none",
             Scenario::Full => "full",
             Scenario::Selective => "selective",
+            Scenario::Bvh => "bvh",
         })
     }
 }
@@ -112,12 +123,22 @@ pub struct TraceStats {
     pub exact_tests: u64,
     /// Texels the 2D-DDA visited.
     pub texels_visited: u64,
+    /// BVH nodes (each two boxes) visited (scenario `bvh`; its triangle tests are
+    /// `exact_tests`).
+    pub nodes_visited: u64,
 }
 
 impl TraceStats {
     /// One line for people: the work per traced ray.
     pub fn summary(&self, rays: u64) -> String {
         let per = |v: u64| v as f64 / rays.max(1) as f64;
+        if self.nodes_visited > 0 {
+            return format!(
+                "trace per ray: {:.1} BVH nodes visited, {:.1} triangle tests",
+                per(self.nodes_visited),
+                per(self.exact_tests)
+            );
+        }
         format!(
             "trace per ray: {:.1} entries loaded, {:.1} in the depth window, {:.1} exact tests, {:.1} texels",
             per(self.entries_loaded),
@@ -150,10 +171,43 @@ pub struct FrameStats {
     pub reflective_pixels: u64,
     pub traced_pixels: u64,
     pub trace: TraceStats,
+    /// Scenario `bvh`'s tree (zeros otherwise).
+    pub bvh: BvhStats,
+}
+
+/// The BVH that scenario `bvh` traced.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct BvhStats {
+    /// CPU milliseconds to build the tree this frame traced and write it to the GPU (whenever
+    /// it was built: a static scene's tree is built once).
+    pub build_ms: f64,
+    /// Whether this frame built it (then `timings_ms.bvh_build` holds the same time).
+    pub rebuilt: bool,
+    /// Inner nodes (64 bytes each, two child boxes).
+    pub nodes: u64,
+    /// Bytes on the GPU: nodes and the leaves' triangle ids.
+    pub bytes: u64,
+    /// Levels of inner nodes on the longest path.
+    pub depth: u32,
+}
+
+impl BvhStats {
+    /// One line for people: the tree, its memory and what it took to build.
+    pub fn summary(&self) -> String {
+        format!(
+            "BVH: {} nodes, depth {}, {:.2} MB, built in {:.1} ms{}",
+            self.nodes,
+            self.depth,
+            self.bytes as f64 / 1e6,
+            self.build_ms,
+            if self.rebuilt { " this frame" } else { " (kept)" }
+        )
+    }
 }
 
 /// Milliseconds grouped as the paper's Table 2: construction = voxels + A-buffers (paged:
-/// `abuffers`; packed: `abuffers` (the count), `abuffer_scan`, `abuffer_fill`, `abuffer_sort`) (the
+/// `abuffers`; packed: `abuffers` (the count), `abuffer_scan`, `abuffer_fill`, `abuffer_sort`;
+/// scenario `bvh`: `bvh_build`, on the CPU, in the frames that build the tree) (the
 /// G-buffer is the deferred geometry step), ray tracing = the trace, others = compaction,
 /// shading and (in a moving scene) moving the vertices. The statistics census is left out of every group (it serves only these numbers).
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
@@ -168,7 +222,14 @@ pub struct Table2 {
 impl From<&PassTimings> for Table2 {
     fn from(t: &PassTimings) -> Table2 {
         let ms = |names: &[&str]| names.iter().filter_map(|n| t.get(n)).fold(0.0, |a, b| a + b);
-        let construction = ms(&["voxels", "abuffers", "abuffer_scan", "abuffer_fill", "abuffer_sort"]);
+        let construction = ms(&[
+            "voxels",
+            "abuffers",
+            "abuffer_scan",
+            "abuffer_fill",
+            "abuffer_sort",
+            "bvh_build",
+        ]);
         let deferred = ms(&["gbuffer"]);
         let ray_tracing = ms(&["trace"]);
         let others = ms(&["animate", "compact", "shade"]);

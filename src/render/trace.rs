@@ -1,9 +1,10 @@
 //! Ray-traced reflections (the paper's §3.1.2, §3.2.2; `trace.wgsl`): compaction of the pixels
-//! to trace, indirect dispatch, and the trace through voxels and A-buffers.
+//! to trace, indirect dispatch, and the trace — through voxels and A-buffers
+//! (`trace_grid.wgsl`) or, for the peer scenario `bvh`, through a BVH (`trace_bvh.wgsl`).
 
 use super::abuffer::ReadAccess;
 use super::entries;
-use super::gbuffer::GBuffer;
+use super::gbuffer::{GBuffer, GBufferReadback};
 use super::grid;
 use super::scene_gpu::{SceneGpu, VERTEX_WGSL};
 use super::shading;
@@ -12,9 +13,58 @@ use super::voxels::Voxels;
 use crate::gpu::{Gpu, layout};
 use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+/// Closer than this (A-buffer texels) a plane is the one the ray leaves, not one it meets
+/// (`MIN_T` in the shaders).
+pub const MIN_T: f32 = 0.01;
+/// Rays start this far (texels) off their surface, along its normal (`ORIGIN_OFFSET`).
+pub const ORIGIN_OFFSET: f32 = 0.02;
+
+/// The constants above for the shaders.
+fn constants_wgsl() -> String {
+    format!("const MIN_T: f32 = {MIN_T:?};\nconst ORIGIN_OFFSET: f32 = {ORIGIN_OFFSET:?};\n")
+}
+
+/// One first-bounce reflection ray as `trace.wgsl` casts it (world units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReflectionRay {
+    pub pixel: u32,
+    pub origin: Vec3,
+    /// Unit length.
+    pub direction: Vec3,
+    /// The triangle it leaves (skipped).
+    pub skip: u32,
+    /// Nearer than this a hit is the surface the ray leaves.
+    pub t_min: f32,
+}
+
+/// The reflection rays of `gbuffer`'s reflective pixels (the ones `selective` and `bvh` trace),
+/// as the trace makes them: the eye ray reflected about the G-buffer normal, from a hair off the
+/// surface; `texel`: the world size of one A-buffer texel (the unit of the offsets).
+pub fn reflection_rays(gbuffer: &GBufferReadback, texel: f32) -> Vec<ReflectionRay> {
+    (0..gbuffer.position_id.len())
+        .filter(|&i| gbuffer.position_id[i][3] >= 0.0 && gbuffer.diffuse_reflectivity[i][3] > 0.0)
+        .map(|i| {
+            let [px, py, pz, id] = gbuffer.position_id[i];
+            let p = Vec3::new(px, py, pz);
+            let [nx, ny, nz, _] = gbuffer.normal_material[i];
+            let n = Vec3::new(nx, ny, nz);
+            let [ex, ey, ez, _] = gbuffer.ray_origin_power[i];
+            let eye_ray = (p - Vec3::new(ex, ey, ez)).normalize();
+            ReflectionRay {
+                pixel: i as u32,
+                origin: p + n * ORIGIN_OFFSET * texel,
+                direction: eye_ray.reflect(n),
+                skip: id as u32,
+                t_min: MIN_T * texel,
+            }
+        })
+        .collect()
+}
 
 /// Words of the trace's counters: pixels listed, then (low, high) pairs (`trace.wgsl`).
-const COUNTER_WORDS: u64 = 10;
+const COUNTER_WORDS: u64 = 12;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -41,6 +91,18 @@ pub enum TraceSet {
     /// screen-coverage experiment (§4.3.2). Interleaved rows sample the whole view at every
     /// step, so the time measures coverage and not which band of the picture is traced.
     CoveredRows { rows: u32, period: u32 },
+}
+
+/// What the rays run through: its WGSL (`trace_ray`) and its group 1.
+pub enum Traversal<'a> {
+    /// The two-level representation: the voxels, then the A-buffer entries that `entries`
+    /// reads.
+    Representation {
+        voxels: &'a Voxels,
+        entries: ReadAccess<'a>,
+    },
+    /// Scenario `bvh`: the BVH whose group has this layout.
+    Bvh(&'a wgpu::BindGroupLayout),
 }
 
 pub struct TracePass {
@@ -70,65 +132,71 @@ fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu:
 }
 
 impl TracePass {
-    /// The trace of the G-buffer's pixels through `voxels` and the entries that `entries`
-    /// reads; `grid`: the representation's grid uniform.
-    pub fn new(
-        gpu: &Gpu,
-        scene: &SceneGpu,
-        gbuffer: &GBuffer,
-        voxels: &Voxels,
-        grid: &wgpu::Buffer,
-        entries: ReadAccess,
-    ) -> TracePass {
+    /// The trace of the G-buffer's pixels through `traversal`; `grid`: the grid uniform (the
+    /// scene box and the texel units the rays are measured in).
+    pub fn new(gpu: &Gpu, scene: &SceneGpu, gbuffer: &GBuffer, grid: &wgpu::Buffer, traversal: Traversal) -> TracePass {
         let device = &gpu.device;
         let (width, height) = (gbuffer.width, gbuffer.height);
-        let module = gpu.shader(
-            "trace.wgsl",
-            &[
-                shading::WGSL,
-                grid::WGSL,
-                VERTEX_WGSL,
-                &entries.wgsl,
-                include_str!("trace.wgsl"),
-                entries.search_wgsl,
-            ],
-        );
+        let constants = constants_wgsl();
+        let common = [shading::WGSL, grid::WGSL, VERTEX_WGSL, &constants];
+        let trace = include_str!("trace.wgsl");
+        let (module, traversal_layout, voxels) = match &traversal {
+            Traversal::Representation { voxels, entries } => {
+                let parts = [
+                    &entries.wgsl,
+                    trace,
+                    include_str!("trace_grid.wgsl"),
+                    entries.search_wgsl,
+                ];
+                let module = gpu.shader("trace.wgsl", &[&common[..], &parts[..]].concat());
+                (module, entries.layout, Some(*voxels))
+            }
+            Traversal::Bvh(layout) => {
+                let module = gpu.shader(
+                    "trace.wgsl",
+                    &[&common[..], &[trace, include_str!("trace_bvh.wgsl")]].concat(),
+                );
+                (module, *layout, None)
+            }
+        };
         let c = wgpu::ShaderStages::COMPUTE;
         let buf = |binding, ty| layout::buffer(binding, c, ty);
         let tex = |binding| layout::texture(binding, c, false);
         let uniform = wgpu::BufferBindingType::Uniform;
         let read = wgpu::BufferBindingType::Storage { read_only: true };
         let rw = wgpu::BufferBindingType::Storage { read_only: false };
+        // Binding 2, the voxel states, only for the representation.
+        let voxel_states = voxels.map(|_| buf(2, read));
+        let layout_entries = [
+            buf(0, uniform),
+            buf(1, uniform),
+            tex(3),
+            tex(4),
+            tex(5),
+            tex(6),
+            buf(7, rw),
+            buf(8, rw),
+            buf(10, rw),
+            buf(12, read),
+            buf(13, read),
+            wgpu::BindGroupLayoutEntry {
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+                ..layout::texture(14, c, true)
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 15,
+                visibility: c,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ];
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("trace"),
-            entries: &[
-                buf(0, uniform),
-                buf(1, uniform),
-                buf(2, read),
-                tex(3),
-                tex(4),
-                tex(5),
-                tex(6),
-                buf(7, rw),
-                buf(8, rw),
-                buf(10, rw),
-                buf(12, read),
-                buf(13, read),
-                wgpu::BindGroupLayoutEntry {
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2Array,
-                        multisampled: false,
-                    },
-                    ..layout::texture(14, c, true)
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 15,
-                    visibility: c,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
+            entries: &[&layout_entries[..], voxel_states.as_slice()].concat(),
         });
         let args_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("trace dispatch"),
@@ -136,7 +204,7 @@ impl TracePass {
         });
         let trace_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("trace"),
-            bind_group_layouts: &[Some(&scene.scene_layout), Some(entries.layout), Some(&layout)],
+            bind_group_layouts: &[Some(&scene.scene_layout), Some(traversal_layout), Some(&layout)],
             immediate_size: 0,
         });
         let compact_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -170,31 +238,32 @@ impl TracePass {
             binding,
             resource: wgpu::BindingResource::TextureView(&gbuffer.views[i]),
         };
+        let group_entries = [
+            entries::bind(0, &params),
+            entries::bind(1, grid),
+            view(3, 0),
+            view(4, 1),
+            view(5, 2),
+            view(6, 3),
+            entries::bind(7, &pixel_list),
+            entries::bind(8, &counters),
+            entries::bind(10, &reflections),
+            entries::bind(12, &scene.vertices),
+            entries::bind(13, &scene.first_vertex),
+            wgpu::BindGroupEntry {
+                binding: 14,
+                resource: wgpu::BindingResource::TextureView(&scene.hit_textures.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 15,
+                resource: wgpu::BindingResource::Sampler(&scene.hit_textures.sampler),
+            },
+        ];
+        let states = voxels.map(|v| entries::bind(2, &v.states));
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trace"),
             layout: &layout,
-            entries: &[
-                entries::bind(0, &params),
-                entries::bind(1, grid),
-                entries::bind(2, &voxels.states),
-                view(3, 0),
-                view(4, 1),
-                view(5, 2),
-                view(6, 3),
-                entries::bind(7, &pixel_list),
-                entries::bind(8, &counters),
-                entries::bind(10, &reflections),
-                entries::bind(12, &scene.vertices),
-                entries::bind(13, &scene.first_vertex),
-                wgpu::BindGroupEntry {
-                    binding: 14,
-                    resource: wgpu::BindingResource::TextureView(&scene.hit_textures.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 15,
-                    resource: wgpu::BindingResource::Sampler(&scene.hit_textures.sampler),
-                },
-            ],
+            entries: &[&group_entries[..], states.as_slice()].concat(),
         });
         TracePass {
             compact: pipeline("compact", &compact_layout),
@@ -251,10 +320,10 @@ impl TracePass {
     }
 
     /// Traces the listed pixels, one invocation each (indirect: as many as were listed), through
-    /// the entries bound by `entries` (the A-buffers' read group).
-    pub fn record_trace(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, entries: &wgpu::BindGroup) {
+    /// what `traversal` binds (the A-buffers' read group, or the BVH's).
+    pub fn record_trace(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, traversal: &wgpu::BindGroup) {
         let mut pass = self.begin(encoder, scene);
-        pass.set_bind_group(1, entries, &[]);
+        pass.set_bind_group(1, traversal, &[]);
         pass.set_pipeline(&self.trace);
         pass.dispatch_workgroups_indirect(&self.dispatch_args, 0);
     }
@@ -270,6 +339,7 @@ impl TracePass {
                 entries_in_window: pair(4),
                 exact_tests: pair(6),
                 texels_visited: pair(8),
+                nodes_visited: pair(10),
             },
         ))
     }

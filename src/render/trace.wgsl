@@ -1,19 +1,13 @@
-// Ray-traced reflections through the two-level representation (the paper's §3.1.2, §3.2.2).
+// Ray-traced reflections (the paper's §3.1.2, §3.2.2).
 //
 // `compact` lists the pixels to trace — every covered pixel (full, Hu et al.) or only the
-// reflective ones (selective) — with one atomic append per workgroup; `prepare_dispatch` turns
-// the count into indirect dispatch arguments, so that `trace` costs what the list holds, not
-// the screen. `trace` reflects the eye ray about the G-buffer normal, walks the voxels with a
-// 3D-DDA (Amanatides & Woo 1987), and in each filled voxel searches the A-buffer of the
-// voxel's dominant axis texel by texel (a 2D-DDA over the texels the ray crosses inside the
-// voxel) for stored fragments whose depth the ray passes, skipping the origin's triangle. Each
-// names its triangle, and the ray is met with that triangle exactly (beyond the paper, which
-// refines the hit with a binary search in the A-buffer): the hit has the reference's
-// position, normal and texture filtering instead of those of a 1/M-wide texel. Every loop has
-// a fixed bound. Each layout brings its own texel search (search_texel in trace_paged.wgsl or
-// trace_packed.wgsl), which hands the entries it reads to consider_entry below.
-// Prepended by shading.wgsl (group 0), grid.wgsl, vertex.wgsl and the layout's read access
-// (group 1); the layout's search follows.
+// reflective ones (selective, bvh) — with one atomic append per workgroup; `prepare_dispatch`
+// turns the count into indirect dispatch arguments, so that `trace` costs what the list holds,
+// not the screen. `trace` reflects the eye ray about the G-buffer normal and follows it with
+// `trace_ray`, which the traversal that follows this file defines: through the voxels and
+// A-buffers (trace_grid.wgsl, with the layout's texel search) or through a BVH
+// (trace_bvh.wgsl); the hit is shaded here, the same way for both. Every loop has a fixed bound.
+// Prepended by shading.wgsl (group 0), grid.wgsl, vertex.wgsl and the traversal's group 1.
 
 struct TraceParams {
     width: u32,
@@ -31,14 +25,14 @@ struct TraceParams {
 
 @group(2) @binding(0) var<uniform> params: TraceParams;
 @group(2) @binding(1) var<uniform> grid: Grid;
-@group(2) @binding(2) var<storage, read> voxel_states: array<u32>;
 @group(2) @binding(3) var g_position_id: texture_2d<f32>;
 @group(2) @binding(4) var g_normal_material: texture_2d<f32>;
 @group(2) @binding(5) var g_diffuse_reflectivity: texture_2d<f32>;
 @group(2) @binding(6) var g_ray_origin_power: texture_2d<f32>;
 @group(2) @binding(7) var<storage, read_write> pixel_list: array<u32>;
 // [0]: pixels listed; then 64-bit (low, high) frame totals of the trace's work: entries loaded
-// (TRACE_LOADED), entries in a ray's depth window, exact triangle tests, texels visited.
+// (TRACE_LOADED), entries in a ray's depth window, exact triangle tests, texels visited, BVH
+// nodes visited.
 @group(2) @binding(8) var<storage, read_write> trace_counters: array<atomic<u32>>;
 // Its own group: the trace reads it as its indirect arguments, which excludes storage use.
 @group(3) @binding(0) var<storage, read_write> dispatch_args: array<u32>;
@@ -53,9 +47,6 @@ struct TraceParams {
 @group(2) @binding(15) var hit_sampler: sampler;
 
 const GROUP: u32 = 64u;
-// Longest list walked per texel: a bound, not a tuning. In all-axes mode a surface seen
-// edge-on leaves a row of up to M of its fragments in one texel.
-const MAX_LIST: u32 = 4096u;
 const MAX_BOUNCES: u32 = 8u;
 
 // Counter slots (see trace.rs), each a (low, high) pair.
@@ -63,12 +54,14 @@ const TRACE_LOADED: u32 = 2u;
 const TRACE_IN_WINDOW: u32 = 4u;
 const TRACE_EXACT_TESTS: u32 = 6u;
 const TRACE_TEXELS: u32 = 8u;
+const TRACE_NODES: u32 = 10u;
 
 // This invocation's work, added to the frame's totals once, at its end.
 var<private> work_loaded: u32;
 var<private> work_in_window: u32;
 var<private> work_exact_tests: u32;
 var<private> work_texels: u32;
+var<private> work_nodes: u32;
 
 fn add_work(slot: u32, amount: u32) {
     if amount == 0u {
@@ -128,57 +121,9 @@ struct Hit {
     barycentric: vec3<f32>,
 }
 
-fn decode(e: Entry, t: f32) -> Hit {
-    var h: Hit;
-    h.found = true;
-    h.t = t;
-    h.diffuse = entry_diffuse(e);
-    h.reflectivity = entry_reflectivity(e);
-    h.normal = entry_normal(e);
-    h.triangle_id = entry_triangle(e);
-    return h;
-}
-
 fn miss() -> Hit {
     var h: Hit;
     h.found = false;
-    return h;
-}
-
-// Barycentric coordinates of the point a + q in the triangle (a, a + e1, a + e2), projected
-// onto its plane (as the reference's `barycentric`).
-fn barycentric(e1: vec3<f32>, e2: vec3<f32>, q: vec3<f32>) -> vec3<f32> {
-    let d11 = dot(e1, e1);
-    let d12 = dot(e1, e2);
-    let d22 = dot(e2, e2);
-    let det = max(d11 * d22 - d12 * d12, 1e-30);
-    let u = (d22 * dot(q, e1) - d12 * dot(q, e2)) / det;
-    let v = (d11 * dot(q, e2) - d12 * dot(q, e1)) / det;
-    return vec3<f32>(1.0 - u - v, u, v);
-}
-
-struct PlaneHit {
-    // False where the ray runs along the plane.
-    met: bool,
-    t: f32,
-    barycentric: vec3<f32>,
-}
-
-// Where the ray o + t·d (texels) meets the plane of triangle `id`.
-fn on_triangle(id: u32, o: vec3<f32>, d: vec3<f32>) -> PlaneHit {
-    let first = first_vertex[id];
-    let to_texels = f32(grid.abuffer) / grid.box_size;
-    let a = (vertices[first].position - grid.box_min) * to_texels;
-    let e1 = (vertices[first + 1u].position - grid.box_min) * to_texels - a;
-    let e2 = (vertices[first + 2u].position - grid.box_min) * to_texels - a;
-    let ng = cross(e1, e2);
-    let denom = dot(d, ng);
-    var h: PlaneHit;
-    h.met = abs(denom) > 1e-4 * length(ng);
-    if h.met {
-        h.t = dot(a - o, ng) / denom;
-        h.barycentric = barycentric(e1, e2, o + d * h.t - a);
-    }
     return h;
 }
 
@@ -202,193 +147,10 @@ fn texture_at(a: Vertex, b: Vertex, c: Vertex, layer: u32, w: vec3<f32>, t: f32)
 
 // Closer than this (texels) a plane is the one the ray leaves, not one it meets; rays start
 // this far (texels) off their surface.
-const MIN_T: f32 = 0.01;
-const ORIGIN_OFFSET: f32 = 0.02;
+// MIN_T and ORIGIN_OFFSET are prepended by trace.rs (the CPU's rays use the same).
 // How far outside its triangle (in barycentric terms) a hit still counts: rounding on shared
 // edges.
 const INSIDE: f32 = 1e-4;
-
-// What a texel search looks for: the ray o + t·d (texels), the voxel's span [t0, t1] and depth
-// layer, the triangle to skip; set by search_voxel for the texels it visits.
-struct SearchContext {
-    o: vec3<f32>,
-    d: vec3<f32>,
-    t0: f32,
-    t1: f32,
-    layer: f32,
-    to_voxels: f32,
-    skip: u32,
-}
-var<private> search: SearchContext;
-
-// A texel search in progress: the nearest entry met inside its triangle, the nearest whose
-// plane runs along the ray, the last triangle tested.
-struct TexelSearch {
-    inside: Hit,
-    along: Hit,
-    last_id: u32,
-}
-
-fn texel_search() -> TexelSearch {
-    return TexelSearch(miss(), miss(), 0xffffffffu);
-}
-
-// The nearest entry whose triangle the ray meets inside the voxel's span, else the nearest one
-// whose plane runs along the ray (not exact), else a miss.
-fn texel_result(s: TexelSearch) -> Hit {
-    if s.inside.found {
-        return s.inside;
-    }
-    return s.along;
-}
-
-// One entry of the texel the ray crosses over [t_here, t_exit]. `w`: the ray's depths over the
-// texel widened by the half-texel a fragment's depth stands for; only entries there, in this
-// voxel (depth layer), other than triangle `skip`, count. An entry names its triangle, so the
-// ray is met with that triangle exactly. The A-buffers are rasterized conservatively, so a
-// triangle the ray meets in this texel of the triangle's own projection is stored here (in
-// another projection, its fragments are samples a texel apart).
-fn consider_entry(s: ptr<function, TexelSearch>, e: Entry, w: vec2<f32>, t_here: f32, t_exit: f32) {
-    let depth = entry_depth(e);
-    if depth < w.x || depth > w.y {
-        return;
-    }
-    work_in_window += 1u;
-    let id = entry_triangle(e);
-    if id == search.skip || floor(depth * search.to_voxels) != search.layer {
-        return;
-    }
-    // A row of one triangle's fragments (a surface seen edge-on) is met once.
-    if id == (*s).last_id {
-        return;
-    }
-    (*s).last_id = id;
-    work_exact_tests += 1u;
-    let plane = on_triangle(id, search.o, search.d);
-    if !plane.met {
-        if !(*s).along.found || t_here < (*s).along.t {
-            (*s).along = decode(e, t_here);
-        }
-        return;
-    }
-    // A plane met at the origin is the surface the ray leaves; only a plane met about here
-    // counts: one met further on is found there, one outside the voxel in another.
-    let here = plane.t >= max(t_here, search.t0) - 1.0 && plane.t <= min(t_exit, search.t1) + 1.0;
-    if plane.t <= MIN_T || !here || ((*s).inside.found && plane.t >= (*s).inside.t) {
-        return;
-    }
-    let b = plane.barycentric;
-    if min(b.x, min(b.y, b.z)) < -INSIDE {
-        return;
-    }
-    (*s).inside = decode(e, plane.t);
-    (*s).inside.exact = true;
-    (*s).inside.barycentric = b;
-}
-
-// Searches voxel `cell`'s dominant A-buffer along the ray o + t·d (A-buffer texel units) for
-// t in [t0, t1]: a 2D-DDA over the texels the ray crosses in that projection.
-fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> Hit {
-    let s = f32(grid.abuffer / grid.voxels);
-    let ou = to_uvw(o, axis);
-    let du = to_uvw(d, axis);
-    let cu = to_uvw(vec3<f32>(cell), axis);
-    // Only this voxel's fragments: the A-buffer pass assigns a fragment to the voxel
-    // floor(depth · N/M), and so does this test, so that full and selective find the same.
-    search.to_voxels = f32(grid.voxels) / f32(grid.abuffer);
-    search.layer = cu.z;
-    search.t0 = t0;
-    search.t1 = t1;
-    let lo = cu.xy * s;
-    let hi = lo + vec2<f32>(s - 1.0);
-    let start = ou.xy + du.xy * t0;
-    var texel = clamp(floor(start), lo, hi);
-    let step = select(vec2<f32>(-1.0), vec2<f32>(1.0), du.xy >= vec2<f32>(0.0));
-    let inv = 1.0 / select(du.xy, vec2<f32>(1e-30), abs(du.xy) < vec2<f32>(1e-30));
-    var t_next = (texel + max(step, vec2<f32>(0.0)) - ou.xy) * inv;
-    let t_delta = abs(inv);
-    var t = t0;
-    let bound = 2u * u32(s) + 4u;
-    for (var i = 0u; i < bound; i++) {
-        let t_exit = min(min(t_next.x, t_next.y), t1);
-        let wa = ou.z + du.z * t;
-        let wb = ou.z + du.z * t_exit;
-        work_texels += 1u;
-        let h = search_texel(axis, vec2<u32>(texel), vec2<f32>(min(wa, wb) - 0.5, max(wa, wb) + 0.5), t, t_exit);
-        if h.found {
-            return h;
-        }
-        if t_exit >= t1 {
-            break;
-        }
-        t = t_exit;
-        if t_next.x < t_next.y {
-            texel.x += step.x;
-            t_next.x += t_delta.x;
-        } else {
-            texel.y += step.y;
-            t_next.y += t_delta.y;
-        }
-        if any(texel < lo) || any(texel > hi) {
-            break;
-        }
-    }
-    return miss();
-}
-
-// The first stored surface along o + t·d (texel units, d unit length), t > 0.
-fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
-    search.o = o;
-    search.d = d;
-    search.skip = skip;
-    let m = f32(grid.abuffer);
-    let s = f32(grid.abuffer / grid.voxels);
-    let n = grid.voxels;
-    // Clip to the box [0, M]³.
-    let inv = 1.0 / select(d, vec3<f32>(1e-30), abs(d) < vec3<f32>(1e-30));
-    let ta = (vec3<f32>(0.0) - o) * inv;
-    let tb = (vec3<f32>(m) - o) * inv;
-    let t_enter = max(max(max(min(ta.x, tb.x), min(ta.y, tb.y)), min(ta.z, tb.z)), 0.0);
-    let t_leave = min(min(max(ta.x, tb.x), max(ta.y, tb.y)), max(ta.z, tb.z));
-    if t_enter >= t_leave {
-        return miss();
-    }
-    // 3D-DDA over voxels of s texels.
-    let p = o + d * t_enter;
-    var cell = vec3<i32>(clamp(floor(p / s), vec3<f32>(0.0), vec3<f32>(f32(n - 1u))));
-    let step = vec3<i32>(select(vec3<f32>(-1.0), vec3<f32>(1.0), d >= vec3<f32>(0.0)));
-    var t_next = (vec3<f32>(cell + max(step, vec3<i32>(0))) * s - o) * inv;
-    let t_delta = abs(inv) * s;
-    var t = t_enter;
-    for (var i = 0u; i < 3u * n + 3u; i++) {
-        let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t_leave);
-        let state = voxel_states[voxel_index(vec3<u32>(cell), n)];
-        if (state >> 24u) > 0u {
-            let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit);
-            if h.found {
-                return h;
-            }
-        }
-        if t_exit >= t_leave {
-            break;
-        }
-        t = t_exit;
-        if t_next.x <= t_next.y && t_next.x <= t_next.z {
-            cell.x += step.x;
-            t_next.x += t_delta.x;
-        } else if t_next.y <= t_next.z {
-            cell.y += step.y;
-            t_next.y += t_delta.y;
-        } else {
-            cell.z += step.z;
-            t_next.z += t_delta.z;
-        }
-        if any(cell < vec3<i32>(0)) || any(cell >= vec3<i32>(i32(n))) {
-            break;
-        }
-    }
-    return miss();
-}
 
 // A hit as shaded: position (world), shading normal, diffuse colour, distance (world), material.
 struct Surface {
@@ -477,4 +239,5 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) 
     add_work(TRACE_IN_WINDOW, work_in_window);
     add_work(TRACE_EXACT_TESTS, work_exact_tests);
     add_work(TRACE_TEXELS, work_texels);
+    add_work(TRACE_NODES, work_nodes);
 }

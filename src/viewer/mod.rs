@@ -362,6 +362,7 @@ impl State {
             ui.radio_value(&mut self.scenario, Scenario::None, "none");
             ui.radio_value(&mut self.scenario, Scenario::Full, "full");
             ui.radio_value(&mut self.scenario, Scenario::Selective, "selective");
+            ui.radio_value(&mut self.scenario, Scenario::Bvh, "bvh");
         });
         ui.separator();
         let voxels = settings.voxels.unwrap_or(scene.voxels);
@@ -536,6 +537,9 @@ fn figures(ui: &mut egui::Ui, s: &FrameStats) {
     if s.abuffer.resolution > 0 {
         ui.label(s.abuffer.summary());
         ui.label(format!("voxels {}³: {} filled", s.voxels.resolution, s.voxels.filled));
+    }
+    if s.bvh.nodes > 0 {
+        ui.label(s.bvh.summary());
     }
     if s.traced_pixels > 0 {
         ui.label(s.trace.summary(s.traced_pixels));

@@ -1,0 +1,246 @@
+// The trace through the two-level representation (the paper's §3.1.2): `trace_ray` for
+// trace.wgsl. The voxels are walked with a 3D-DDA (Amanatides & Woo 1987); in each filled voxel
+// the A-buffer of the voxel's dominant axis is searched texel by texel (a 2D-DDA over the texels
+// the ray crosses inside the voxel) for stored fragments whose depth the ray passes, skipping
+// the origin's triangle. Each names its triangle, and the ray is met with that triangle exactly
+// (beyond the paper, which refines the hit with a binary search in the A-buffer): the hit has
+// the reference's position, normal and texture filtering instead of those of a 1/M-wide texel.
+// Each layout brings its own texel search (search_texel in trace_paged.wgsl or
+// trace_packed.wgsl), which hands the entries it reads to consider_entry below.
+
+// Longest list walked per texel: a bound, not a tuning. In all-axes mode a surface seen
+// edge-on leaves a row of up to M of its fragments in one texel.
+const MAX_LIST: u32 = 4096u;
+
+@group(2) @binding(2) var<storage, read> voxel_states: array<u32>;
+
+fn decode(e: Entry, t: f32) -> Hit {
+    var h: Hit;
+    h.found = true;
+    h.t = t;
+    h.diffuse = entry_diffuse(e);
+    h.reflectivity = entry_reflectivity(e);
+    h.normal = entry_normal(e);
+    h.triangle_id = entry_triangle(e);
+    return h;
+}
+
+// Barycentric coordinates of the point a + q in the triangle (a, a + e1, a + e2), projected
+// onto its plane (as the reference's `barycentric`).
+fn barycentric(e1: vec3<f32>, e2: vec3<f32>, q: vec3<f32>) -> vec3<f32> {
+    let d11 = dot(e1, e1);
+    let d12 = dot(e1, e2);
+    let d22 = dot(e2, e2);
+    let det = max(d11 * d22 - d12 * d12, 1e-30);
+    let u = (d22 * dot(q, e1) - d12 * dot(q, e2)) / det;
+    let v = (d11 * dot(q, e2) - d12 * dot(q, e1)) / det;
+    return vec3<f32>(1.0 - u - v, u, v);
+}
+
+struct PlaneHit {
+    // False where the ray runs along the plane.
+    met: bool,
+    t: f32,
+    barycentric: vec3<f32>,
+}
+
+// Where the ray o + t·d (texels) meets the plane of triangle `id`.
+fn on_triangle(id: u32, o: vec3<f32>, d: vec3<f32>) -> PlaneHit {
+    let first = first_vertex[id];
+    let to_texels = f32(grid.abuffer) / grid.box_size;
+    let a = (vertices[first].position - grid.box_min) * to_texels;
+    let e1 = (vertices[first + 1u].position - grid.box_min) * to_texels - a;
+    let e2 = (vertices[first + 2u].position - grid.box_min) * to_texels - a;
+    let ng = cross(e1, e2);
+    let denom = dot(d, ng);
+    var h: PlaneHit;
+    h.met = abs(denom) > 1e-4 * length(ng);
+    if h.met {
+        h.t = dot(a - o, ng) / denom;
+        h.barycentric = barycentric(e1, e2, o + d * h.t - a);
+    }
+    return h;
+}
+
+// What a texel search looks for: the ray o + t·d (texels), the voxel's span [t0, t1] and depth
+// layer, the triangle to skip; set by search_voxel for the texels it visits.
+struct SearchContext {
+    o: vec3<f32>,
+    d: vec3<f32>,
+    t0: f32,
+    t1: f32,
+    layer: f32,
+    to_voxels: f32,
+    skip: u32,
+}
+var<private> search: SearchContext;
+
+// A texel search in progress: the nearest entry met inside its triangle, the nearest whose
+// plane runs along the ray, the last triangle tested.
+struct TexelSearch {
+    inside: Hit,
+    along: Hit,
+    last_id: u32,
+}
+
+fn texel_search() -> TexelSearch {
+    return TexelSearch(miss(), miss(), 0xffffffffu);
+}
+
+// The nearest entry whose triangle the ray meets inside the voxel's span, else the nearest one
+// whose plane runs along the ray (not exact), else a miss.
+fn texel_result(s: TexelSearch) -> Hit {
+    if s.inside.found {
+        return s.inside;
+    }
+    return s.along;
+}
+
+// One entry of the texel the ray crosses over [t_here, t_exit]. `w`: the ray's depths over the
+// texel widened by the half-texel a fragment's depth stands for; only entries there, in this
+// voxel (depth layer), other than triangle `skip`, count. An entry names its triangle, so the
+// ray is met with that triangle exactly. The A-buffers are rasterized conservatively, so a
+// triangle the ray meets in this texel of the triangle's own projection is stored here (in
+// another projection, its fragments are samples a texel apart).
+fn consider_entry(s: ptr<function, TexelSearch>, e: Entry, w: vec2<f32>, t_here: f32, t_exit: f32) {
+    let depth = entry_depth(e);
+    if depth < w.x || depth > w.y {
+        return;
+    }
+    work_in_window += 1u;
+    let id = entry_triangle(e);
+    if id == search.skip || floor(depth * search.to_voxels) != search.layer {
+        return;
+    }
+    // A row of one triangle's fragments (a surface seen edge-on) is met once.
+    if id == (*s).last_id {
+        return;
+    }
+    (*s).last_id = id;
+    work_exact_tests += 1u;
+    let plane = on_triangle(id, search.o, search.d);
+    if !plane.met {
+        if !(*s).along.found || t_here < (*s).along.t {
+            (*s).along = decode(e, t_here);
+        }
+        return;
+    }
+    // A plane met at the origin is the surface the ray leaves; only a plane met about here
+    // counts: one met further on is found there, one outside the voxel in another.
+    let here = plane.t >= max(t_here, search.t0) - 1.0 && plane.t <= min(t_exit, search.t1) + 1.0;
+    if plane.t <= MIN_T || !here || ((*s).inside.found && plane.t >= (*s).inside.t) {
+        return;
+    }
+    let b = plane.barycentric;
+    if min(b.x, min(b.y, b.z)) < -INSIDE {
+        return;
+    }
+    (*s).inside = decode(e, plane.t);
+    (*s).inside.exact = true;
+    (*s).inside.barycentric = b;
+}
+
+// Searches voxel `cell`'s dominant A-buffer along the ray o + t·d (A-buffer texel units) for
+// t in [t0, t1]: a 2D-DDA over the texels the ray crosses in that projection.
+fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> Hit {
+    let s = f32(grid.abuffer / grid.voxels);
+    let ou = to_uvw(o, axis);
+    let du = to_uvw(d, axis);
+    let cu = to_uvw(vec3<f32>(cell), axis);
+    // Only this voxel's fragments: the A-buffer pass assigns a fragment to the voxel
+    // floor(depth · N/M), and so does this test, so that full and selective find the same.
+    search.to_voxels = f32(grid.voxels) / f32(grid.abuffer);
+    search.layer = cu.z;
+    search.t0 = t0;
+    search.t1 = t1;
+    let lo = cu.xy * s;
+    let hi = lo + vec2<f32>(s - 1.0);
+    let start = ou.xy + du.xy * t0;
+    var texel = clamp(floor(start), lo, hi);
+    let step = select(vec2<f32>(-1.0), vec2<f32>(1.0), du.xy >= vec2<f32>(0.0));
+    let inv = 1.0 / select(du.xy, vec2<f32>(1e-30), abs(du.xy) < vec2<f32>(1e-30));
+    var t_next = (texel + max(step, vec2<f32>(0.0)) - ou.xy) * inv;
+    let t_delta = abs(inv);
+    var t = t0;
+    let bound = 2u * u32(s) + 4u;
+    for (var i = 0u; i < bound; i++) {
+        let t_exit = min(min(t_next.x, t_next.y), t1);
+        let wa = ou.z + du.z * t;
+        let wb = ou.z + du.z * t_exit;
+        work_texels += 1u;
+        let h = search_texel(axis, vec2<u32>(texel), vec2<f32>(min(wa, wb) - 0.5, max(wa, wb) + 0.5), t, t_exit);
+        if h.found {
+            return h;
+        }
+        if t_exit >= t1 {
+            break;
+        }
+        t = t_exit;
+        if t_next.x < t_next.y {
+            texel.x += step.x;
+            t_next.x += t_delta.x;
+        } else {
+            texel.y += step.y;
+            t_next.y += t_delta.y;
+        }
+        if any(texel < lo) || any(texel > hi) {
+            break;
+        }
+    }
+    return miss();
+}
+
+// The first stored surface along o + t·d (texel units, d unit length), t > 0.
+fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
+    search.o = o;
+    search.d = d;
+    search.skip = skip;
+    let m = f32(grid.abuffer);
+    let s = f32(grid.abuffer / grid.voxels);
+    let n = grid.voxels;
+    // Clip to the box [0, M]³.
+    let inv = 1.0 / select(d, vec3<f32>(1e-30), abs(d) < vec3<f32>(1e-30));
+    let ta = (vec3<f32>(0.0) - o) * inv;
+    let tb = (vec3<f32>(m) - o) * inv;
+    let t_enter = max(max(max(min(ta.x, tb.x), min(ta.y, tb.y)), min(ta.z, tb.z)), 0.0);
+    let t_leave = min(min(max(ta.x, tb.x), max(ta.y, tb.y)), max(ta.z, tb.z));
+    if t_enter >= t_leave {
+        return miss();
+    }
+    // 3D-DDA over voxels of s texels.
+    let p = o + d * t_enter;
+    var cell = vec3<i32>(clamp(floor(p / s), vec3<f32>(0.0), vec3<f32>(f32(n - 1u))));
+    let step = vec3<i32>(select(vec3<f32>(-1.0), vec3<f32>(1.0), d >= vec3<f32>(0.0)));
+    var t_next = (vec3<f32>(cell + max(step, vec3<i32>(0))) * s - o) * inv;
+    let t_delta = abs(inv) * s;
+    var t = t_enter;
+    for (var i = 0u; i < 3u * n + 3u; i++) {
+        let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t_leave);
+        let state = voxel_states[voxel_index(vec3<u32>(cell), n)];
+        if (state >> 24u) > 0u {
+            let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit);
+            if h.found {
+                return h;
+            }
+        }
+        if t_exit >= t_leave {
+            break;
+        }
+        t = t_exit;
+        if t_next.x <= t_next.y && t_next.x <= t_next.z {
+            cell.x += step.x;
+            t_next.x += t_delta.x;
+        } else if t_next.y <= t_next.z {
+            cell.y += step.y;
+            t_next.y += t_delta.y;
+        } else {
+            cell.z += step.z;
+            t_next.z += t_delta.z;
+        }
+        if any(cell < vec3<i32>(0)) || any(cell >= vec3<i32>(i32(n))) {
+            break;
+        }
+    }
+    return miss();
+}
+
