@@ -262,7 +262,7 @@ enum DebugView {
 
 fn main() {
     quiet_missing_runtime_dir();
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("srrt=info,warn"))
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("srrt=info,warn,usvg=error"))
         .format_timestamp(None)
         .init();
     if let Err(e) = run(Cli::parse()) {

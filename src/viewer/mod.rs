@@ -304,7 +304,13 @@ impl State {
 
     /// The debug picture of the representation, when one is asked for (read back each frame).
     fn update_debug_picture(&mut self) -> Result<()> {
-        let Some(rep) = self.renderer.last_representation().filter(|_| self.debug != Debug::Off) else {
+        // Only the scenarios that build it (`bvh` and `none` would show a stale one).
+        let builds = matches!(self.scenario, Scenario::Full | Scenario::Selective);
+        let Some(rep) = self
+            .renderer
+            .last_representation()
+            .filter(|_| self.debug != Debug::Off && builds)
+        else {
             self.debug_texture = None;
             return Ok(());
         };
