@@ -594,9 +594,12 @@ fn write_outputs(results: &BenchResults, out: &Path) -> Result<()> {
         &bars,
     )?;
     for peers in results.scenes.iter().map(|s| &s.peers).chain(&results.flythrough) {
+        // The peers of `selective`, which trace its rays (`full` traces every covered pixel
+        // and would dwarf them: it is in the table).
         let bars: Vec<plot::Bar> = peers
             .runs
             .iter()
+            .filter(|r| !r.peer.starts_with("full"))
             .map(|r| plot::Bar {
                 label: r.peer.clone(),
                 bottom: r.construction_ms,
@@ -610,7 +613,7 @@ fn write_outputs(results: &BenchResults, out: &Path) -> Result<()> {
         };
         plot::stacked_bars(
             &out.join(peers_chart(&peers.scene)),
-            &format!("{}: the method and its peers ({what})", peers.scene),
+            &format!("{}: selective and its peers, the same rays ({what})", peers.scene),
             "ms per frame",
             ["construction", "ray tracing"],
             &bars,

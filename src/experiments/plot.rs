@@ -4,11 +4,21 @@
 use anyhow::{Context, Result, anyhow};
 use plotters::coord::ranged1d::SegmentValue;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 
 const SIZE: (u32, u32) = (960, 540);
 const BLUE: RGBColor = RGBColor(31, 119, 180);
 const ORANGE: RGBColor = RGBColor(255, 127, 14);
+
+/// A value as a bar's label: whole numbers from 100, one decimal below.
+fn short(v: f64) -> String {
+    if v >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.1}")
+    }
+}
 
 /// One bar of a chart of two stacked parts.
 pub struct Bar {
@@ -72,6 +82,16 @@ pub fn stacked_bars(stem: &Path, title: &str, y_label: &str, legend: [&str; 2], 
             .map_err(drawing)?
             .label(legend[1])
             .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 12, y + 6)], ORANGE.filled()));
+        // Each bar's total above it: a bar a hundredth of the tallest still reads.
+        chart
+            .draw_series(bars.iter().enumerate().map(|(i, b)| {
+                Text::new(
+                    short(b.bottom + b.top),
+                    (SegmentValue::CenterOf(i), b.bottom + b.top + top * 0.01),
+                    TextStyle::from(("sans-serif", 13).into_font()).pos(Pos::new(HPos::Center, VPos::Bottom)),
+                )
+            }))
+            .map_err(drawing)?;
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
