@@ -369,7 +369,6 @@ impl<'g> Renderer<'g> {
             );
             gpu.queue.write_buffer(&rep.grid, 0, bytemuck::bytes_of(&grid));
         }
-
         let new_encoder = || {
             gpu.device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") })
@@ -426,10 +425,8 @@ impl<'g> Renderer<'g> {
             (None, Some(b)) => Some((&b.trace, &b.bvh.group)),
             (None, None) => None,
         };
-        if let Some((trace, _)) = tracer {
-            trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
-        }
         if let Some((trace, traversal)) = tracer {
+            trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,
             //    bvh), compacted into a list that sizes the trace's indirect dispatch.
             self.profiler.scope(gpu, &mut encoder, "compact", |enc| {
