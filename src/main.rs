@@ -4,6 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use srrt::output::{save_png, save_text};
 use srrt::render::abuffer::AbufferLayout;
+use srrt::render::stats::Refresh;
 use srrt::render::{DEFAULT_ABUFFER, RenderSettings};
 use srrt::{AdapterChoice, Camera, Gpu, Renderer, Scenario};
 use std::path::{Path, PathBuf};
@@ -75,6 +76,11 @@ struct ViewArgs {
     layout: AbufferLayout,
     #[arg(long, default_value_t = 1)]
     bounces: u32,
+    /// What each frame rebuilds of the voxels and A-buffers: all (every frame, as the paper
+    /// measures) or moving (a scene in which nothing moves is built once and kept, whatever the
+    /// camera does; a scene in which something moves is still rebuilt whole every frame).
+    #[arg(long, value_enum, default_value_t = Refresh::Moving)]
+    refresh: Refresh,
     /// Render --frames frames in the window, save the last frame's image here (PNG) and exit.
     #[arg(long, requires = "frames")]
     screenshot: Option<PathBuf>,
@@ -223,6 +229,11 @@ struct RenderArgs {
     /// Reflection bounces per traced pixel (the paper: 1).
     #[arg(long, default_value_t = 1)]
     bounces: u32,
+    /// What each frame rebuilds of the voxels and A-buffers: all (every frame, as the paper
+    /// measures) or moving (a scene in which nothing moves is built once and kept, whatever the
+    /// camera does; a scene in which something moves is still rebuilt whole every frame).
+    #[arg(long, value_enum, default_value_t = Refresh::Moving)]
+    refresh: Refresh,
     /// Also write pictures of the representation: `voxels` (occupancy coloured by dominant
     /// axis, seen down x, y and z) or `abuffer` (per-axis list-length heat maps), next to --out.
     #[arg(long, value_enum)]
@@ -296,6 +307,7 @@ fn run(cli: Cli) -> Result<()> {
                     abuffer: args.abuffer,
                     layout: args.layout,
                     bounces: args.bounces,
+                    refresh: args.refresh,
                     ..RenderSettings::new(args.width, args.height)
                 },
                 screenshot: args.screenshot.map(|p| (p, args.frames.unwrap_or(1).max(1))),
@@ -454,6 +466,7 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         abuffer: args.abuffer,
         layout: args.layout,
         bounces: args.bounces,
+        refresh: args.refresh,
         ..RenderSettings::new(args.width, args.height)
     };
     let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;

@@ -74,6 +74,9 @@ fn selective_builds_and_measures_the_representation() {
         "32",
         "--abuffer",
         "256",
+        // The measured frame (after the warm-up) rebuilds, as the paper measures.
+        "--refresh",
+        "all",
         "--debug",
         "voxels",
         "--debug",

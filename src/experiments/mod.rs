@@ -19,6 +19,7 @@ use crate::metrics::Comparison;
 use crate::output::{save_png, save_text};
 use crate::reference::{self, ReferenceSettings};
 use crate::render::abuffer::AbufferLayout;
+use crate::render::stats::Refresh;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::Camera;
 use anyhow::{Context, Result};
@@ -353,10 +354,12 @@ fn run_scene(
     let scene = crate::scene::load(name)?;
     let view = scene.view(None)?;
     let camera = Camera::new(view, settings.width, settings.height, scene.bounds());
+    // Every frame rebuilds the representation, as the paper measures it.
     let render_settings = RenderSettings {
         voxels: settings.voxels,
         abuffer: settings.abuffer,
         layout: settings.layout,
+        refresh: Refresh::All,
         ..RenderSettings::new(settings.width, settings.height)
     };
     let mut renderer = Renderer::with_settings(gpu, &scene, render_settings)?;
@@ -512,6 +515,7 @@ fn run_flythrough(gpu: &Gpu, settings: &BenchSettings, name: &str, bar: &indicat
     let base = RenderSettings {
         voxels: settings.voxels,
         abuffer: settings.abuffer,
+        refresh: Refresh::All,
         ..RenderSettings::new(settings.width, settings.height)
     };
     let other = other_layout(settings.layout);

@@ -25,7 +25,9 @@ use super::packed::LongSort;
 use super::pool;
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
-use super::stats::{AbufferStats, AxisStats, BvhStats, FrameStats, Scenario, Table2, TraceStats, VoxelStats};
+use super::stats::{
+    AbufferStats, AxisStats, BvhStats, FrameStats, Refresh, RefreshStats, Scenario, Table2, TraceStats, VoxelStats,
+};
 use super::trace::{ReflectionRay, TracePass, TraceSet, Traversal, reflection_rays};
 use super::voxels::Voxels;
 use crate::gpu::Gpu;
@@ -52,6 +54,8 @@ pub struct RenderSettings {
     pub long_sort: Option<LongSort>,
     /// Reflection bounces per traced pixel (the paper: 1).
     pub bounces: u32,
+    /// What each frame rebuilds (the paper: all).
+    pub refresh: Refresh,
 }
 
 impl RenderSettings {
@@ -66,6 +70,7 @@ impl RenderSettings {
             guard_pages: 0,
             long_sort: None,
             bounces: 1,
+            refresh: Refresh::Moving,
         }
     }
 }
@@ -84,6 +89,9 @@ pub struct Representation {
     pub voxels: Voxels,
     pub abuffers: Abuffers,
     pub trace: TracePass,
+    /// The mode the voxels and A-buffers now hold, if a later frame may keep them (`None`: the
+    /// next frame builds).
+    kept: Option<AbufferMode>,
 }
 
 /// Scenario `bvh`: the BVH and the trace through it.
@@ -204,6 +212,7 @@ impl<'g> Renderer<'g> {
                 voxels,
                 abuffers,
                 trace,
+                kept: None,
             });
         }
         Ok(self.representation.as_ref().expect("just built"))
@@ -298,6 +307,9 @@ impl<'g> Renderer<'g> {
                 pool.capacity_pages
             );
             pool.resize(self.gpu, wanted)?;
+            if let Some(rep) = &mut self.representation {
+                rep.kept = None;
+            }
             regrowths += 1;
         }
     }
@@ -384,7 +396,15 @@ impl<'g> Renderer<'g> {
         self.profiler.scope(gpu, &mut encoder, "gbuffer", |enc| {
             self.gbuffer_pass.record(enc, &self.scene, &self.gbuffer)
         });
-        if let Some(rep) = &mut representation {
+        // A representation is kept while nothing moves and the mode stays (`--refresh moving`);
+        // it holds no view-dependent state, so the camera may move.
+        let rebuild = match (&representation, mode) {
+            (Some(rep), Some(mode)) => {
+                self.settings.refresh == Refresh::All || self.animate.is_some() || rep.kept != Some(mode)
+            }
+            _ => false,
+        };
+        if let Some(rep) = representation.as_mut().filter(|_| rebuild) {
             // 2. Coarse layer: conservative voxels with averaged |normals| (§3.2.1).
             self.profiler
                 .scope(gpu, &mut encoder, "voxels", |enc| rep.voxels.record(enc));
@@ -464,10 +484,18 @@ impl<'g> Renderer<'g> {
                 VoxelStats::default(),
             ),
         };
+        let refresh = RefreshStats {
+            mode: self.settings.refresh,
+            triangles_rasterized: if rebuild { self.triangles as u64 } else { 0 },
+            representation_bytes: abuffer.pool_bytes + abuffer.offsets_bytes + voxels.bytes,
+        };
         let (traced_pixels, trace) = match tracer {
             Some((t, _)) => t.read_counters(gpu)?,
             None => (0, TraceStats::default()),
         };
+        if let (Some(rep), true) = (&mut representation, rebuild) {
+            rep.kept = mode;
+        }
 
         Ok(FrameStats {
             scene: self.scene_name.clone(),
@@ -489,6 +517,7 @@ impl<'g> Renderer<'g> {
             traced_pixels,
             trace,
             bvh: bvh_stats,
+            refresh,
         })
     }
 

@@ -36,6 +36,38 @@ impl std::fmt::Display for Scenario {
     }
 }
 
+/// What a frame rebuilds of the representation (voxels and A-buffers).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Refresh {
+    /// Everything, every frame: the paper's measurement.
+    All,
+    /// Only what moved: a scene in which nothing moves is built on its first frame and kept
+    /// while the scenario's mode stays (the camera moving is not the scene moving). A scene in
+    /// which something moves is still rebuilt whole every frame.
+    #[default]
+    Moving,
+}
+
+impl std::fmt::Display for Refresh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Refresh::All => "all",
+            Refresh::Moving => "moving",
+        })
+    }
+}
+
+/// What this frame rebuilt.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct RefreshStats {
+    pub mode: Refresh,
+    /// Triangles that went through construction this frame (0: the representation was kept).
+    pub triangles_rasterized: u64,
+    /// Bytes of the representation the trace read (voxels, entry storage, offsets), kept or new.
+    pub representation_bytes: u64,
+}
+
 /// One A-buffer's memory (the paper's Table 1 and Figure 5).
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct AxisStats {
@@ -173,6 +205,8 @@ pub struct FrameStats {
     pub trace: TraceStats,
     /// Scenario `bvh`'s tree (zeros otherwise).
     pub bvh: BvhStats,
+    /// What the frame rebuilt of the representation (full and selective).
+    pub refresh: RefreshStats,
 }
 
 /// The BVH that scenario `bvh` traced.
