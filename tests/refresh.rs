@@ -71,7 +71,11 @@ fn check_static_scene_is_kept(layout: AbufferLayout) {
         let (image, stats) = frame(&mut kept, &scene, v, scenario);
         let (expected, all) = frame(&mut rebuilt, &scene, v, scenario);
         assert!(built(&all, triangles), "--refresh all rebuilds every frame");
-        assert_eq!(built(&stats, triangles), name != "moved camera", "{layout}, {name}: a mode change rebuilds");
+        assert_eq!(
+            built(&stats, triangles),
+            name != "moved camera",
+            "{layout}, {name}: a mode change rebuilds"
+        );
         assert_eq!(stats.abuffer.entries(), all.abuffer.entries(), "{layout}, {name}");
         assert_eq!(image, expected, "{layout}, {name}: kept and rebuilt trace the same");
     }
@@ -113,7 +117,11 @@ fn what_moves_and_what_overflowed_is_rebuilt() {
     let mut small = Renderer::with_settings(&gpu, &scene, settings).unwrap();
     let view = scene.view(None).unwrap();
     let (first, stats) = frame(&mut small, &scene, view, Scenario::Selective);
-    assert!(stats.abuffer.regrowths > 0 && stats.abuffer.overflow == 0, "{:?}", stats.abuffer);
+    assert!(
+        stats.abuffer.regrowths > 0 && stats.abuffer.overflow == 0,
+        "{:?}",
+        stats.abuffer
+    );
     let (again, stats) = frame(&mut small, &scene, view, Scenario::Selective);
     assert!(!built(&stats, scene.triangle_count() as u64) && stats.abuffer.regrowths == 0);
     assert_eq!(again, first);
