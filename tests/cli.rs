@@ -165,6 +165,9 @@ fn wall_clock_timings_without_timestamp_queries() {
         "64",
         "--height",
         "64",
+        // Every pass of the measured frame, construction included.
+        "--refresh",
+        "all",
         "--out",
         png.to_str().unwrap(),
         "--stats",
