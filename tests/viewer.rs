@@ -3,12 +3,19 @@
 
 use std::process::Command;
 
+/// The paper's scenario, and the peer `bvh`: the viewer switches to it like the others.
 #[test]
 fn the_viewer_renders_in_a_window_and_takes_a_screenshot() {
     if Command::new("xvfb-run").arg("--help").output().is_err() {
         // scripts/setup.sh installs it; say so rather than pass silently.
         panic!("xvfb-run is missing: run ./scripts/setup.sh (it installs xvfb)");
     }
+    for scenario in ["selective", "bvh"] {
+        screenshot(scenario);
+    }
+}
+
+fn screenshot(scenario: &str) {
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("shot.png");
     let out = Command::new("xvfb-run")
@@ -24,6 +31,8 @@ fn the_viewer_renders_in_a_window_and_takes_a_screenshot() {
             "120",
             "--abuffer",
             "256",
+            "--scenario",
+            scenario,
         ])
         .arg("--screenshot")
         .arg(&shot)
@@ -32,13 +41,13 @@ fn the_viewer_renders_in_a_window_and_takes_a_screenshot() {
         .output()
         .expect("xvfb-run runs");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
+    assert!(out.status.success(), "{scenario}: {err}");
     let image = image::open(&shot).unwrap().to_rgb8();
     assert_eq!(image.dimensions(), (200, 120));
     let first = image.get_pixel(0, 0);
     let distinct = image.pixels().filter(|p| *p != first).count();
     assert!(
         distinct > 200 * 120 / 2,
-        "a blank screenshot: {distinct} pixels differ from the corner"
+        "{scenario}: a blank screenshot: {distinct} pixels differ from the corner"
     );
 }
