@@ -2,6 +2,7 @@
 
 use anyhow::{Result, anyhow, bail};
 use std::fmt::Write as _;
+use std::sync::{Arc, Mutex};
 
 /// The features the renderer asks for when the adapter has them; none is required.
 const WANTED_FEATURES: wgpu::Features =
@@ -14,6 +15,9 @@ pub struct Gpu {
     pub info: wgpu::AdapterInfo,
     pub features: wgpu::Features,
     pub limits: wgpu::Limits,
+    /// Validation errors, out-of-memory and device loss as the device reported them (wgpu's
+    /// default handler would panic): read by [`Gpu::take_error`].
+    errors: Arc<Mutex<Vec<String>>>,
 }
 
 /// How to pick an adapter: by a case-insensitive substring of its name (`--adapter`,
@@ -112,6 +116,20 @@ impl Gpu {
             })
             .await
             .map_err(|e| anyhow!("cannot open adapter '{}': {e}", info.name))?;
+        let errors = Arc::new(Mutex::new(Vec::new()));
+        let push = |errors: &Arc<Mutex<Vec<String>>>| {
+            let errors = errors.clone();
+            move |message: String| errors.lock().unwrap_or_else(|p| p.into_inner()).push(message)
+        };
+        let on_error = push(&errors);
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| on_error(e.to_string())));
+        let on_lost = push(&errors);
+        device.set_device_lost_callback(move |reason, message| {
+            // Dropping the device at exit is not a loss.
+            if reason != wgpu::DeviceLostReason::Destroyed {
+                on_lost(format!("the GPU device was lost ({reason:?}): {message}"));
+            }
+        });
         Ok(Gpu {
             adapter,
             device,
@@ -119,7 +137,35 @@ impl Gpu {
             info,
             features,
             limits,
+            errors,
         })
+    }
+
+    /// Whether the device has reported an error not yet taken.
+    pub fn has_error(&self) -> bool {
+        !self.errors.lock().unwrap_or_else(|p| p.into_inner()).is_empty()
+    }
+
+    /// The first error the device reported since the last call (and how many followed), if any.
+    pub fn take_error(&self) -> Option<String> {
+        let errors = std::mem::take(&mut *self.errors.lock().unwrap_or_else(|p| p.into_inner()));
+        let first = errors.first()?.split_whitespace().collect::<Vec<_>>().join(" ");
+        Some(match errors.len() {
+            1 => first,
+            n => format!("{first} (and {} more)", n - 1),
+        })
+    }
+
+    /// Tests only: makes the device report a validation error (a buffer both mappable for
+    /// reading and storage, which WebGPU forbids).
+    #[doc(hidden)]
+    pub fn provoke_validation_error(&self) {
+        let _ = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("deliberately invalid"),
+            size: 16,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
     }
 
     pub fn has_timestamps(&self) -> bool {

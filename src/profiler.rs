@@ -52,6 +52,9 @@ pub struct Profiler {
     timestamps: Option<Timestamps>,
     names: Vec<&'static str>,
     wall_ms: Vec<f64>,
+    /// Where in the frame the device first reported an error: before or in which pass (wall
+    /// clock only: with timestamps the frame is one submission).
+    failed: Option<String>,
 }
 
 impl Profiler {
@@ -78,6 +81,7 @@ impl Profiler {
             timestamps,
             names: Vec::new(),
             wall_ms: Vec::new(),
+            failed: None,
         }
     }
 
@@ -109,11 +113,17 @@ impl Profiler {
                     let _ = gpu.wait();
                 };
                 submit(encoder);
+                if self.failed.is_none() && gpu.has_error() {
+                    self.failed = Some(format!("before the pass '{name}'"));
+                }
                 let start = Instant::now();
                 let r = f(encoder);
                 submit(encoder);
                 self.wall_ms.push(start.elapsed().as_secs_f64() * 1e3);
                 self.names.push(name);
+                if self.failed.is_none() && gpu.has_error() {
+                    self.failed = Some(format!("in the pass '{name}'"));
+                }
                 r
             }
         }
@@ -128,10 +138,22 @@ impl Profiler {
         }
     }
 
-    /// Reads the frame's timings (after its submission) and starts a new frame.
+    /// Reads the frame's timings (after its submission) and starts a new frame; an error the
+    /// device reported during the frame is returned, naming the pass where it can.
     pub fn finish(&mut self, gpu: &Gpu) -> Result<PassTimings> {
         let names = std::mem::take(&mut self.names);
         let wall = std::mem::take(&mut self.wall_ms);
+        let failed = self.failed.take();
+        gpu.wait()?;
+        if let Some(e) = gpu.take_error() {
+            match failed {
+                Some(place) => anyhow::bail!("the GPU reported an error {place}: {e}"),
+                None => anyhow::bail!(
+                    "the GPU reported an error in this frame (passes: {}): {e}",
+                    names.join(", ")
+                ),
+            }
+        }
         let Some(ts) = &self.timestamps else {
             let passes: Vec<(String, f64)> = names.iter().map(|n| n.to_string()).zip(wall).collect();
             let total = passes.iter().map(|(_, ms)| ms).sum();

@@ -314,3 +314,32 @@ fn bvh_and_embree_trace_the_reflective_pixels() {
     assert!(hits > 0 && hits <= reflective, "{rays}");
     assert!(rays["mrays_per_s"].as_f64().unwrap() > 0.0);
 }
+
+/// A GPU validation error is an error: one sentence naming where in the frame, a non-zero
+/// exit, no panic (wgpu's default handler would panic).
+#[test]
+fn a_gpu_error_is_a_clean_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("e.png");
+    let args = [
+        "render",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--out",
+        png.to_str().unwrap(),
+    ];
+    let out = srrt_env(&args, &[("SRRT_TEST_GPU_ERROR", "1")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let line = err.lines().find(|l| l.starts_with("error:")).expect("an error line");
+    assert!(
+        line.contains("the GPU reported an error") && line.contains("pass 'gbuffer'"),
+        "{line}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!png.exists(), "no image from a failed frame");
+    let ok = srrt(&args);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+}

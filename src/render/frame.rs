@@ -151,7 +151,7 @@ impl<'g> Renderer<'g> {
         }
         let scene_gpu = SceneGpu::new(gpu, scene)?;
         let animate = AnimatePass::new(gpu, scene, &scene_gpu);
-        Ok(Renderer {
+        let renderer = Renderer {
             gpu,
             settings,
             scene_name: scene.name.clone(),
@@ -171,7 +171,12 @@ impl<'g> Renderer<'g> {
             animate,
             time: 0.0,
             scene: scene_gpu,
-        })
+        };
+        gpu.wait()?;
+        if let Some(e) = gpu.take_error() {
+            bail!("the GPU refused the renderer's resources: {e}");
+        }
+        Ok(renderer)
     }
 
     /// The representation, built on first use (scenario `none` never allocates it).
@@ -344,6 +349,10 @@ impl<'g> Renderer<'g> {
         mode: Option<AbufferMode>,
     ) -> Result<FrameStats> {
         let gpu = self.gpu;
+        if std::env::var_os("SRRT_TEST_GPU_ERROR").is_some() {
+            // Tests only: a frame in which the device reports an error.
+            gpu.provoke_validation_error();
+        }
         if let Some(animate) = &self.animate {
             self.scene_box = animate.prepare(gpu, self.time).enclosing_cube();
         }
