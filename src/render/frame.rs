@@ -440,13 +440,12 @@ impl<'g> Renderer<'g> {
                 self.profiler
                     .scope(gpu, &mut encoder, "abuffer_sort", |enc| lists.record_sort(enc));
             }
-            // Bookkeeping for the statistics (not part of the method).
-            self.profiler.scope(gpu, &mut encoder, "census", |enc| {
-                rep.voxels.record_census(enc);
-                if let Some(pool) = rep.abuffers.pool() {
-                    pool.record_census(enc);
-                }
-            });
+            // Bookkeeping for the statistics (not part of the method): the paged lists' entries
+            // (the voxels count theirs as they resolve; packed storage knows its count).
+            if let Some(pool) = rep.abuffers.pool() {
+                self.profiler
+                    .scope(gpu, &mut encoder, "census", |enc| pool.record_census(enc));
+            }
         }
         // The trace and what it runs through: the representation, or the BVH.
         let tracer = match (&representation, bvh) {

@@ -17,7 +17,6 @@ pub struct Voxels {
     sums: [wgpu::Buffer; 4],
     pipeline: wgpu::RenderPipeline,
     resolve: wgpu::ComputePipeline,
-    census: wgpu::ComputePipeline,
     group: wgpu::BindGroup,
     target: StorageOnlyTarget,
     triangle_vertices: u32,
@@ -115,7 +114,6 @@ impl Voxels {
             immediate_size: 0,
         });
         let pipeline = StorageOnlyTarget::pipeline(gpu, "voxelize", &pipeline_layout, &module, &[]);
-        let census = gpu.compute_pipeline(&pipeline_layout, &module, "count_filled");
         let resolve = gpu.compute_pipeline(&pipeline_layout, &module, "resolve");
         Ok(Voxels {
             resolution,
@@ -124,7 +122,6 @@ impl Voxels {
             sums,
             pipeline,
             resolve,
-            census,
             group,
             target: StorageOnlyTarget::new(gpu, resolution),
             triangle_vertices: scene.vertex_count,
@@ -157,11 +154,6 @@ impl Voxels {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &self.group, &[]);
         pass.dispatch_workgroups(x, y, 1);
-    }
-
-    /// Counts the filled voxels into `counters[1]`.
-    pub fn record_census(&self, encoder: &mut wgpu::CommandEncoder) {
-        self.dispatch_per_voxel(encoder, &self.census);
     }
 
     /// The packed states, for tests and debug images.

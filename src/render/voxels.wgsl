@@ -15,7 +15,7 @@
 @group(0) @binding(1) var<uniform> grid: Grid;
 @group(0) @binding(2) var<storage, read_write> voxels: array<atomic<u32>>;
 // [0]: voxels whose sums may have wrapped (more than 2^20 fragments; must stay 0);
-// [1]: filled voxels (census).
+// [1]: filled voxels (counted by resolve).
 @group(0) @binding(3) var<storage, read_write> counters: array<atomic<u32>>;
 // Per voxel: the sums of |normal| (x, y, z) in fixed point, and the fragment count.
 @group(0) @binding(4) var<storage, read_write> sum_x: array<atomic<u32>>;
@@ -105,36 +105,27 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
 }
 
 // The sums into each voxel's packed state: the average |normal| in bytes 0–2 and the count,
-// saturating at 255, in byte 3 (grid.wgsl).
-@compute @workgroup_size(256)
-fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let index = id.x + id.y * groups.x * 256u;
-    if index >= grid.voxels * grid.voxels * grid.voxels {
-        return;
-    }
-    let count = atomicLoad(&fragments[index]);
-    if count == 0u {
-        atomicStore(&voxels[index], 0u);
-        return;
-    }
-    if count > (1u << 20u) {
-        atomicAdd(&counters[0], 1u);
-    }
-    let sum = vec3<f32>(f32(atomicLoad(&sum_x[index])), f32(atomicLoad(&sum_y[index])), f32(atomicLoad(&sum_z[index])));
-    let average = sum / (f32(count) * FIXED_ONE);
-    atomicStore(&voxels[index], (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 255u) << 24u));
-}
-
+// saturating at 255, in byte 3 (grid.wgsl). Also counts the filled voxels for the statistics
+// (one atomic per workgroup), so that no other pass walks the grid.
 var<workgroup> filled_in_group: atomic<u32>;
 
-// Census: how many voxels are filled (for the statistics).
 @compute @workgroup_size(256)
-fn count_filled(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
-                @builtin(num_workgroups) groups: vec3<u32>) {
-    let total = grid.voxels * grid.voxels * grid.voxels;
+fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
+           @builtin(num_workgroups) groups: vec3<u32>) {
     let index = id.x + id.y * groups.x * 256u;
-    if index < total && (atomicLoad(&voxels[index]) >> 24u) > 0u {
-        atomicAdd(&filled_in_group, 1u);
+    if index < grid.voxels * grid.voxels * grid.voxels {
+        let count = atomicLoad(&fragments[index]);
+        var state = 0u;
+        if count > 0u {
+            if count > (1u << 20u) {
+                atomicAdd(&counters[0], 1u);
+            }
+            let sum = vec3<f32>(f32(atomicLoad(&sum_x[index])), f32(atomicLoad(&sum_y[index])), f32(atomicLoad(&sum_z[index])));
+            let average = sum / (f32(count) * FIXED_ONE);
+            state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 255u) << 24u);
+            atomicAdd(&filled_in_group, 1u);
+        }
+        atomicStore(&voxels[index], state);
     }
     workgroupBarrier();
     if local == 0u {
