@@ -220,7 +220,6 @@ pub struct PeerRun {
 impl PeerRun {
     fn of_frame(peer: String, f: &FrameStats) -> PeerRun {
         let bvh = f.scenario == Scenario::Bvh;
-        let representation = f.abuffer.pool_bytes + f.abuffer.offsets_bytes + f.voxels.bytes;
         PeerRun {
             peer,
             device: f.adapter.clone(),
@@ -228,7 +227,11 @@ impl PeerRun {
             trace_ms: f.table2_ms.ray_tracing,
             total_ms: Some(f.table2_ms.total),
             rays: f.traced_pixels,
-            memory_bytes: Some(if bvh { f.bvh.bytes } else { representation }),
+            memory_bytes: Some(if bvh {
+                f.bvh.bytes
+            } else {
+                f.refresh.representation_bytes
+            }),
             build_ms: bvh.then_some(f.bvh.build_ms),
         }
     }

@@ -379,7 +379,7 @@ impl<'g> Renderer<'g> {
         };
         self.gbuffer_pass.prepare(gpu, camera);
         let mut representation = mode.and(self.representation.as_mut());
-        let bvh = (scenario == Scenario::Bvh).then_some(self.bvh.as_ref()).flatten();
+        let bvh = self.bvh.as_ref().filter(|_| scenario == Scenario::Bvh);
         self.shade_pass.prepare(gpu, camera, scenario.traces());
         if let (Some(rep), Some(mode)) = (&representation, mode) {
             let grid = GridUniform::new(
