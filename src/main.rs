@@ -46,6 +46,29 @@ enum Command {
     /// Open a window on a scene: fly or orbit, switch scenario, resolutions, bounces and the
     /// representation's debug pictures, play the animation, read the per-pass timings.
     View(ViewArgs),
+    /// Gather the runs of scripts/gpu-bench.sh into one Markdown table: each run's per-pass
+    /// milliseconds (NAME.stats.json from `render --stats`) and, where NAME.compare.json (from
+    /// `compare --json`) lies beside it, its perceptible pixels against the bound. A run whose
+    /// statistics are missing failed; its row gives the last error of NAME.log. Exits non-zero
+    /// when a run failed or an image is over the bound, after writing the table.
+    Summary(SummaryArgs),
+}
+
+#[derive(clap::Args)]
+struct SummaryArgs {
+    /// The runs' statistics files (NAME.stats.json), in the order of the table's rows.
+    #[arg(required = true)]
+    stats: Vec<PathBuf>,
+    /// Perceptible pixels (Yee), % of the image, that an image may differ by from its expected
+    /// one (the tests' bound against the reference: 0.55, the paper's Figure 8).
+    #[arg(long, default_value_t = 0.55)]
+    bound: f64,
+    /// A text file (the adapter, the settings) shown above the table.
+    #[arg(long)]
+    info: Option<PathBuf>,
+    /// Where to write the table (Markdown).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -295,6 +318,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Reference(args) if args.reflection_rays => reflection_rays(&choice, args),
         Command::Reference(args) => reference(args),
         Command::Bench(args) => bench(&choice, args),
+        Command::Summary(args) => summary(args),
         Command::View(args) => {
             let scene = srrt::scene::load(&args.scene)?;
             scene.view(args.view.as_deref())?;
@@ -356,6 +380,26 @@ fn bench(choice: &AdapterChoice, args: BenchArgs) -> Result<()> {
         results.scenes.len(),
         results.seconds / 60.0
     );
+    Ok(())
+}
+
+fn summary(args: SummaryArgs) -> Result<()> {
+    let info = args
+        .info
+        .as_deref()
+        .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display())))
+        .transpose()?;
+    let s = srrt::experiments::summary::summarize(&args.stats, args.bound, info.as_deref())?;
+    save_text(&args.out, &s.markdown)?;
+    println!("{}: {} runs", args.out.display(), args.stats.len());
+    if !s.problems.is_empty() {
+        anyhow::bail!(
+            "{} of {} runs: {}",
+            s.problems.len(),
+            args.stats.len(),
+            s.problems.join("; ")
+        );
+    }
     Ok(())
 }
 

@@ -12,6 +12,7 @@ pub mod fit;
 pub mod paper;
 mod plot;
 mod report;
+pub mod summary;
 mod tables;
 
 use crate::gpu::Gpu;
