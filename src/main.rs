@@ -36,7 +36,8 @@ enum Command {
     Render(RenderArgs),
     /// Print the adapter, the features the renderer uses and the limits it depends on.
     Info,
-    /// Render the exact ground truth on the CPU (Embree): same camera, shading and textures.
+    /// Render the exact ground truth on the CPU (Embree; obvhs in a build without the `embree`
+    /// feature): same camera, shading and textures.
     Reference(ReferenceArgs),
     /// Compare two images: Yee's perceptible pixels, FLIP mean, PSNR.
     Compare(CompareArgs),
@@ -185,7 +186,7 @@ struct ReferenceArgs {
     #[arg(long, default_value_t = 0.0)]
     time: f32,
     /// Instead of an image: trace exactly the reflection rays that `render --scenario
-    /// selective` traces (made from the G-buffer, rendered on the GPU at this size) with Embree
+    /// selective` traces (made from the G-buffer, rendered on the GPU at this size) with Embree (or obvhs)
     /// on every core, closest hits only, and report rays per second.
     #[arg(long)]
     reflection_rays: bool,
@@ -429,7 +430,7 @@ fn reference(args: ReferenceArgs) -> Result<()> {
     Ok(())
 }
 
-/// `reference --reflection-rays`: Embree on the rays the renderer traces.
+/// `reference --reflection-rays`: the CPU ray tracer on the rays the renderer traces.
 fn reflection_rays(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
     let scene = srrt::scene::load(&args.scene)?;
     let view = scene.view(args.view.as_deref())?.at(args.time);
@@ -446,11 +447,12 @@ fn reflection_rays(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
     let rays = renderer.reflection_rays()?;
     let (_, stats) = srrt::reference::trace_rays(&scene.at(args.time), &rays);
     println!(
-        "{} {}×{}: {} reflection rays traced by Embree on {} threads in {:.1} ms ({:.2} Mrays/s; BVH built in {:.1} ms), {} hit",
+        "{} {}×{}: {} reflection rays traced by {} on {} threads in {:.1} ms ({:.2} Mrays/s; BVH built in {:.1} ms), {} hit",
         scene.name,
         args.width,
         args.height,
         stats.rays,
+        srrt::reference::accel::ENGINE,
         stats.threads,
         stats.trace_ms,
         stats.mrays_per_s,

@@ -266,3 +266,68 @@ fov = 50.0
     eprintln!("checker in a mirror: selective vs reference: {c}");
     assert!(c.perceptible_percent <= 0.1, "{c}");
 }
+
+/// The portable tracer (obvhs) answers as Embree does: the same nearest triangle, distance and
+/// barycentrics for rays from random points in random directions through the sphere and teapot
+/// scenes (a build without the `embree` feature traces the reference through it).
+#[cfg(feature = "embree")]
+#[test]
+fn obvhs_finds_the_hits_embree_finds() {
+    use srrt::reference::accel::{Hit, with_accel, with_obvhs};
+    for name in ["sphere", "teapot"] {
+        let scene = srrt::scene::load(name).unwrap();
+        let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+        for mesh in &scene.meshes {
+            let base = positions.len() as u32;
+            positions.extend(&mesh.positions);
+            triangles.extend(mesh.triangles.iter().map(|t| t.map(|i| i + base)));
+        }
+        let b = scene.bounds();
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let rays: Vec<(Vec3, Vec3)> = (0..20_000)
+            .map(|_| {
+                let o = b.min + (b.max - b.min) * Vec3::new(next(), next(), next());
+                let d = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize_or(Vec3::Y);
+                (o, d)
+            })
+            .collect();
+        let trace = |accel: &dyn srrt::reference::accel::Accel| -> Vec<Option<Hit>> {
+            rays.iter().map(|&(o, d)| accel.first_hit(o, d, 0.0)).collect()
+        };
+        let (embree, _) = with_accel(&positions, &triangles, trace);
+        let (obvhs, _) = with_obvhs(&positions, &triangles, trace);
+        let tolerance = b.diagonal() * 1e-5;
+        let mut differ = 0;
+        for (e, o) in embree.iter().zip(&obvhs) {
+            match (e, o) {
+                (None, None) => {}
+                (Some(e), Some(o)) if e.triangle == o.triangle => {
+                    assert!((e.t - o.t).abs() <= tolerance, "{name}: {e:?} vs {o:?}");
+                    assert!(
+                        (e.u - o.u).abs() < 1e-3 && (e.v - o.v).abs() < 1e-3,
+                        "{name}: {e:?} vs {o:?}"
+                    );
+                }
+                // A ray through a shared edge or vertex may meet either triangle, at one distance.
+                (Some(e), Some(o)) if (e.t - o.t).abs() <= tolerance => differ += 1,
+                _ => panic!("{name}: Embree {e:?}, obvhs {o:?}"),
+            }
+        }
+        let hits = embree.iter().flatten().count();
+        eprintln!(
+            "{name}: {hits} of {} rays hit; {differ} met a neighbour on a shared edge",
+            rays.len()
+        );
+        assert!(hits > rays.len() / 2, "{name}: most rays hit something");
+        assert!(
+            differ <= rays.len() / 1000,
+            "{name}: {differ} rays met another triangle"
+        );
+    }
+}

@@ -239,7 +239,8 @@ impl PeerRun {
 
     fn of_embree(stats: &reference::RayTraceStats, rebuilt: bool) -> PeerRun {
         PeerRun {
-            peer: "embree".into(),
+            // "embree", or "obvhs" in a build without Embree.
+            peer: reference::accel::ENGINE.to_lowercase(),
             device: format!("CPU, {} threads", stats.threads),
             construction_ms: if rebuilt { stats.build_ms } else { 0.0 },
             trace_ms: stats.trace_ms,
@@ -387,7 +388,7 @@ fn run_scene(
     save_png(&image("bvh"), &bvh_image)?;
     save_png(&image("mask"), &mask)?;
     // Embree on the rays `selective` just traced (median of the measured repeats).
-    bar.set_message(format!("{name}: embree"));
+    bar.set_message(format!("{name}: {}", reference::accel::ENGINE));
     let rays = renderer.reflection_rays()?;
     let mut embree: Vec<reference::RayTraceStats> = (0..settings.repeat.max(1))
         .map(|_| reference::trace_rays(&scene, &rays).1)

@@ -1,4 +1,5 @@
-//! The exact reference: a CPU ray tracer through Embree with the renderer's camera, pixel
+//! The exact reference: a CPU ray tracer (through Embree, or `obvhs` in a build without the
+//! `embree` feature: `accel.rs`) with the renderer's camera, pixel
 //! sample positions, shading model (`render::shading`, the Rust mirror of `shading.wgsl`),
 //! textures (the same mip chains, trilinear, sRGB decoded before filtering), alpha test and
 //! two-sided surfaces — the offline ground truth the paper compares against (§4.4).
@@ -9,12 +10,13 @@
 //! surfaces are skipped by re-casting the ray past the rejected hit (bounded), which is what an
 //! Embree filter callback would do, without a callback.
 
+pub mod accel;
+
 use crate::render::shading::{encode_srgb8, shade_surface, srgb_to_linear};
 use crate::render::trace::ReflectionRay;
 use crate::scene::{Camera, Scene, Texture, View};
+use accel::{Accel, with_accel};
 use anyhow::{Result, bail};
-use cgmath::Vector3;
-use embree::{Device, Geometry, IntersectContext, Ray, RayHit, TriangleMesh};
 use glam::{Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 use std::sync::OnceLock;
@@ -42,7 +44,7 @@ struct SurfaceHit {
     material: usize,
 }
 
-/// The scene flattened for lookups by triangle id (Embree's primID: one geometry, same order).
+/// The scene flattened for lookups by triangle id (the accelerator's triangle ids, same order).
 struct Flat<'s> {
     scene: &'s Scene,
     /// Per triangle: its three vertex indices into `positions`/`normals`/`uvs`, its material.
@@ -71,6 +73,11 @@ impl<'s> Flat<'s> {
             }
         }
         f
+    }
+
+    /// Each triangle's vertex indices, by triangle id.
+    fn indices(&self) -> Vec<[u32; 3]> {
+        self.triangles.iter().map(|(t, _)| *t).collect()
     }
 
     fn corners(&self, triangle: u32) -> [Vec3; 3] {
@@ -147,62 +154,26 @@ fn bilinear(t: &Texture, level: usize, uv: Vec2) -> Vec4 {
     top.lerp(bottom, fy)
 }
 
-fn v3(v: Vec3) -> Vector3<f32> {
-    Vector3::new(v.x, v.y, v.z)
-}
-
-/// The scene's triangles in one Embree scene (primID = the scene's triangle id), to commit.
-fn embree_scene<'d>(device: &'d Device, flat: &Flat) -> embree::Scene<'d> {
-    let mut mesh = TriangleMesh::unanimated(device, flat.triangles.len(), flat.positions.len());
-    {
-        let mut vertices = mesh.vertex_buffer.map();
-        for (i, p) in flat.positions.iter().enumerate() {
-            vertices[i] = cgmath::Vector4::new(p.x, p.y, p.z, 0.0);
-        }
-        let mut indices = mesh.index_buffer.map();
-        for (i, (t, _)) in flat.triangles.iter().enumerate() {
-            indices[i] = Vector3::new(t[0], t[1], t[2]);
-        }
-    }
-    let mut geometry = Geometry::Triangle(mesh);
-    geometry.commit();
-    let mut embree_scene = embree::Scene::new(device);
-    embree_scene.attach_geometry(geometry);
-    embree_scene
-}
-
-/// Embree's nearest hit of o + t·d past `t_min`, re-cast past triangle `skip`: (id, t, and
-/// the hit's barycentric u, v).
-fn closest_hit(
-    scene: &embree::CommittedScene,
-    o: Vec3,
-    d: Vec3,
-    t_min: f32,
-    skip: u32,
-) -> Option<(u32, f32, f32, f32)> {
+/// The nearest hit of o + t·d past `t_min`, re-cast past triangle `skip`.
+fn closest_hit(accel: &dyn Accel, o: Vec3, d: Vec3, t_min: f32, skip: u32) -> Option<accel::Hit> {
     let mut t_start = t_min;
     for _ in 0..ALPHA_RECASTS {
-        let mut rh = RayHit::new(Ray::segment(v3(o), v3(d), t_start, f32::INFINITY));
-        let mut ctx = IntersectContext::incoherent();
-        scene.intersect(&mut ctx, &mut rh);
-        if !rh.hit.hit() {
-            return None;
+        let hit = accel.first_hit(o, d, t_start)?;
+        if hit.triangle != skip {
+            return Some(hit);
         }
-        let t = rh.ray.tfar;
-        if rh.hit.primID != skip {
-            return Some((rh.hit.primID, t, rh.hit.u, rh.hit.v));
-        }
-        t_start = t * (1.0 + 1e-6) + 1e-7;
+        t_start = hit.t * (1.0 + 1e-6) + 1e-7;
     }
     None
 }
 
-/// Embree on a renderer's rays (the peers table): how long the intersections alone took.
+/// The CPU ray tracer ([`accel::ENGINE`]) on a renderer's rays (the peers table): how long the
+/// intersections alone took.
 #[derive(Clone, Debug, Default, serde::Serialize, PartialEq)]
 pub struct RayTraceStats {
     pub rays: u64,
     pub hits: u64,
-    /// Building Embree's BVH (commit), ms.
+    /// Building the BVH (Embree's commit, or obvhs's build), ms.
     pub build_ms: f64,
     /// Tracing the rays (closest hit, no shading), ms.
     pub trace_ms: f64,
@@ -210,23 +181,20 @@ pub struct RayTraceStats {
     pub threads: usize,
 }
 
-/// Traces `rays` through `scene` (posed at the time the rays were made) with Embree on every
-/// core: closest hits only, no alpha test and no shading, timed apart from building. Returns
-/// each ray's hit (triangle id, distance) and the timings.
+/// Traces `rays` through `scene` (posed at the time the rays were made) on every core:
+/// closest hits only, no alpha test and no shading, timed apart from building. Returns each
+/// ray's hit (triangle id, distance) and the timings.
 pub fn trace_rays(scene: &Scene, rays: &[ReflectionRay]) -> (Vec<Option<(u32, f32)>>, RayTraceStats) {
     let flat = Flat::new(scene);
-    let device = Device::new();
-    let start = std::time::Instant::now();
-    let unbuilt = embree_scene(&device, &flat);
-    let committed = unbuilt.commit();
-    let build_ms = start.elapsed().as_secs_f64() * 1e3;
-    let start = std::time::Instant::now();
-    let hits: Vec<Option<(u32, f32)>> = rays
-        .par_iter()
-        .with_min_len(256)
-        .map(|r| closest_hit(&committed, r.origin, r.direction, r.t_min, r.skip).map(|(id, t, _, _)| (id, t)))
-        .collect();
-    let trace_ms = start.elapsed().as_secs_f64() * 1e3;
+    let ((hits, trace_ms), build_ms) = with_accel(&flat.positions, &flat.indices(), |accel| {
+        let start = std::time::Instant::now();
+        let hits: Vec<Option<(u32, f32)>> = rays
+            .par_iter()
+            .with_min_len(256)
+            .map(|r| closest_hit(accel, r.origin, r.direction, r.t_min, r.skip).map(|h| (h.triangle, h.t)))
+            .collect();
+        (hits, start.elapsed().as_secs_f64() * 1e3)
+    });
     let stats = RayTraceStats {
         rays: rays.len() as u64,
         hits: hits.iter().flatten().count() as u64,
@@ -244,16 +212,20 @@ pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool)
         bail!("the image size and the samples per pixel must be positive");
     }
     let flat = Flat::new(scene);
-    let device = Device::new();
-    let unbuilt = embree_scene(&device, &flat);
-    let committed = unbuilt.commit();
+    let (image, _) = with_accel(&flat.positions, &flat.indices(), |accel| {
+        trace_image(&flat, accel, view, s, progress)
+    });
+    Ok(image)
+}
 
+fn trace_image(flat: &Flat, accel: &dyn Accel, view: &View, s: &ReferenceSettings, progress: bool) -> image::RgbImage {
+    let scene = flat.scene;
     let camera = Camera::new(view, s.width, s.height, scene.bounds());
     let epsilon = scene.bounds().diagonal() * 1e-5;
     let pixel_angle = camera.pixel_angle();
     let tracer = Tracer {
-        flat: &flat,
-        committed: &committed,
+        flat,
+        accel,
         epsilon,
         pixel_angle,
     };
@@ -288,12 +260,12 @@ pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool)
         })
         .collect();
     bar.finish_and_clear();
-    Ok(image::RgbImage::from_raw(s.width, s.height, rows.concat()).expect("rows of the image's size"))
+    image::RgbImage::from_raw(s.width, s.height, rows.concat()).expect("rows of the image's size")
 }
 
 struct Tracer<'a> {
     flat: &'a Flat<'a>,
-    committed: &'a embree::CommittedScene<'a>,
+    accel: &'a dyn Accel,
     epsilon: f32,
     pixel_angle: f32,
 }
@@ -391,10 +363,10 @@ impl Tracer<'_> {
         None
     }
 
-    /// Embree's closest hit past `t0`, re-cast past triangle `skip`.
+    /// The closest hit past `t0`, re-cast past triangle `skip`.
     fn cast(&self, o: Vec3, d: Vec3, t0: f32, skip: u32) -> Option<SurfaceHit> {
-        let (triangle, t, u, v) = closest_hit(self.committed, o, d, t0, skip)?;
-        Some(self.resolve(triangle, u, v, o + d * t, t, d))
+        let h = closest_hit(self.accel, o, d, t0, skip)?;
+        Some(self.resolve(h.triangle, h.u, h.v, o + d * h.t, h.t, d))
     }
 
     fn resolve(&self, triangle: u32, u: f32, v: f32, p: Vec3, t: f32, d: Vec3) -> SurfaceHit {
