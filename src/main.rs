@@ -19,7 +19,13 @@ use std::time::Instant;
                   representation that the GPU rasterizer rebuilds every frame. Runs headless on any \
                   Vulkan device; without a GPU it uses Mesa's software Vulkan (lavapipe).\n\n\
                   SCENE is a built-in name (sphere, teapot, sponza, or sponza:PATH), a scene file \
-                  (.toml) or a mesh (.obj, .gltf, .glb)."
+                  (.toml) or a mesh (.obj, .gltf, .glb).",
+    after_help = "Environment:\n  \
+                  SRRT_ADAPTER        use the adapter whose name contains this text (as --adapter)\n  \
+                  SRRT_SCENES         the folder holding crytek-sponza/ (default: ../shared/scenes)\n  \
+                  SRRT_NO_TIMESTAMPS  1: time passes by the wall clock even where the GPU has timestamps; \
+                  0: use timestamps even on a CPU adapter\n  \
+                  RUST_LOG            log filter (default: srrt=info,warn), e.g. RUST_LOG=srrt=debug"
 )]
 struct Cli {
     /// Use the adapter whose name contains this text (also: SRRT_ADAPTER). Default: the best
@@ -80,12 +86,15 @@ struct ViewArgs {
     /// Named view to start from (default: the scene's first).
     #[arg(long)]
     view: Option<String>,
+    /// The scenario to start in (switchable in the window): none, full, selective or bvh, as
+    /// for `render`.
     #[arg(long, value_enum, default_value_t = Scenario::Selective)]
     scenario: Scenario,
-    /// Size the frames are rendered at (shown scaled into the window); small enough by default
+    /// Width the frames are rendered at (shown scaled into the window); small enough by default
     /// to stay interactive on a CPU.
     #[arg(long, default_value_t = 640)]
     width: u32,
+    /// Height the frames are rendered at.
     #[arg(long, default_value_t = 360)]
     height: u32,
     /// Voxel grid resolution N (default: the scene's).
@@ -98,6 +107,7 @@ struct ViewArgs {
     /// paged (the paper's linked lists of 4-entry pages).
     #[arg(long, value_enum, default_value_t = AbufferLayout::Packed)]
     layout: AbufferLayout,
+    /// Reflection bounces per traced pixel (the paper: 1).
     #[arg(long, default_value_t = 1)]
     bounces: u32,
     /// What each frame rebuilds of the voxels and A-buffers: all (every frame, as the paper
@@ -170,10 +180,15 @@ struct ReferenceArgs {
     /// Scene, as for `render`.
     #[arg(long, default_value = "sphere")]
     scene: String,
+    /// Named view of the scene (default: its first).
     #[arg(long)]
     view: Option<String>,
+    #[command(flatten)]
+    camera: CameraArgs,
+    /// Image width, pixels (the paper: 1920).
     #[arg(long, default_value_t = 1920)]
     width: u32,
+    /// Image height, pixels (the paper: 1080).
     #[arg(long, default_value_t = 1080)]
     height: u32,
     /// Samples per pixel on a regular grid (1: the pixel centre, exactly as the rasterizer).
@@ -231,13 +246,17 @@ struct RenderArgs {
     /// Named view of the scene (default: its first).
     #[arg(long)]
     view: Option<String>,
+    #[command(flatten)]
+    camera: CameraArgs,
     /// none: deferred shading only; full: Hu et al. 2014, every pixel traced; selective: the
     /// paper, reflective pixels only; bvh: the peer, the reflective pixels traced through a BVH
     /// (built on the CPU, traversed on the GPU) instead of the rasterized representation.
     #[arg(long, value_enum, default_value_t = Scenario::Selective)]
     scenario: Scenario,
+    /// Image width, pixels (the paper: 1920).
     #[arg(long, default_value_t = 1920)]
     width: u32,
+    /// Image height, pixels (the paper: 1080).
     #[arg(long, default_value_t = 1080)]
     height: u32,
     /// Voxel grid resolution N (default: the scene's; 64, or 256 for Sponza, as the paper).
@@ -287,6 +306,52 @@ struct RenderArgs {
     /// Also write the reflective pixels as a white-on-black mask (for `compare --mask`).
     #[arg(long)]
     reflective_mask: Option<PathBuf>,
+}
+
+/// The camera from the command line, over the scene's view.
+#[derive(clap::Args)]
+struct CameraArgs {
+    /// Put the camera here instead of the view's eye (world units; the view's path is dropped).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    eye: Option<glam::Vec3>,
+    /// Look at this point instead of the view's target (the view's path is dropped).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    target: Option<glam::Vec3>,
+    /// Vertical field of view, degrees (0 to 180), instead of the view's.
+    #[arg(long, value_name = "DEGREES")]
+    fov: Option<f32>,
+}
+
+impl CameraArgs {
+    /// `view` with what the command line sets.
+    fn apply(&self, view: &srrt::View) -> Result<srrt::View> {
+        let mut v = view.clone();
+        if self.eye.is_some() || self.target.is_some() {
+            v.path = None;
+        }
+        v.eye = self.eye.unwrap_or(v.eye);
+        v.target = self.target.unwrap_or(v.target);
+        if let Some(fov) = self.fov {
+            if !(fov > 0.0 && fov < 180.0) {
+                anyhow::bail!("--fov must be between 0 and 180 degrees, not {fov}");
+            }
+            v.fov_y_deg = fov;
+        }
+        if (v.target - v.eye).length() <= 0.0 {
+            anyhow::bail!("the camera's eye and target are the same point ({})", v.eye);
+        }
+        Ok(v)
+    }
+}
+
+/// "X,Y,Z" → a point.
+fn parse_point(text: &str) -> std::result::Result<glam::Vec3, String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let numbers: Vec<f32> = parts.iter().filter_map(|p| p.parse().ok()).collect();
+    match numbers[..] {
+        [x, y, z] if parts.len() == 3 && numbers.iter().all(|n| n.is_finite()) => Ok(glam::Vec3::new(x, y, z)),
+        _ => Err(format!("expected three numbers X,Y,Z (say 0,1.5,4), not '{text}'")),
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -407,14 +472,14 @@ fn summary(args: SummaryArgs) -> Result<()> {
 fn reference(args: ReferenceArgs) -> Result<()> {
     let t0 = Instant::now();
     let scene = srrt::scene::load(&args.scene)?.at(args.time);
-    let view = scene.view(args.view.as_deref())?;
+    let view = args.camera.apply(scene.view(args.view.as_deref())?)?;
     let settings = srrt::reference::ReferenceSettings {
         width: args.width,
         height: args.height,
         spp: args.spp,
         bounces: args.bounces,
     };
-    let image = srrt::reference::render(&scene, view, &settings, true)?;
+    let image = srrt::reference::render(&scene, &view, &settings, true)?;
     let out = args.out.expect("clap requires --out without --reflection-rays");
     save_png(&out, &image)?;
     println!(
@@ -433,7 +498,7 @@ fn reference(args: ReferenceArgs) -> Result<()> {
 /// `reference --reflection-rays`: the CPU ray tracer on the rays the renderer traces.
 fn reflection_rays(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
     let scene = srrt::scene::load(&args.scene)?;
-    let view = scene.view(args.view.as_deref())?.at(args.time);
+    let view = args.camera.apply(scene.view(args.view.as_deref())?)?.at(args.time);
     let gpu = Gpu::new(choice)?;
     let settings = RenderSettings {
         abuffer: args.abuffer,
@@ -501,7 +566,7 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     if scene.report.degenerate_triangles > 0 {
         log::info!("skipped {} degenerate triangles", scene.report.degenerate_triangles);
     }
-    let view = scene.view(args.view.as_deref())?;
+    let view = args.camera.apply(scene.view(args.view.as_deref())?)?;
     if !(args.fps.is_finite() && args.fps > 0.0) {
         anyhow::bail!("--fps must be a positive number, not {}", args.fps);
     }
@@ -671,4 +736,35 @@ fn print_summary(out: &Path, stats: &srrt::FrameStats) {
         passes.join(" | "),
         stats.timings_ms.total
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// Every flag and argument of every command says what it is in `--help`.
+    #[test]
+    fn every_argument_has_a_help_line() {
+        let cli = Cli::command();
+        let mut missing = Vec::new();
+        for command in std::iter::once(&cli).chain(cli.get_subcommands()) {
+            for arg in command.get_arguments() {
+                let builtin = matches!(arg.get_id().as_str(), "help" | "version");
+                if !builtin && arg.get_help().is_none() && arg.get_long_help().is_none() {
+                    missing.push(format!("{} --{}", command.get_name(), arg.get_id()));
+                }
+            }
+        }
+        assert!(missing.is_empty(), "no help line: {missing:?}");
+    }
+
+    #[test]
+    fn points_parse_and_bad_ones_say_what_was_expected() {
+        assert_eq!(parse_point("0, 1.5,-4").unwrap(), glam::Vec3::new(0.0, 1.5, -4.0));
+        for bad in ["1,2", "1,2,3,4", "a,b,c", "1,NaN,2", ""] {
+            let e = parse_point(bad).unwrap_err();
+            assert!(e.contains("X,Y,Z") && e.contains(bad), "{e}");
+        }
+    }
 }

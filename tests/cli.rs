@@ -343,3 +343,74 @@ fn a_gpu_error_is_a_clean_error() {
     let ok = srrt(&args);
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
 }
+
+/// `--eye --target --fov` set the camera: the scene's own view given on the command line renders
+/// the same image as the view itself (render and reference), another eye another image, and a
+/// malformed point is refused with what was expected.
+#[test]
+fn the_camera_can_be_set_on_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let view = srrt::scene::load("sphere").unwrap().view(None).unwrap().clone();
+    let point = |p: glam::Vec3| format!("{},{},{}", p.x, p.y, p.z);
+    let (eye, target, fov) = (point(view.eye), point(view.target), view.fov_y_deg.to_string());
+    for command in ["render", "reference"] {
+        let image = |name: &str, camera: &[&str]| {
+            let out = dir.path().join(format!("{command}_{name}.png"));
+            let mut args = vec![
+                command,
+                "--width",
+                "64",
+                "--height",
+                "36",
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            if command == "render" {
+                args.extend(["--scenario", "none"]);
+            }
+            args.extend(camera);
+            let run = srrt(&args);
+            assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+            image::open(&out).unwrap().to_rgb8()
+        };
+        let own = image("own", &[]);
+        let given = image("given", &["--eye", &eye, "--target", &target, "--fov", &fov]);
+        assert!(
+            own == given,
+            "{command}: the view's own camera given by flags renders the same"
+        );
+        let moved = image("moved", &["--eye", "0,3,6"]);
+        assert!(own != moved, "{command}: --eye moves the camera");
+        let narrow = image("narrow", &["--fov", "20"]);
+        assert!(own != narrow, "{command}: --fov changes the field of view");
+    }
+    let bad = srrt(&["render", "--eye", "1,2", "--out", "x.png"]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("--eye") && err.contains("X,Y,Z"), "{err}");
+    let bad = srrt(&[
+        "render", "--fov", "200", "--width", "8", "--height", "8", "--out", "x.png",
+    ]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--fov must be between 0 and 180"));
+}
+
+/// The viewer's camera print (`View::toml_block`) pasted into a scene file is that view again.
+#[test]
+fn a_printed_view_block_reads_back_as_the_same_view() {
+    let mut view = srrt::scene::load("sphere").unwrap().view(None).unwrap().clone();
+    view.name = "pasted".into();
+    view.eye += glam::Vec3::new(0.125, -0.5, 0.3);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("scene.toml");
+    let text = format!(
+        "[[object]]\nshape = \"quad\"\nmaterial = \"m\"\n[material.m]\ndiffuse = [0.5, 0.5, 0.5]\n{}",
+        view.toml_block()
+    );
+    std::fs::write(&file, text).unwrap();
+    let scene = srrt::scene::load(file.to_str().unwrap()).unwrap();
+    let back = scene.view(Some("pasted")).unwrap();
+    assert_eq!(
+        (back.eye, back.target, back.up, back.fov_y_deg),
+        (view.eye, view.target, view.up, view.fov_y_deg)
+    );
+}

@@ -79,6 +79,20 @@ pub struct View {
 }
 
 impl View {
+    /// This camera (its pose now, without a path) as a scene file's `[[view]]` block, to paste
+    /// into a `.toml` scene.
+    pub fn toml_block(&self) -> String {
+        let v = |p: Vec3| format!("[{}, {}, {}]", p.x, p.y, p.z);
+        format!(
+            "[[view]]\nname = {:?}\neye = {}\ntarget = {}\nup = {}\nfov = {}\n",
+            self.name,
+            v(self.eye),
+            v(self.target),
+            v(self.up),
+            self.fov_y_deg
+        )
+    }
+
     /// The view at `t` seconds along its path (itself when it has none).
     pub fn at(&self, t: f32) -> View {
         let mut v = self.clone();

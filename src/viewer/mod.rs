@@ -82,6 +82,8 @@ struct State {
     debug: Debug,
     camera: CameraControl,
     playing: bool,
+    /// Print the camera as a scene file's `[[view]]` block after the next frame (key C).
+    print_camera: bool,
     time: f32,
     // Input and bookkeeping.
     keys: HashSet<KeyCode>,
@@ -122,6 +124,9 @@ impl ApplicationHandler for App {
                         state.keys.insert(code);
                         if code == KeyCode::Space && !event.repeat {
                             state.playing = !state.playing;
+                        }
+                        if code == KeyCode::KeyC && !event.repeat {
+                            state.print_camera = true;
                         }
                     } else {
                         state.keys.remove(&code);
@@ -223,6 +228,7 @@ impl State {
             debug: Debug::Off,
             camera,
             playing: scene.is_animated(),
+            print_camera: false,
             time: 0.0,
             keys: HashSet::new(),
             dragging: false,
@@ -262,6 +268,9 @@ impl State {
         // The frame.
         let view = &scene.views[self.view_index];
         let shown = self.camera.view(view, self.time);
+        if std::mem::take(&mut self.print_camera) {
+            println!("{}", shown.toml_block());
+        }
         self.renderer.set_time(self.time);
         let camera = Camera::new(
             &shown,
@@ -426,7 +435,7 @@ impl State {
             let current = self.camera.view(&scene.views[self.view_index], self.time);
             self.camera.set_mode(mode, &current);
         }
-        ui.label("drag: look / orbit · WASD, Q/E: fly · wheel: zoom · space: play");
+        ui.label("drag: look / orbit · WASD, Q/E: fly · wheel: zoom · space: play · C: print the camera as a [[view]]");
         ui.horizontal(|ui| {
             let label = if self.playing { "pause" } else { "play" };
             if ui.button(label).clicked() {
