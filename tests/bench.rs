@@ -25,7 +25,15 @@ fn json(dir: &Path, name: &str) -> Vec<serde_json::Value> {
 fn quick_bench_writes_every_table_chart_and_the_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bench");
-    let run = srrt(&["bench", "--quick", "--scenes", "sphere", "--out", out.to_str().unwrap()]);
+    // A scene that cannot be loaded is skipped up front, and the report says so.
+    let run = srrt(&[
+        "bench",
+        "--quick",
+        "--scenes",
+        "sphere,nowhere.obj",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
 
     for name in [
@@ -129,6 +137,7 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
     }
     assert!(report.contains("](figure5.png)") && report.contains("](coverage_sphere.png)"));
     assert!(report.contains("llvmpipe") || report.contains("adapter: "));
+    assert!(report.contains("- **skipped** scene `nowhere.obj`: "), "{report}");
 }
 
 #[test]

@@ -305,6 +305,9 @@ pub struct BenchResults {
     pub scenes: Vec<SceneResults>,
     /// The peers in motion (`settings.flythrough`), once measured.
     pub flythrough: Option<Peers>,
+    /// Scenes (and the flythrough's scene) that could not be loaded, and why: the run goes on
+    /// without them and the report says so.
+    pub skipped: Vec<(String, String)>,
     pub seconds: f64,
 }
 
@@ -316,7 +319,25 @@ pub fn run(gpu: &Gpu, settings: &BenchSettings, command: &str, out: &Path) -> Re
     if settings.scenario == Scenario::None {
         anyhow::bail!("--scenario none traces nothing: the coverage sweep and Figure 8 need full, selective or bvh");
     }
-    let units = settings.units_per_scene() * settings.scenes.len() as u64 + settings.units_of_flythrough();
+    // What cannot be loaded (a clone without Crytek Sponza) is found first, not after the
+    // scenes before it have run for minutes.
+    let mut skipped = Vec::new();
+    let mut loadable = |name: &str| match crate::scene::load(name) {
+        Ok(_) => true,
+        Err(e) => {
+            log::warn!("skipping scene '{name}': {e:#}");
+            skipped.push((name.to_string(), format!("{e:#}")));
+            false
+        }
+    };
+    let scenes: Vec<&String> = settings.scenes.iter().filter(|n| loadable(n)).collect();
+    let flythrough = settings.flythrough_frames > 0 && loadable(&settings.flythrough);
+    if scenes.is_empty() {
+        let why: Vec<String> = skipped.iter().map(|(n, e)| format!("{n}: {e}")).collect();
+        anyhow::bail!("none of the scenes can be loaded ({})", why.join("; "));
+    }
+    let units =
+        settings.units_per_scene() * scenes.len() as u64 + if flythrough { settings.units_of_flythrough() } else { 0 };
     let bar = indicatif::ProgressBar::new(units).with_style(
         indicatif::ProgressStyle::with_template("{msg:32} {bar:30} {pos}/{len} ({elapsed}, eta {eta})")
             .expect("valid template"),
@@ -327,16 +348,17 @@ pub fn run(gpu: &Gpu, settings: &BenchSettings, command: &str, out: &Path) -> Re
         machine: Machine::describe(gpu),
         scenes: Vec::new(),
         flythrough: None,
+        skipped,
         seconds: 0.0,
     };
-    for name in &settings.scenes {
+    for name in scenes {
         let scene =
             run_scene(gpu, settings, name, out, &bar).with_context(|| format!("benchmarking scene '{name}'"))?;
         results.scenes.push(scene);
         results.seconds = t0.elapsed().as_secs_f64();
         write_outputs(&results, out)?;
     }
-    if settings.flythrough_frames > 0 {
+    if flythrough {
         let name = &settings.flythrough;
         let peers = run_flythrough(gpu, settings, name, &bar)
             .with_context(|| format!("benchmarking the flythrough of '{name}'"))?;

@@ -112,7 +112,11 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
          lavapipe's timestamps after rasterizing passes are wrong)",
         source.unwrap_or_else(|| "–".into())
     );
-    let _ = writeln!(md, "- run time: {:.1} min\n", r.seconds / 60.0);
+    let _ = writeln!(md, "- run time: {:.1} min", r.seconds / 60.0);
+    for (scene, why) in &r.skipped {
+        let _ = writeln!(md, "- **skipped** scene `{scene}`: {why}");
+    }
+    let _ = writeln!(md);
 
     // Table 1.
     let _ = writeln!(md, "## Table 1: A-buffer memory\n");
