@@ -1,29 +1,74 @@
 #!/usr/bin/env bash
 # Installs what srrt needs and is missing: a Vulkan loader, Mesa's software Vulkan (lavapipe)
-# when no Vulkan driver is installed at all, Embree 3 for the reference renderer, and a virtual
-# X server (xvfb) with the X libraries the viewer opens, for the windowed test.
-# Debian/Ubuntu; run as root or with sudo.
+# when no Vulkan driver is installed at all, Embree 3 for the reference renderer (the default
+# `embree` feature), a C++ compiler (nv-flip and Embree's bindings build C++), and a virtual X
+# server (xvfb) with the X libraries the viewer opens, for the windowed test; then checks that
+# Rust is new enough for the crate (`rust-version` in Cargo.toml).
+# Debian/Ubuntu: packages are looked up with dpkg-query; apt-get runs only when something is
+# missing, as root or through sudo, and when it cannot, the exact command is printed. macOS: the
+# `brew install` line is printed instead.
 set -euo pipefail
+cd "$(dirname "$0")/.."
+
+say() { echo "setup: $*"; }
+rust_version=$(sed -n 's/^rust-version *= *"\(.*\)"/\1/p' Cargo.toml)
+
+check_rust() {
+    command -v cargo >/dev/null && command -v rustc >/dev/null ||
+        { say "cargo not found; install Rust ${rust_version} or newer (https://rustup.rs)" >&2; exit 1; }
+    local have
+    have=$(rustc --version | awk '{print $2}')
+    if [ "$(printf '%s\n%s\n' "$rust_version" "$have" | sort -V | head -n 1)" != "$rust_version" ]; then
+        say "rustc $have is older than the $rust_version the dependencies need: rustup update" >&2
+        exit 1
+    fi
+}
+
+if [ "$(uname -s)" = Darwin ]; then
+    say "on macOS install with Homebrew what is missing of: brew install vulkan-loader molten-vk embree"
+    say "(Homebrew's Embree is version 4: build with cargo build --no-default-features, which traces the reference through obvhs)"
+    check_rust
+    say "ok"
+    exit 0
+fi
+
+installed() { [ "$(dpkg-query -W -f='${db:Status-Status}' "$1" 2>/dev/null)" = installed ]; }
+
+if ! command -v dpkg-query >/dev/null; then
+    say "not a Debian/Ubuntu system: install a Vulkan loader and driver, Embree 3 (or build with" \
+        "--no-default-features), a C++ compiler, and for the viewer's test xvfb; checking Rust only"
+    check_rust
+    say "ok"
+    exit 0
+fi
 
 need=()
-ldconfig -p 2>/dev/null | grep 'libvulkan\.so\.1' >/dev/null || need+=(libvulkan1)
+installed libvulkan1 || need+=(libvulkan1)
+# Any Vulkan driver will do (a GPU's own, or lavapipe); lavapipe only when there is none.
 icds=$(ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json /usr/local/share/vulkan/icd.d/*.json 2>/dev/null || true)
 [ -n "$icds" ] || need+=(mesa-vulkan-drivers)
-# Embree 3, for the reference renderer (linked at build time). (grep reads all of its input:
-# with -q it could stop early, and under pipefail the SIGPIPE would read as "missing".)
-ldconfig -p 2>/dev/null | grep 'libembree3\.so' >/dev/null || need+=(libembree-dev)
-# The viewer (winit loads these at run time) and its test under a virtual X server.
+installed libembree-dev || need+=(libembree-dev)
+command -v c++ >/dev/null || command -v g++ >/dev/null || need+=(g++)
 command -v xvfb-run >/dev/null || need+=(xvfb xauth)
-ldconfig -p 2>/dev/null | grep 'libxkbcommon-x11\.so\.0' >/dev/null || need+=(libxkbcommon-x11-0)
-ldconfig -p 2>/dev/null | grep 'libXcursor\.so\.1' >/dev/null || need+=(libxcursor1)
+installed libxkbcommon-x11-0 || need+=(libxkbcommon-x11-0)
+installed libxcursor1 || need+=(libxcursor1)
 
 if [ ${#need[@]} -gt 0 ]; then
-    echo "setup: installing ${need[*]}"
-    sudo=""
-    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    line="apt-get install -y --no-install-recommends ${need[*]}"
+    say "installing ${need[*]}"
+    if [ "$(id -u)" -eq 0 ]; then
+        run=()
+    elif command -v sudo >/dev/null; then
+        run=(sudo)
+    else
+        say "missing ${need[*]} and not root (no sudo): run as root: apt-get update && $line" >&2
+        exit 1
+    fi
     export DEBIAN_FRONTEND=noninteractive
-    $sudo apt-get update -qq
-    $sudo apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+    if ! { "${run[@]}" apt-get update -qq && "${run[@]}" apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null; }; then
+        say "could not install; run: ${run[*]:+${run[*]} }apt-get update && ${run[*]:+${run[*]} }$line" >&2
+        exit 1
+    fi
 fi
-command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust (https://rustup.rs)" >&2; exit 1; }
-echo "setup: ok"
+check_rust
+say "ok"

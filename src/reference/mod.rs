@@ -1,6 +1,6 @@
-//! The exact reference: a CPU ray tracer (through Embree, or `obvhs` in a build without the
-//! `embree` feature: `accel.rs`) with the renderer's camera, pixel
-//! sample positions, shading model (`render::shading`, the Rust mirror of `shading.wgsl`),
+//! The exact reference: a CPU ray tracer (through Embree, or obvhs in a build without the
+//! `embree` feature: `accel.rs`) with the renderer's camera, pixel sample positions, shading
+//! model (`render::shading`, the Rust mirror of `shading.wgsl`),
 //! textures (the same mip chains, trilinear, sRGB decoded before filtering), alpha test and
 //! two-sided surfaces — the offline ground truth the paper compares against (§4.4).
 //!
