@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use srrt::output::{save_png, save_text};
+use srrt::output::{ExrChannel, ImageFormat, save_exr, save_png, save_text};
 use srrt::render::abuffer::AbufferLayout;
 use srrt::render::stats::Refresh;
 use srrt::render::{DEFAULT_ABUFFER, RenderSettings};
@@ -212,16 +212,17 @@ struct ReferenceArgs {
     /// With --reflection-rays: also write the figures as JSON here.
     #[arg(long, requires = "reflection_rays")]
     stats: Option<PathBuf>,
-    /// Output image (PNG).
+    /// Output image: .png (8-bit sRGB) or .exr (linear OpenEXR, full floats).
     #[arg(long, required_unless_present = "reflection_rays")]
     out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
 struct CompareArgs {
-    /// The reference image (e.g. from `srrt reference`).
+    /// The reference image (e.g. from `srrt reference`): PNG, or OpenEXR (linear; encoded to
+    /// sRGB as the renderer encodes its output).
     reference: PathBuf,
-    /// The image to judge.
+    /// The image to judge (PNG or OpenEXR).
     test: PathBuf,
     /// Compare only where this image is white (e.g. the reflective pixels).
     #[arg(long)]
@@ -297,9 +298,14 @@ struct RenderArgs {
     /// Seconds into the animation of the first frame.
     #[arg(long, default_value_t = 0.0)]
     time: f32,
-    /// Output image (PNG).
+    /// Output image: .png (8-bit sRGB) or .exr (OpenEXR: the linear frame before sRGB encoding,
+    /// half floats, with the --aov buffers as extra channels).
     #[arg(long)]
     out: PathBuf,
+    /// Also write these buffers, comma-separated, as OpenEXR channels: into --out when it is
+    /// .exr, else into OUT_aov.exr beside it (with the linear colour).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    aov: Vec<srrt::render::aov::Aov>,
     /// Also write the frame's statistics (timings, memory, pixel counts) as JSON.
     #[arg(long)]
     stats: Option<PathBuf>,
@@ -479,9 +485,17 @@ fn reference(args: ReferenceArgs) -> Result<()> {
         spp: args.spp,
         bounces: args.bounces,
     };
-    let image = srrt::reference::render(&scene, &view, &settings, true)?;
     let out = args.out.expect("clap requires --out without --reflection-rays");
-    save_png(&out, &image)?;
+    match ImageFormat::of(&out)? {
+        ImageFormat::Png => save_png(&out, &srrt::reference::render(&scene, &view, &settings, true)?)?,
+        ImageFormat::Exr => {
+            let linear = srrt::reference::render_linear(&scene, &view, &settings, true)?;
+            let channel = |c: usize| linear.iter().map(|p| p[c]).collect();
+            let rgb = ["R", "G", "B"].iter().enumerate();
+            let channels = rgb.map(|(c, name)| ExrChannel::float(name, channel(c))).collect();
+            save_exr(&out, args.width, args.height, channels)?;
+        }
+    }
     println!(
         "{}: reference of {} {}×{}, {} spp, {} bounce(s), in {:.1} s",
         out.display(),
@@ -530,10 +544,21 @@ fn reflection_rays(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
     Ok(())
 }
 
+/// A picture written only as PNG must be named so.
+fn png_path(path: &Path) -> Result<()> {
+    if ImageFormat::of(path)? != ImageFormat::Png {
+        anyhow::bail!("{}: this picture is written as PNG; name it .png", path.display());
+    }
+    Ok(())
+}
+
 fn compare(args: CompareArgs) -> Result<()> {
+    for path in args.diff.iter().chain(&args.perceptible) {
+        png_path(path)?;
+    }
+    let reference = srrt::output::open_rgb8(&args.reference)?;
+    let test = srrt::output::open_rgb8(&args.test)?;
     let open = |p: &Path| image::open(p).with_context(|| format!("cannot read image {}", p.display()));
-    let reference = open(&args.reference)?.to_rgb8();
-    let test = open(&args.test)?.to_rgb8();
     let mask = args.mask.as_deref().map(open).transpose()?.map(|m| m.to_luma8());
     let (comparison, images) = srrt::metrics::compare(&reference, &test, mask.as_ref())
         .with_context(|| format!("comparing {} with {}", args.test.display(), args.reference.display()))?;
@@ -553,6 +578,10 @@ fn compare(args: CompareArgs) -> Result<()> {
 
 fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     let t0 = Instant::now();
+    let format = ImageFormat::of(&args.out)?;
+    if let Some(mask) = &args.reflective_mask {
+        png_path(mask)?;
+    }
     let scene = srrt::scene::load(&args.scene)?;
     log::info!(
         "scene '{}': {} triangles, {} materials, {} textures, {} lights (loaded in {:.1} s)",
@@ -610,7 +639,7 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         } else {
             args.out.clone()
         };
-        write_frame(&renderer, &args, &out)?;
+        write_frame(&renderer, &camera, &args, format, &out)?;
         if let Some(w) = &mut lines {
             use std::io::Write;
             let mut line = serde_json::to_value(&stats)?;
@@ -660,19 +689,33 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
 /// `out.png` → `out_0007.png`: frame `i` of a sequence.
 fn numbered(out: &Path, i: u32) -> PathBuf {
     let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
-    out.with_file_name(format!("{stem}_{i:04}.png"))
+    let ext = out.extension().and_then(|s| s.to_str()).unwrap_or("png");
+    out.with_file_name(format!("{stem}_{i:04}.{ext}"))
 }
 
 /// Writes a frame's image and the pictures asked for beside it (`OUT_voxels.png`, …).
-fn write_frame(renderer: &Renderer, args: &RenderArgs, out: &Path) -> Result<()> {
+fn write_frame(renderer: &Renderer, camera: &Camera, args: &RenderArgs, format: ImageFormat, out: &Path) -> Result<()> {
     let gpu = renderer.gpu();
-    save_png(out, &renderer.read_output()?)?;
-    let beside = |suffix: &str| {
+    let beside_as = |suffix: &str, ext: &str| {
         out.with_file_name(format!(
-            "{}_{suffix}.png",
+            "{}_{suffix}.{ext}",
             out.file_stem().and_then(|s| s.to_str()).unwrap_or("out")
         ))
     };
+    let beside = |suffix: &str| beside_as(suffix, "png");
+    let exr = |path: &Path| {
+        let channels = srrt::render::aov::exr_channels(renderer, camera, &args.aov)?;
+        save_exr(path, renderer.width(), renderer.height(), channels)
+    };
+    match format {
+        ImageFormat::Exr => exr(out)?,
+        ImageFormat::Png => {
+            save_png(out, &renderer.read_output()?)?;
+            if !args.aov.is_empty() {
+                exr(&beside_as("aov", "exr"))?;
+            }
+        }
+    }
     for view in &args.debug {
         let Some(rep) = renderer.last_representation() else {
             anyhow::bail!("--debug needs a scenario that builds the representation (full or selective)");

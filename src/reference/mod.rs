@@ -206,8 +206,15 @@ pub fn trace_rays(scene: &Scene, rays: &[ReflectionRay]) -> (Vec<Option<(u32, f3
     (hits, stats)
 }
 
-/// Renders `view` of `scene`; `progress` shows a bar on the terminal.
+/// Renders `view` of `scene` (8-bit sRGB); `progress` shows a bar on the terminal.
 pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool) -> Result<image::RgbImage> {
+    let linear = render_linear(scene, view, s, progress)?;
+    let bytes: Vec<u8> = linear.into_iter().flat_map(encode_srgb8).collect();
+    Ok(image::RgbImage::from_raw(s.width, s.height, bytes).expect("pixels of the image's size"))
+}
+
+/// Renders `view` of `scene` in linear RGB, row by row (for OpenEXR).
+pub fn render_linear(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool) -> Result<Vec<Vec3>> {
     if s.width == 0 || s.height == 0 || s.spp == 0 {
         bail!("the image size and the samples per pixel must be positive");
     }
@@ -218,7 +225,7 @@ pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool)
     Ok(image)
 }
 
-fn trace_image(flat: &Flat, accel: &dyn Accel, view: &View, s: &ReferenceSettings, progress: bool) -> image::RgbImage {
+fn trace_image(flat: &Flat, accel: &dyn Accel, view: &View, s: &ReferenceSettings, progress: bool) -> Vec<Vec3> {
     let scene = flat.scene;
     let camera = Camera::new(view, s.width, s.height, scene.bounds());
     let epsilon = scene.bounds().diagonal() * 1e-5;
@@ -239,10 +246,10 @@ fn trace_image(flat: &Flat, accel: &dyn Accel, view: &View, s: &ReferenceSetting
         indicatif::ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
             .expect("valid template"),
     );
-    let rows: Vec<Vec<u8>> = (0..s.height)
+    let rows: Vec<Vec<Vec3>> = (0..s.height)
         .into_par_iter()
         .map(|y| {
-            let mut row = Vec::with_capacity(s.width as usize * 3);
+            let mut row = Vec::with_capacity(s.width as usize);
             for x in 0..s.width {
                 let mut sum = Vec3::ZERO;
                 for j in 0..k {
@@ -253,14 +260,14 @@ fn trace_image(flat: &Flat, accel: &dyn Accel, view: &View, s: &ReferenceSetting
                         sum += tracer.pixel(&camera, x as f32 + dx, y as f32 + dy, s.bounces);
                     }
                 }
-                row.extend(encode_srgb8(sum / (k * k) as f32));
+                row.push(sum / (k * k) as f32);
             }
             bar.inc(1);
             row
         })
         .collect();
     bar.finish_and_clear();
-    image::RgbImage::from_raw(s.width, s.height, rows.concat()).expect("rows of the image's size")
+    rows.concat()
 }
 
 struct Tracer<'a> {

@@ -136,6 +136,8 @@ pub struct Renderer<'g> {
     animate: Option<AnimatePass>,
     /// Seconds into the animation.
     time: f32,
+    /// The scenario of the last frame rendered.
+    last_scenario: Option<Scenario>,
 }
 
 impl<'g> Renderer<'g> {
@@ -170,6 +172,7 @@ impl<'g> Renderer<'g> {
             coverage_region: None,
             animate,
             time: 0.0,
+            last_scenario: None,
             scene: scene_gpu,
         };
         gpu.wait()?;
@@ -274,6 +277,7 @@ impl<'g> Renderer<'g> {
             Scenario::Full => Some(AbufferMode::AllAxes),
             Scenario::Selective => Some(AbufferMode::Dominant),
         };
+        self.last_scenario = Some(scenario);
         let mut regrowths = 0;
         loop {
             let stats = self.render_once(camera, view_name, scenario, mode)?;
@@ -549,6 +553,29 @@ impl<'g> Renderer<'g> {
         let data = self.gpu.read_texture(&self.output.texture)?;
         image::RgbaImage::from_raw(self.width(), self.height(), data)
             .ok_or_else(|| anyhow::anyhow!("output readback has the wrong size"))
+    }
+
+    /// The last frame linear, before sRGB encoding (RGBA, half precision), row by row.
+    pub fn read_linear_output(&self) -> Result<Vec<[f32; 4]>> {
+        let halves: Vec<half::f16> = bytemuck::pod_collect_to_vec(&self.gpu.read_texture(&self.output.linear)?);
+        Ok(halves
+            .chunks_exact(4)
+            .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
+            .collect())
+    }
+
+    /// The last frame's traced reflection per pixel (linear RGB; meaningful on the pixels it
+    /// traced), or `None` when it traced nothing.
+    pub fn read_reflections(&self) -> Result<Option<Vec<[f32; 4]>>> {
+        let trace = match self.last_scenario {
+            Some(Scenario::Bvh) => self.bvh.as_ref().map(|b| &b.trace),
+            Some(Scenario::Full | Scenario::Selective) => self.representation.as_ref().map(|r| &r.trace),
+            _ => None,
+        };
+        let Some(trace) = trace else { return Ok(None) };
+        let pixels = self.width() as u64 * self.height() as u64;
+        let bytes = self.gpu.read_buffer(&trace.reflections, 0, pixels * 16)?;
+        Ok(Some(bytemuck::pod_collect_to_vec(&bytes)))
     }
 
     /// The first-bounce reflection rays that the last frame's `selective` or `bvh` traced (or

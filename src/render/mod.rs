@@ -2,6 +2,7 @@
 
 pub mod abuffer;
 pub mod animate;
+pub mod aov;
 pub mod bvh;
 pub mod debug;
 pub mod entries;

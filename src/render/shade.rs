@@ -1,4 +1,5 @@
-//! Deferred shading of every pixel from the G-buffer into the sRGB output image (paper §3.2.3).
+//! Deferred shading of every pixel from the G-buffer into the sRGB output image (paper §3.2.3),
+//! and the same colours linear, in half floats, for OpenEXR (`--out FILE.exr`).
 
 use super::gbuffer::GBuffer;
 use super::scene_gpu::SceneGpu;
@@ -9,6 +10,8 @@ use bytemuck::{Pod, Zeroable};
 use std::cell::RefCell;
 
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// The linear frame, before sRGB encoding.
+pub const LINEAR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -31,14 +34,31 @@ pub struct ShadePass {
     group: RefCell<Option<(Option<wgpu::Buffer>, wgpu::BindGroup)>>,
 }
 
-/// The sRGB output image, written by the shade pass.
+/// The output images, written by the shade pass: sRGB-encoded 8-bit, and linear.
 pub struct Output {
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
+    pub linear: wgpu::Texture,
+    pub linear_view: wgpu::TextureView,
 }
 
 impl Output {
     pub fn new(gpu: &Gpu, width: u32, height: u32) -> Output {
+        let linear = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("linear output"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: LINEAR_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let linear_view = linear.create_view(&Default::default());
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("output"),
             size: wgpu::Extent3d {
@@ -57,7 +77,12 @@ impl Output {
             view_formats: &[wgpu::TextureFormat::Rgba8UnormSrgb],
         });
         let view = texture.create_view(&Default::default());
-        Output { texture, view }
+        Output {
+            texture,
+            view,
+            linear,
+            linear_view,
+        }
     }
 }
 
@@ -68,25 +93,27 @@ impl ShadePass {
         let c = wgpu::ShaderStages::COMPUTE;
         let texture = |binding| layout::texture(binding, c, false);
         let buffer = |binding, ty| layout::buffer(binding, c, ty);
+        let storage_texture = |binding, format| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: c,
+            ty: wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format,
+                view_dimension: wgpu::TextureViewDimension::D2,
+            },
+            count: None,
+        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shade"),
             entries: &[
                 texture(0),
                 texture(1),
                 texture(2),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: OUTPUT_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
+                storage_texture(3, OUTPUT_FORMAT),
                 buffer(4, wgpu::BufferBindingType::Uniform),
                 buffer(5, wgpu::BufferBindingType::Storage { read_only: false }),
                 buffer(6, wgpu::BufferBindingType::Storage { read_only: true }),
+                storage_texture(7, LINEAR_FORMAT),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -177,6 +204,10 @@ impl ShadePass {
                     wgpu::BindGroupEntry {
                         binding: 6,
                         resource: reflections.unwrap_or(&self.no_reflections).as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 7,
+                        resource: wgpu::BindingResource::TextureView(&output.linear_view),
                     },
                 ],
             });

@@ -1,7 +1,8 @@
 // Deferred shading (the paper's §3.2.3): every pixel is lit with the shared model; pixels
 // without a surface get the background. A reflective pixel (reflectivity r > 0) of a traced
 // frame blends in its traced reflection: out = (1 − r)·direct + r·reflection, the paper's alpha
-// blend that gives diffuse reflections. Output is sRGB-encoded 8-bit. Also counts the
+// blend that gives diffuse reflections. Output is sRGB-encoded 8-bit, and linear in half floats
+// (for OpenEXR). Also counts the
 // reflective pixels, the ones the selective scenario ray-traces.
 // Prepended by shading.wgsl (group 0).
 
@@ -20,6 +21,7 @@ struct ShadeParams {
 @group(1) @binding(4) var<uniform> params: ShadeParams;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
 @group(1) @binding(6) var<storage, read> reflections: array<vec4<f32>>;
+@group(1) @binding(7) var output_linear: texture_storage_2d<rgba16float, write>;
 
 var<workgroup> reflective_in_group: atomic<u32>;
 
@@ -42,6 +44,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_
             }
         }
         textureStore(output, id.xy, vec4<f32>(linear_to_srgb(color), 1.0));
+        textureStore(output_linear, id.xy, vec4<f32>(color, 1.0));
     }
     // One global atomic per workgroup rather than per pixel.
     if reflective {
