@@ -62,7 +62,7 @@ fn exr_round_trip_holds_the_linear_frame_and_the_aovs() {
             off += (d > 0) as u32;
         }
     }
-    assert!(off < (w * h) as u32 / 4, "{off} channels off by one");
+    assert!(off < w * h / 4, "{off} channels off by one");
 
     // The AOVs: the G-buffer's, the reflective mask, depth along the view, the reflections.
     let g = r.read_gbuffer().unwrap();
@@ -70,8 +70,7 @@ fn exr_round_trip_holds_the_linear_frame_and_the_aovs() {
     let close = |a: f32, b: f32| (a - b).abs() <= 1e-3 * b.abs().max(1.0);
     let forward = (view.target - view.eye).normalize();
     let (mut reflected, mut reflective) = (0, 0);
-    for i in 0..(w * h) as usize {
-        let [px, py, pz, id] = g.position_id[i];
+    for (i, &[px, py, pz, id]) in g.position_id.iter().enumerate() {
         let covered = id >= 0.0;
         for (c, axis) in ["X", "Y", "Z"].iter().enumerate() {
             let n = if covered { g.normal_material[i][c] } else { 0.0 };
