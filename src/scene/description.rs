@@ -241,9 +241,10 @@ fn build(desc: Description, dir: &Path, origin: &Path, default_name: &str) -> Re
                     .extension()
                     .and_then(|e| e.to_str())
                     .map(|e| e.to_ascii_lowercase());
+                let in_scene = || format!("{}: {what}", origin.display());
                 let mut part = match ext.as_deref() {
-                    Some("obj") => super::obj::load(&path)?,
-                    Some("gltf") | Some("glb") => super::gltf::load(&path)?,
+                    Some("obj") => super::obj::load(&path).with_context(in_scene)?,
+                    Some("gltf") | Some("glb") => super::gltf::load(&path).with_context(in_scene)?,
                     _ => bail!(
                         "{}: {what}: mesh '{mesh}' is not an .obj, .gltf or .glb file",
                         origin.display()
@@ -432,12 +433,20 @@ fn view(v: &ViewDesc) -> Result<View> {
         (None, None, Some(path)) => path.at(0.0),
         _ => bail!("give both `eye` and `target` (or a `path` or `orbit` without them)"),
     };
+    let finite = |p: Vec3| p.is_finite();
+    if !(finite(eye) && finite(target)) || (target - eye).length() <= 0.0 {
+        bail!("the camera's eye {eye} and target {target} must be two different, finite points");
+    }
+    let fov = v.fov.unwrap_or(50.0);
+    if !(fov > 0.0 && fov < 180.0) {
+        bail!("fov = {fov} must be between 0 and 180 degrees");
+    }
     Ok(View {
         name: v.name.clone(),
         eye,
         target,
         up: v.up.map(Vec3::from).unwrap_or(Vec3::Y),
-        fov_y_deg: v.fov.unwrap_or(50.0),
+        fov_y_deg: fov,
         path,
     })
 }
@@ -463,7 +472,19 @@ fn object_transform(obj: &ObjectDesc) -> Mat4 {
     Mat4::from_scale_rotation_translation(s, q, t)
 }
 
+/// The most subdivisions a shape takes: a sphere of 2048 rings has 16.8M triangles, a teapot of
+/// 512 quads per patch side 16.8M; beyond that a typo, not a scene.
+const MAX_SUBDIVISIONS: u32 = 2048;
+
 fn make_shape(shape: &str, name: &str, material: u32, subdivisions: Option<u32>) -> Result<super::Mesh> {
+    let limit = if shape == "teapot" {
+        MAX_SUBDIVISIONS / 4
+    } else {
+        MAX_SUBDIVISIONS
+    };
+    if let Some(n) = subdivisions.filter(|&n| n == 0 || n > limit) {
+        bail!("subdivisions = {n} is out of range for a {shape} (1 to {limit})");
+    }
     Ok(match shape {
         "quad" => shapes::quad(name, material),
         "cube" => shapes::cube(name, material),

@@ -42,8 +42,111 @@ fn check_accessor_indices(root: &::gltf::json::Root) -> Result<()> {
     Ok(())
 }
 
+/// What the `gltf` crate's readers assume without checking (they index and debug-assert): the
+/// primitive's accessors have the types their semantics require, matching counts, and byte
+/// ranges inside their buffer views and buffers; sparse accessors are not read here.
+fn check_primitive(primitive: &::gltf::Primitive, buffers: &[::gltf::buffer::Data]) -> Result<(), String> {
+    use ::gltf::Semantic;
+    use ::gltf::accessor::{DataType, Dimensions};
+    let check = |what: &str, a: &::gltf::Accessor, dims: Dimensions, types: &[DataType]| -> Result<(), String> {
+        let i = a.index();
+        if a.dimensions() != dims || !types.contains(&a.data_type()) {
+            return Err(format!(
+                "{what} (accessor {i}) is {:?} of {:?}; expected {dims:?} of {types:?}",
+                a.dimensions(),
+                a.data_type()
+            ));
+        }
+        if a.count() == 0 {
+            return Err(format!(
+                "{what} (accessor {i}) has no elements (glTF requires count ≥ 1)"
+            ));
+        }
+        if a.sparse().is_some() {
+            return Err(format!(
+                "{what} (accessor {i}) is sparse, which this loader does not read"
+            ));
+        }
+        let Some(view) = a.view() else { return Ok(()) };
+        let element = a.size();
+        let stride = view.stride().unwrap_or(element);
+        if stride < element {
+            return Err(format!(
+                "{what} (accessor {i}): stride {stride} is shorter than an element ({element} bytes)"
+            ));
+        }
+        let end = (a.count() as u64).saturating_sub(1) * stride as u64 + element as u64 + a.offset() as u64;
+        if end > view.length() as u64 {
+            return Err(format!(
+                "{what} (accessor {i}) needs {end} bytes of buffer view {}, which has {}",
+                view.index(),
+                view.length()
+            ));
+        }
+        let data = buffers.get(view.buffer().index()).map_or(0, |b| b.len());
+        if view.offset() as u64 + view.length() as u64 > data as u64 {
+            return Err(format!(
+                "buffer view {} ends at byte {}, past the {data} bytes of buffer {}",
+                view.index(),
+                view.offset() + view.length(),
+                view.buffer().index()
+            ));
+        }
+        Ok(())
+    };
+    let position = primitive
+        .get(&Semantic::Positions)
+        .ok_or("a primitive without POSITION")?;
+    check("POSITION", &position, Dimensions::Vec3, &[DataType::F32])?;
+    let same_count = |what: &str, a: &::gltf::Accessor| {
+        if a.count() == position.count() {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} has {} elements, POSITION {}",
+                a.count(),
+                position.count()
+            ))
+        }
+    };
+    if let Some(a) = primitive.get(&Semantic::Normals) {
+        check("NORMAL", &a, Dimensions::Vec3, &[DataType::F32])?;
+        same_count("NORMAL", &a)?;
+    }
+    if let Some(a) = primitive.get(&Semantic::TexCoords(0)) {
+        check(
+            "TEXCOORD_0",
+            &a,
+            Dimensions::Vec2,
+            &[DataType::F32, DataType::U8, DataType::U16],
+        )?;
+        same_count("TEXCOORD_0", &a)?;
+    }
+    if let Some(a) = primitive.indices() {
+        check(
+            "indices",
+            &a,
+            Dimensions::Scalar,
+            &[DataType::U8, DataType::U16, DataType::U32],
+        )?;
+    }
+    Ok(())
+}
+
 pub fn load(path: &Path) -> Result<SceneBuilder> {
     let bytes = std::fs::read(path).map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
+    // The gltf crate subtracts the 12-byte header from the GLB's declared length unchecked.
+    if bytes.starts_with(b"glTF") {
+        let declared = bytes
+            .get(8..12)
+            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")));
+        if declared.is_none_or(|n| n < 12) {
+            anyhow::bail!(
+                "{}: truncated GLB header (declared length {declared:?})",
+                path.display()
+            );
+        }
+    }
     let unchecked = ::gltf::Gltf::from_slice_without_validation(&bytes)
         .map_err(|e| anyhow!("{}: cannot load glTF: {e}", path.display()))?;
     check_accessor_indices(unchecked.document.as_json())
@@ -87,7 +190,17 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| anyhow!("{}: the glTF file has no scene", path.display()))?;
     let mut stack: Vec<(::gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
+    // The nodes form trees (glTF 2.0 §3.5.3): a node met twice is a cycle or a shared child,
+    // which would be walked forever or twice.
+    let mut visited = vec![false; doc.nodes().len()];
     while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut visited[node.index()], true) {
+            anyhow::bail!(
+                "{}: node {} is reached twice (the node hierarchy must be a forest)",
+                path.display(),
+                node.index()
+            );
+        }
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
             for (p, primitive) in mesh.primitives().enumerate() {
@@ -99,7 +212,15 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
                     );
                     continue;
                 }
-                let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+                let name = mesh.name().unwrap_or("?");
+                check_primitive(&primitive, &buffers).map_err(|e| {
+                    anyhow!(
+                        "{}: mesh {} ('{name}') primitive {p}: {e}",
+                        path.display(),
+                        mesh.index()
+                    )
+                })?;
+                let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
                 let positions: Vec<Vec3> = reader
                     .read_positions()
                     .ok_or_else(|| {
@@ -124,6 +245,13 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
                     Some(i) => i.into_u32().collect(),
                     None => (0..n as u32).collect(),
                 };
+                if let Some(&bad) = indices.iter().find(|&&i| i as usize >= n) {
+                    anyhow::bail!(
+                        "{}: mesh {} ('{name}') primitive {p} names vertex {bad}, but it has {n}",
+                        path.display(),
+                        mesh.index()
+                    );
+                }
                 let triangles: Vec<[u32; 3]> = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
                 let material = primitive
                     .material()

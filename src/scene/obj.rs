@@ -19,9 +19,13 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
         ignore_points: true,
         ignore_lines: true,
     };
+    // tobj indexes (and overflows) on face indices out of range: refuse those lines first.
+    if let Some((line, what)) = diagnose(&text) {
+        bail!("{}:{}: {}", path.display(), line, what);
+    }
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let (models, materials) = tobj::load_obj_buf(&mut Cursor::new(text.as_bytes()), &options, |mtl| {
-        tobj::load_mtl(dir.join(mtl))
+        load_mtl(&dir.join(mtl))
     })
     .map_err(|e| match diagnose(&text) {
         Some((line, what)) => anyhow::anyhow!("{}:{}: {}", path.display(), line, what),
@@ -117,6 +121,28 @@ fn convert_material(m: &tobj::Material, dir: &Path, builder: &mut SceneBuilder, 
         }
     }
     out
+}
+
+/// An MTL file through tobj, after the checks tobj does not make (it panics on a colour line of
+/// fewer than three numbers); a problem is logged with its file and line, and the library
+/// reads as missing (the OBJ falls back to a default material).
+fn load_mtl(path: &Path) -> tobj::MTLLoadResult {
+    let text = std::fs::read_to_string(path).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    for (i, raw) in text.lines().enumerate() {
+        let mut words = raw.split('#').next().unwrap_or("").split_whitespace();
+        let Some(key) = words.next() else { continue };
+        let colour = matches!(key, "Ka" | "Kd" | "Ks" | "Ke" | "Tf" | "Kt");
+        let numbers = words.filter(|w| w.parse::<f32>().is_ok()).count();
+        if colour && numbers < 3 {
+            log::warn!(
+                "{}:{}: {key} needs three numbers (r g b): '{raw}'",
+                path.display(),
+                i + 1
+            );
+            return Err(tobj::LoadError::MaterialParseError);
+        }
+    }
+    tobj::load_mtl_buf(&mut Cursor::new(text.as_bytes()))
 }
 
 /// Finds the first line of an OBJ that a loader cannot use, for an error that names it.
