@@ -342,3 +342,65 @@ fn broken_scene_files_give_errors_naming_a_file_never_panics_or_hangs() {
         );
     }
 }
+
+/// The A-buffers' fragments estimated before rasterizing are an upper bound of what a frame
+/// stores, and not a loose one (sphere, teapot; dominant and all-axes).
+#[test]
+fn the_fragment_estimate_bounds_the_entries() {
+    use srrt::render::abuffer::FragmentEstimate;
+    let gpu = srrt::Gpu::new(&srrt::AdapterChoice::from_env_or(None)).unwrap();
+    for name in ["sphere", "teapot"] {
+        let scene = srrt::scene::load(name).unwrap();
+        let estimate = FragmentEstimate::of(&scene);
+        let size = scene.bounds().enclosing_cube().size;
+        for (scenario, per_fragment) in [(srrt::Scenario::Selective, 1.0), (srrt::Scenario::Full, 3.0)] {
+            let settings = srrt::RenderSettings {
+                abuffer: 256,
+                ..srrt::RenderSettings::new(64, 36)
+            };
+            let mut r = srrt::Renderer::with_settings(&gpu, &scene, settings).unwrap();
+            let view = scene.view(None).unwrap();
+            let camera = srrt::Camera::new(view, 64, 36, scene.bounds());
+            let stats = r.render(&camera, &view.name, scenario).unwrap();
+            let a = &stats.abuffer;
+            let entries = (a.x.entries + a.y.entries + a.z.entries) as f64;
+            let bound = per_fragment * estimate.fragments(256, size);
+            eprintln!("{name} {scenario}: {entries} entries, estimated at most {bound:.0}");
+            assert!(
+                entries <= bound && bound <= 4.0 * entries,
+                "{name} {scenario}: {entries} vs {bound}"
+            );
+        }
+    }
+}
+
+/// 200,000 copies of one large triangle (every texel of an A-buffer would get 200,000
+/// fragments) are refused before any rasterizing, in seconds, saying what to lower.
+#[test]
+fn a_scene_the_abuffers_cannot_hold_is_refused_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut obj = String::from("v -1 0 -1\nv 1 0 -1\nv 0 0 1\n");
+    obj.push_str(&"f 1 2 3\n".repeat(200_000));
+    let path = dir.path().join("copies.obj");
+    std::fs::write(&path, obj).unwrap();
+    let start = Instant::now();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_srrt"))
+        .args([
+            "render",
+            "--scene",
+            path.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "36",
+        ])
+        .arg("--out")
+        .arg(dir.path().join("x.png"))
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("entries") && err.contains("lower --abuffer"), "{err}");
+    assert!(start.elapsed() < Duration::from_secs(60), "took {:?}", start.elapsed());
+}

@@ -25,6 +25,44 @@ pub enum AbufferMode {
     AllAxes,
 }
 
+/// What a scene's A-buffer fragments will number, known before any is rasterized: each
+/// triangle, projected along its dominant axis (as the A-buffer pass rasterizes it), covers
+/// conservatively at most its projected area plus its perimeter plus one texel (the Minkowski
+/// sum with a texel square), so at resolution M over a box of side L (s = M / L texels per
+/// unit) a scene makes at most Σ area·s² + Σ perimeter·s + triangles fragments. Computed once
+/// from the geometry at rest (a moving mesh keeps its shape; a keyframe that scales it up is
+/// not counted).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FragmentEstimate {
+    /// Σ projected area (world units²) and Σ projected perimeter (world units).
+    area: f64,
+    perimeter: f64,
+    triangles: u64,
+}
+
+impl FragmentEstimate {
+    pub fn of(scene: &crate::scene::Scene) -> FragmentEstimate {
+        let mut e = FragmentEstimate::default();
+        for t in scene.triangles() {
+            let [a, b, c] = t.mesh.triangles[t.local].map(|i| t.mesh.positions[i as usize].as_dvec3());
+            let n = (b - a).cross(c - a);
+            let axis = grid::largest_axis(n.as_vec3());
+            let flat = |p: glam::DVec3| grid::to_uvw(p, axis).truncate();
+            let (a, b, c) = (flat(a), flat(b), flat(c));
+            e.area += 0.5 * n.abs().max_element();
+            e.perimeter += a.distance(b) + b.distance(c) + c.distance(a);
+            e.triangles += 1;
+        }
+        e
+    }
+
+    /// The most fragments at `resolution` over a box of side `box_size`.
+    pub fn fragments(&self, resolution: u32, box_size: f32) -> f64 {
+        let s = resolution as f64 / box_size as f64;
+        self.area * s * s + self.perimeter * s + self.triangles as f64
+    }
+}
+
 /// How the entries are stored.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
@@ -169,6 +207,14 @@ impl Abuffers {
             grid_group,
             target: StorageOnlyTarget::new(gpu, resolution),
         })
+    }
+
+    /// The most entries this storage can hold on this adapter (its bindings' limit).
+    pub fn max_entries(&self) -> u64 {
+        match &self.storage {
+            Storage::Paged { pool, .. } => pool.max_pages() * super::pool::PAGE_ENTRIES,
+            Storage::Packed { lists, .. } => lists.entries.max_entries(),
+        }
     }
 
     pub fn layout(&self) -> AbufferLayout {

@@ -15,7 +15,7 @@
 //! pixels traced) also build the two-level representation and trace reflections through it.
 //! The peer, `bvh`, traces the same pixels as `selective` through a BVH built on the CPU.
 
-use super::abuffer::{AbufferLayout, AbufferMode, Abuffers, Storage, StorageSettings};
+use super::abuffer::{AbufferLayout, AbufferMode, Abuffers, FragmentEstimate, Storage, StorageSettings};
 use super::animate::AnimatePass;
 use super::bvh::{Bvh, BvhGeometry};
 use super::entries::ENTRY_BYTES;
@@ -119,6 +119,8 @@ pub struct Renderer<'g> {
     scene_box: SceneBox,
     triangles: usize,
     degenerate_triangles: usize,
+    /// What the A-buffers will hold at most, to refuse a scene they cannot before building.
+    fragments: FragmentEstimate,
     scene: SceneGpu,
     gbuffer: GBuffer,
     output: Output,
@@ -161,6 +163,7 @@ impl<'g> Renderer<'g> {
             scene_box: scene.bounds().enclosing_cube(),
             triangles: scene.triangle_count(),
             degenerate_triangles: scene.report.degenerate_triangles,
+            fragments: FragmentEstimate::of(scene),
             gbuffer: GBuffer::new(gpu, width, height),
             output: Output::new(gpu, width, height),
             gbuffer_pass: GBufferPass::new(gpu, &scene_gpu),
@@ -360,8 +363,22 @@ impl<'g> Renderer<'g> {
         if let Some(animate) = &self.animate {
             self.scene_box = animate.prepare(gpu, self.time).enclosing_cube();
         }
-        if mode.is_some() {
-            self.representation()?;
+        if let Some(mode) = mode {
+            let (fragments, box_size) = (self.fragments, self.scene_box.size);
+            let rep = self.representation()?;
+            // Refuse, before any rasterizing, what the storage could not hold: the work would
+            // run for minutes on a CPU (or past a GPU's watchdog) and still fail.
+            let per_fragment = if mode == AbufferMode::AllAxes { 3.0 } else { 1.0 };
+            let m = rep.abuffers.resolution;
+            let estimate = per_fragment * fragments.fragments(m, box_size);
+            let limit = rep.abuffers.max_entries();
+            if estimate > limit as f64 {
+                bail!(
+                    "the A-buffers would take up to {estimate:.3e} entries (the triangles' areas at M = {m}), more \
+                     than the {limit} this adapter's storage holds: lower --abuffer (entries grow with M²) or \
+                     simplify the scene",
+                );
+            }
         }
         let set = match (self.coverage_region, scenario) {
             (Some((rows, period)), _) => TraceSet::CoveredRows { rows, period },
