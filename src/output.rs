@@ -106,9 +106,23 @@ pub fn open_rgb8(path: &Path) -> Result<image::RgbImage> {
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
     if !is_exr {
+        // The decoders' default limits (512 MiB) bound what a corrupt or huge file can allocate.
         return Ok(image::open(path)
             .with_context(|| format!("cannot read image {}", path.display()))?
             .to_rgb8());
+    }
+    // Bounded work: the size the header declares, before anything is allocated for it.
+    let meta = exr::meta::MetaData::read_from_file(path, false)
+        .with_context(|| format!("cannot read OpenEXR image {}", path.display()))?;
+    if let Some(h) = meta.headers.first()
+        && h.layer_size.area() > 1 << 28
+    {
+        anyhow::bail!(
+            "{}: a {}×{} OpenEXR image is beyond what compare reads (2^28 pixels)",
+            path.display(),
+            h.layer_size.width(),
+            h.layer_size.height()
+        );
     }
     let image = exr::prelude::read_first_rgba_layer_from_file(
         path,

@@ -414,3 +414,17 @@ fn a_printed_view_block_reads_back_as_the_same_view() {
         (view.eye, view.target, view.up, view.fov_y_deg)
     );
 }
+
+/// The reference's work is bounded: an image beyond the largest side, or too many samples, is
+/// refused at once.
+#[test]
+fn the_reference_refuses_unbounded_work() {
+    for args in [["--width", "20000", "--spp", "1"], ["--width", "64", "--spp", "100000"]] {
+        let out = srrt(&[&["reference", "--height", "8", "--out", "x.png"], &args[..]].concat());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains("beyond the reference's bounds"),
+            "{err}"
+        );
+    }
+}

@@ -21,6 +21,10 @@ use glam::{Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
+/// The largest image side the reference renders (the renderer's is the adapter's texture limit,
+/// 16384 on most).
+pub const MAX_SIDE: u32 = 16384;
+
 #[derive(Clone, Copy, Debug)]
 pub struct ReferenceSettings {
     pub width: u32,
@@ -217,6 +221,15 @@ pub fn render(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool)
 pub fn render_linear(scene: &Scene, view: &View, s: &ReferenceSettings, progress: bool) -> Result<Vec<Vec3>> {
     if s.width == 0 || s.height == 0 || s.spp == 0 {
         bail!("the image size and the samples per pixel must be positive");
+    }
+    // Bounded work: the GPU's largest image, and a sample grid of at most 16×16 per pixel.
+    if s.width > MAX_SIDE || s.height > MAX_SIDE || s.spp > 256 {
+        bail!(
+            "{}×{} at {} spp is beyond the reference's bounds ({MAX_SIDE} pixels a side, 256 spp)",
+            s.width,
+            s.height,
+            s.spp
+        );
     }
     let flat = Flat::new(scene);
     let (image, _) = with_accel(&flat.positions, &flat.indices(), |accel| {
