@@ -7,7 +7,6 @@ use srrt::render::aov::{Aov, exr_channels};
 use srrt::render::shading::encode_srgb8;
 use srrt::{Camera, Renderer, Scenario};
 use std::collections::HashMap;
-use std::process::Command;
 
 /// Every channel of an EXR file by name, as f32.
 fn read_channels(path: &std::path::Path) -> HashMap<String, Vec<f32>> {
@@ -108,14 +107,6 @@ fn exr_round_trip_holds_the_linear_frame_and_the_aovs() {
     );
 }
 
-fn srrt(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_srrt"))
-        .args(args)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .expect("srrt runs")
-}
-
 #[test]
 fn the_command_line_writes_exr_refuses_other_extensions_and_compares_exr() {
     let dir = tempfile::tempdir().unwrap();
@@ -124,13 +115,13 @@ fn the_command_line_writes_exr_refuses_other_extensions_and_compares_exr() {
     for (command, stem) in [("render", "frame"), ("reference", "truth")] {
         for ext in ["png", "exr"] {
             let out = path(&format!("{stem}.{ext}"));
-            let run = srrt(&[&[command, "--out", out.as_str()], &size[..]].concat());
+            let run = common::srrt(&[&[command, "--out", out.as_str()], &size[..]].concat());
             assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
         }
         let exr = std::fs::read(path(&format!("{stem}.exr"))).unwrap();
         assert_eq!(&exr[..4], &[0x76, 0x2f, 0x31, 0x01], "{command}: an OpenEXR file");
         // The EXR, encoded for comparison, is the PNG's frame.
-        let run = srrt(&[
+        let run = common::srrt(&[
             "compare",
             "--json",
             &path(&format!("{stem}.png")),
@@ -141,14 +132,14 @@ fn the_command_line_writes_exr_refuses_other_extensions_and_compares_exr() {
         assert_eq!(c["perceptible"], 0, "{command}: {c}");
     }
     for bad in ["frame.jpg", "frame"] {
-        let run = srrt(&[&["render", "--out", path(bad).as_str()], &size[..]].concat());
+        let run = common::srrt(&[&["render", "--out", path(bad).as_str()], &size[..]].concat());
         let err = String::from_utf8_lossy(&run.stderr);
         assert!(
             !run.status.success() && err.contains(bad) && err.contains(".png") && err.contains(".exr"),
             "{err}"
         );
     }
-    let run = srrt(&[
+    let run = common::srrt(&[
         "compare",
         &path("frame.png"),
         &path("frame.png"),

@@ -1,6 +1,7 @@
 //! Hostile input: the loaders on randomly broken files (fixed seed, a few seconds). Every input
 //! gives a scene or an error that names a file — never a panic, never a hang.
 
+mod common;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -20,14 +21,6 @@ impl Rng {
     }
 }
 
-const MTL: &str = "newmtl painted\nKd 1 1 1\nKs 0.5 0.5 0.5\nNs 20\nmap_Kd tex.png\nmap_d mask.png\n\
-                   newmtl plain\nKd 0.2 0.4 0.6\nrefl 0.3\n";
-const OBJ: &str = "mtllib model.mtl\n\
-    v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\n\
-    vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
-    vn 0 0 1\n\
-    o square\nusemtl painted\nf 1/1/1 2/2/1 3/3/1 4/4/1\n\
-    o tri\nusemtl plain\nf 1/1/1 2/2/1 5/3/1\n";
 const TOML: &str = r#"name = "hostile"
 background = [0.1, 0.2, 0.3]
 voxels = 32
@@ -134,8 +127,8 @@ fn seed_files() -> Vec<(&'static str, Vec<u8>)> {
         )
     };
     vec![
-        ("model.obj", OBJ.into()),
-        ("model.mtl", MTL.into()),
+        ("model.obj", common::OBJ.into()),
+        ("model.mtl", common::MTL.into()),
         ("tex.png", png(4, 4)),
         ("mask.png", png(4, 4)),
         ("scene.toml", TOML.into()),

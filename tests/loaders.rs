@@ -1,5 +1,6 @@
 //! Scene loaders: OBJ + MTL with textures, glTF, scene TOML, and every kind of bad input.
 
+mod common;
 use glam::{Vec2, Vec3};
 use srrt::scene;
 use std::path::Path;
@@ -15,20 +16,11 @@ fn write_png(dir: &Path, name: &str, w: u32, h: u32, rgba: [u8; 4]) {
     img.save(dir.join(name)).unwrap();
 }
 
-const MTL: &str = "newmtl painted\nKd 1 1 1\nKs 0.5 0.5 0.5\nNs 20\nmap_Kd tex.png\nmap_d mask.png\n\
-                   newmtl plain\nKd 0.2 0.4 0.6\nrefl 0.3\n";
-const OBJ: &str = "mtllib model.mtl\n\
-    v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\n\
-    vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
-    vn 0 0 1\n\
-    o square\nusemtl painted\nf 1/1/1 2/2/1 3/3/1 4/4/1\n\
-    o tri\nusemtl plain\nf 1/1/1 2/2/1 5/3/1\n";
-
 fn obj_fixture(dir: &Path) -> std::path::PathBuf {
     write_png(dir, "tex.png", 4, 4, [255, 0, 0, 255]);
     write_png(dir, "mask.png", 4, 4, [128, 128, 128, 255]);
-    write(dir, "model.mtl", MTL);
-    write(dir, "model.obj", OBJ)
+    write(dir, "model.mtl", common::MTL);
+    write(dir, "model.obj", common::OBJ)
 }
 
 fn error_of(result: anyhow::Result<scene::Scene>) -> String {

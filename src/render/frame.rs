@@ -574,11 +574,7 @@ impl<'g> Renderer<'g> {
 
     /// The last frame linear, before sRGB encoding (RGBA, half precision), row by row.
     pub fn read_linear_output(&self) -> Result<Vec<[f32; 4]>> {
-        let halves: Vec<half::f16> = bytemuck::pod_collect_to_vec(&self.gpu.read_texture(&self.output.linear)?);
-        Ok(halves
-            .chunks_exact(4)
-            .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
-            .collect())
+        Ok(rgba_halves(&self.gpu.read_texture(&self.output.linear)?))
     }
 
     /// The last frame's traced reflection per pixel (linear RGB; meaningful on the pixels it
@@ -608,14 +604,8 @@ impl<'g> Renderer<'g> {
             let bytes = self.gpu.read_texture(&self.gbuffer.targets[i])?;
             Ok(bytemuck::pod_collect_to_vec(&bytes))
         };
-        let read_f16 = |i: usize| -> Result<Vec<[f32; 4]>> {
-            let bytes = self.gpu.read_texture(&self.gbuffer.targets[i])?;
-            let halves: Vec<half::f16> = bytemuck::pod_collect_to_vec(&bytes);
-            Ok(halves
-                .chunks_exact(4)
-                .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
-                .collect())
-        };
+        let read_f16 =
+            |i: usize| -> Result<Vec<[f32; 4]>> { Ok(rgba_halves(&self.gpu.read_texture(&self.gbuffer.targets[i])?)) };
         Ok(GBufferReadback {
             width: self.width(),
             height: self.height(),
@@ -625,6 +615,15 @@ impl<'g> Renderer<'g> {
             ray_origin_power: read_f32(3)?,
         })
     }
+}
+
+/// RGBA texels of half floats, as f32.
+fn rgba_halves(bytes: &[u8]) -> Vec<[f32; 4]> {
+    let halves: Vec<half::f16> = bytemuck::pod_collect_to_vec(bytes);
+    halves
+        .chunks_exact(4)
+        .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
+        .collect()
 }
 
 fn abuffer_stats(gpu: &Gpu, abuffers: &Abuffers) -> Result<AbufferStats> {

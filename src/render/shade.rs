@@ -44,38 +44,31 @@ pub struct Output {
 
 impl Output {
     pub fn new(gpu: &Gpu, width: u32, height: u32) -> Output {
-        let linear = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("linear output"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: LINEAR_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let target = |label, format, usage, view_formats| {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC | usage,
+                view_formats,
+            })
+        };
+        let linear = target("linear output", LINEAR_FORMAT, wgpu::TextureUsages::empty(), &[]);
         let linear_view = linear.create_view(&Default::default());
-        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("output"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: OUTPUT_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::TEXTURE_BINDING,
-            // The viewer samples it as sRGB (it holds sRGB-encoded values).
-            view_formats: &[wgpu::TextureFormat::Rgba8UnormSrgb],
-        });
+        // The viewer samples it as sRGB (it holds sRGB-encoded values).
+        let texture = target(
+            "output",
+            OUTPUT_FORMAT,
+            wgpu::TextureUsages::TEXTURE_BINDING,
+            &[wgpu::TextureFormat::Rgba8UnormSrgb],
+        );
         let view = texture.create_view(&Default::default());
         Output {
             texture,

@@ -223,3 +223,22 @@ eye = [0.0, 1.2, 4.0]
 target = [0.0, 0.3, -1.0]
 fov = 60.0
 "#;
+
+/// A small OBJ (a textured square, a plain triangle) and its MTL, for the loader tests.
+pub const MTL: &str = "newmtl painted\nKd 1 1 1\nKs 0.5 0.5 0.5\nNs 20\nmap_Kd tex.png\nmap_d mask.png\n\
+                   newmtl plain\nKd 0.2 0.4 0.6\nrefl 0.3\n";
+pub const OBJ: &str = "mtllib model.mtl\n\
+    v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\n\
+    vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+    vn 0 0 1\n\
+    o square\nusemtl painted\nf 1/1/1 2/2/1 3/3/1 4/4/1\n\
+    o tri\nusemtl plain\nf 1/1/1 2/2/1 5/3/1\n";
+
+/// Runs the `srrt` binary as a user would, headless.
+pub fn srrt(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_srrt"))
+        .args(args)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .expect("srrt runs")
+}
