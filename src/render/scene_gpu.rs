@@ -278,10 +278,14 @@ impl SceneGpu {
             background: scene.background.into(),
             _pad: 0,
         };
-        // Storage buffers may not be empty: keep one unused light when there are none.
+        // Storage buffers may not be empty: one light of no intensity when there are none (the
+        // shading loop runs over the buffer's length; this one adds exactly 0).
         let mut lights: Vec<GpuLight> = scene.lights.iter().map(GpuLight::from).collect();
         if lights.is_empty() {
-            lights.push(GpuLight::zeroed());
+            lights.push(GpuLight {
+                range: 1.0,
+                ..GpuLight::zeroed()
+            });
         }
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("material sampler"),

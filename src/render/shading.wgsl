@@ -42,7 +42,10 @@ struct Lighting {
 fn shade_surface(p: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, diffuse: vec3<f32>, material: u32) -> vec3<f32> {
     let m = materials[material];
     var c = lighting.ambient * diffuse;
-    for (var i = 0u; i < lighting.light_count; i++) {
+    // The bound is the lights buffer's length (exactly the lights; one unlit light when none),
+    // not `lighting.light_count`: lavapipe (Mesa 22) recompiles a shader whose loop bound is a
+    // uniform on every dispatch ("inline uniforms") and keeps the code, ~0.4 MB a frame.
+    for (var i = 0u; i < arrayLength(&lights); i++) {
         let light = lights[i];
         let d = light.position - p;
         let dist = length(d);

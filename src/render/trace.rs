@@ -162,14 +162,16 @@ impl TracePass {
         let c = wgpu::ShaderStages::COMPUTE;
         let buf = |binding, ty| layout::buffer(binding, c, ty);
         let tex = |binding| layout::texture(binding, c, false);
-        let uniform = wgpu::BufferBindingType::Uniform;
         let read = wgpu::BufferBindingType::Storage { read_only: true };
         let rw = wgpu::BufferBindingType::Storage { read_only: false };
         // Binding 2, the voxel states, only for the representation.
         let voxel_states = voxels.map(|_| buf(2, read));
+        // The parameters and the grid are read as storage, not uniforms: lavapipe (Mesa 22)
+        // recompiles a shader whose loop bounds come from a uniform buffer on every dispatch
+        // ("inline uniforms"), leaking its JIT code each frame (issue 16).
         let layout_entries = [
-            buf(0, uniform),
-            buf(1, uniform),
+            buf(0, read),
+            buf(1, read),
             tex(3),
             tex(4),
             tex(5),
@@ -229,7 +231,7 @@ impl TracePass {
             gpu,
             "trace params",
             std::mem::size_of::<TraceParams>() as u64,
-            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         );
         let pixel_list = buffer(gpu, "pixels to trace", pixels * 4, storage);
         let counters = buffer(gpu, "trace counters", COUNTER_WORDS * 4, storage);

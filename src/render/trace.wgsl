@@ -23,8 +23,9 @@ struct TraceParams {
     _pad: u32,
 }
 
-@group(2) @binding(0) var<uniform> params: TraceParams;
-@group(2) @binding(1) var<uniform> grid: Grid;
+// Storage, not uniform: see trace.rs (lavapipe's inline uniforms).
+@group(2) @binding(0) var<storage, read> params: TraceParams;
+@group(2) @binding(1) var<storage, read> grid: Grid;
 @group(2) @binding(3) var g_position_id: texture_2d<f32>;
 @group(2) @binding(4) var g_normal_material: texture_2d<f32>;
 @group(2) @binding(5) var g_diffuse_reflectivity: texture_2d<f32>;
