@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use srrt::output::{ExrChannel, ImageFormat, save_exr, save_png, save_text};
 use srrt::render::abuffer::AbufferLayout;
 use srrt::render::stats::Refresh;
+use srrt::render::trace::{MAX_CHUNK_RAYS, TRACE_CHUNK_RAYS};
 use srrt::render::{DEFAULT_ABUFFER, RenderSettings};
 use srrt::{AdapterChoice, Camera, Gpu, Renderer, Scenario};
 use std::path::{Path, PathBuf};
@@ -278,6 +279,10 @@ struct RenderArgs {
     /// camera does; a scene in which something moves is still rebuilt whole every frame).
     #[arg(long, value_enum, default_value_t = Refresh::Moving)]
     refresh: Refresh,
+    /// Rays per submission of the trace: a long trace is split into submissions of at most
+    /// this many rays, so that none runs for seconds on a GPU with a watchdog (64 to 4194240).
+    #[arg(long, default_value_t = TRACE_CHUNK_RAYS, value_parser = clap::value_parser!(u32).range(64..=MAX_CHUNK_RAYS as i64))]
+    trace_chunk: u32,
     /// Also write pictures of the representation: `voxels` (occupancy coloured by dominant
     /// axis, seen down x, y and z) or `abuffer` (per-axis list-length heat maps), next to --out.
     #[arg(long, value_enum)]
@@ -607,6 +612,7 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         layout: args.layout,
         bounces: args.bounces,
         refresh: args.refresh,
+        trace_chunk: args.trace_chunk,
         ..RenderSettings::new(args.width, args.height)
     };
     let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;

@@ -251,3 +251,44 @@ fn coverage_region_traces_the_covered_pixels_of_its_rows() {
     let stats = r.render(&camera, &view.name, Scenario::Selective).unwrap();
     assert_eq!(stats.traced_pixels, reflective, "None restores selective");
 }
+
+/// The trace in chunks (each its own submission, for a GPU's watchdog) traces what one
+/// submission traces: the same image and the same work, every listed ray once — with chunks that
+/// are not a multiple of the workgroup (the last group of a chunk stops at its end) and with
+/// chunks past the list's end (they dispatch nothing).
+#[test]
+fn a_trace_in_chunks_traces_what_one_submission_traces() {
+    let scene = srrt::scene::load("teapot").unwrap();
+    let gpu = common::gpu();
+    let (w, h) = (160, 90);
+    let view = scene.view(None).unwrap();
+    let camera = Camera::new(view, w, h, scene.bounds());
+    for scenario in [Scenario::Full, Scenario::Selective, Scenario::Bvh] {
+        let mut frames = Vec::new();
+        for chunk in [srrt::render::trace::TRACE_CHUNK_RAYS, 1000] {
+            let settings = RenderSettings {
+                abuffer: 256,
+                bounces: 2,
+                trace_chunk: chunk,
+                ..RenderSettings::new(w, h)
+            };
+            let mut r = Renderer::with_settings(&gpu, &scene, settings).unwrap();
+            let stats = r.render(&camera, &view.name, scenario).unwrap();
+            frames.push((r.read_output().unwrap(), stats));
+        }
+        let (one, chunked) = (&frames[0], &frames[1]);
+        assert_eq!(one.1.trace.submissions, 1, "{scenario}");
+        assert_eq!(chunked.1.trace.submissions, (w * h).div_ceil(1000) as u64, "{scenario}");
+        assert!(
+            chunked.1.traced_pixels > 1000,
+            "{scenario}: more than one chunk holds rays"
+        );
+        assert_eq!(one.1.traced_pixels, chunked.1.traced_pixels, "{scenario}");
+        let work = |s: &srrt::FrameStats| srrt::render::stats::TraceStats {
+            submissions: 0,
+            ..s.trace.clone()
+        };
+        assert_eq!(work(&one.1), work(&chunked.1), "{scenario}: every ray traced once");
+        assert!(one.0 == chunked.0, "{scenario}: the chunked trace gives the same image");
+    }
+}

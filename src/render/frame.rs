@@ -28,7 +28,7 @@ use super::shade::{Output, ShadePass};
 use super::stats::{
     AbufferStats, AxisStats, BvhStats, FrameStats, Refresh, RefreshStats, Scenario, Table2, TraceStats, VoxelStats,
 };
-use super::trace::{ReflectionRay, TracePass, TraceSet, Traversal, reflection_rays};
+use super::trace::{ReflectionRay, TRACE_CHUNK_RAYS, TracePass, TraceSet, Traversal, reflection_rays};
 use super::voxels::Voxels;
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
@@ -56,6 +56,8 @@ pub struct RenderSettings {
     pub bounces: u32,
     /// What each frame rebuilds (the paper: all).
     pub refresh: Refresh,
+    /// Rays per submission of the trace ([`TRACE_CHUNK_RAYS`]: a GPU's watchdog).
+    pub trace_chunk: u32,
 }
 
 impl RenderSettings {
@@ -71,6 +73,7 @@ impl RenderSettings {
             long_sort: None,
             bounces: 1,
             refresh: Refresh::Moving,
+            trace_chunk: TRACE_CHUNK_RAYS,
         }
     }
 }
@@ -218,6 +221,7 @@ impl<'g> Renderer<'g> {
                     voxels: &voxels,
                     entries: abuffers.read_access(),
                 },
+                self.settings.trace_chunk,
             );
             self.representation = Some(Representation {
                 grid,
@@ -236,7 +240,9 @@ impl<'g> Renderer<'g> {
             let geometry = self.bvh_geometry.take().expect("the geometry until the BVH is made");
             let bvh = Bvh::new(self.gpu, geometry);
             let grid = grid_buffer(self.gpu);
-            let trace = TracePass::new(self.gpu, &self.scene, &self.gbuffer, &grid, Traversal::Bvh(&bvh.layout));
+            let traversal = Traversal::Bvh(&bvh.layout);
+            let chunk = self.settings.trace_chunk;
+            let trace = TracePass::new(self.gpu, &self.scene, &self.gbuffer, &grid, traversal, chunk);
             self.bvh = Some(BvhTrace { grid, bvh, trace });
         }
         self.bvh.as_mut().expect("just made")
@@ -475,6 +481,7 @@ impl<'g> Renderer<'g> {
             (None, Some(b)) => Some((&b.trace, &b.bvh.group)),
             (None, None) => None,
         };
+        let mut trace_submissions = 0;
         if let Some((trace, traversal)) = tracer {
             trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,
@@ -482,9 +489,10 @@ impl<'g> Renderer<'g> {
             self.profiler.scope(gpu, &mut encoder, "compact", |enc| {
                 trace.record_compaction(enc, &self.scene)
             });
-            // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2); or the BVH.
-            self.profiler.scope(gpu, &mut encoder, "trace", |enc| {
-                trace.record_trace(enc, &self.scene, traversal)
+            // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2); or the BVH. In chunks
+            //    of rays, each its own submission (a GPU's watchdog).
+            trace_submissions = self.profiler.scope(gpu, &mut encoder, "trace", |enc| {
+                trace.record_trace(gpu, enc, &self.scene, traversal)
             });
         }
         // 6. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).
@@ -520,7 +528,11 @@ impl<'g> Renderer<'g> {
             representation_bytes: abuffer.pool_bytes + abuffer.offsets_bytes + voxels.bytes,
         };
         let (traced_pixels, trace) = match tracer {
-            Some((t, _)) => t.read_counters(gpu)?,
+            Some((t, _)) => {
+                let (pixels, work) = t.read_counters(gpu)?;
+                let submissions = trace_submissions as u64;
+                (pixels, TraceStats { submissions, ..work })
+            }
             None => (0, TraceStats::default()),
         };
         if let (Some(rep), true) = (&mut representation, rebuild) {

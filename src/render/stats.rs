@@ -158,6 +158,9 @@ pub struct TraceStats {
     /// BVH nodes (each two boxes) visited (scenario `bvh`; its triangle tests are
     /// `exact_tests`).
     pub nodes_visited: u64,
+    /// Submissions the trace was split into (chunks of at most `RenderSettings::trace_chunk`
+    /// rays; a GPU's watchdog).
+    pub submissions: u64,
 }
 
 impl TraceStats {

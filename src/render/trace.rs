@@ -14,6 +14,7 @@ use crate::gpu::{Gpu, layout};
 use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
+use wgpu::util::DeviceExt;
 
 /// Closer than this (A-buffer texels) a plane is the one the ray leaves, not one it meets
 /// (`MIN_T` in the shaders).
@@ -76,8 +77,19 @@ struct TraceParams {
     region_rows: u32,
     region_period: u32,
     pixel_angle: f32,
-    _pad: u32,
+    /// Rays per submission (see [`TRACE_CHUNK_RAYS`]).
+    chunk_rays: u32,
 }
+
+/// Rays per submission of the trace, by default. The trace is split into submissions of at most
+/// this many rays so that no submission runs for seconds on a GPU with a watchdog (Windows'
+/// TDR: 2 s): every ray's work is bounded (the DDA's texels, the entries per texel, the
+/// bounces), so a chunk's is too. 2^18 rays: 8 chunks at 1080p for `full`, a handful of
+/// milliseconds each on a GPU, one on a CPU for most `selective` frames.
+pub const TRACE_CHUNK_RAYS: u32 = 1 << 18;
+
+/// At most this many rays per chunk: one chunk is a 1D dispatch of 64-ray workgroups.
+pub const MAX_CHUNK_RAYS: u32 = 65535 * 64;
 
 /// Which pixels the compaction lists for the trace.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -114,8 +126,14 @@ pub struct TracePass {
     params: wgpu::Buffer,
     /// `[pixels listed, _, then (low, high) pairs of the work counted]`.
     counters: wgpu::Buffer,
+    /// Per chunk: its indirect dispatch arguments (4 words, the fourth unused).
     dispatch_args: wgpu::Buffer,
     args_group: wgpu::BindGroup,
+    /// Per chunk, at its dynamic offset: the index of its first ray in the pixel list.
+    chunk_group: wgpu::BindGroup,
+    chunk_stride: u32,
+    chunks: u32,
+    chunk_rays: u32,
     /// Per pixel: reflected colour (linear) in .rgb; read by the shade pass.
     pub reflections: wgpu::Buffer,
     width: u32,
@@ -133,10 +151,21 @@ fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu:
 
 impl TracePass {
     /// The trace of the G-buffer's pixels through `traversal`; `grid`: the grid uniform (the
-    /// scene box and the texel units the rays are measured in).
-    pub fn new(gpu: &Gpu, scene: &SceneGpu, gbuffer: &GBuffer, grid: &wgpu::Buffer, traversal: Traversal) -> TracePass {
+    /// scene box and the texel units the rays are measured in); `chunk_rays`: rays per
+    /// submission (clamped to 64‥[`MAX_CHUNK_RAYS`]).
+    pub fn new(
+        gpu: &Gpu,
+        scene: &SceneGpu,
+        gbuffer: &GBuffer,
+        grid: &wgpu::Buffer,
+        traversal: Traversal,
+        chunk_rays: u32,
+    ) -> TracePass {
         let device = &gpu.device;
         let (width, height) = (gbuffer.width, gbuffer.height);
+        let pixels = width as u64 * height as u64;
+        let chunk_rays = chunk_rays.clamp(64, MAX_CHUNK_RAYS);
+        let chunks = pixels.div_ceil(chunk_rays as u64).max(1) as u32;
         let constants = constants_wgsl();
         let common = [shading::WGSL, grid::WGSL, VERTEX_WGSL, &constants];
         let trace = include_str!("trace.wgsl");
@@ -204,9 +233,25 @@ impl TracePass {
             label: Some("trace dispatch"),
             entries: &[buf(0, rw)],
         });
+        let chunk_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("trace chunk"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                ty: wgpu::BindingType::Buffer {
+                    ty: read,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(4),
+                },
+                ..buf(1, read)
+            }],
+        });
         let trace_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("trace"),
-            bind_group_layouts: &[Some(&scene.scene_layout), Some(traversal_layout), Some(&layout)],
+            bind_group_layouts: &[
+                Some(&scene.scene_layout),
+                Some(traversal_layout),
+                Some(&layout),
+                Some(&chunk_layout),
+            ],
             immediate_size: 0,
         });
         let compact_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -217,8 +262,38 @@ impl TracePass {
         let pipeline =
             |entry: &str, pipeline_layout: &wgpu::PipelineLayout| gpu.compute_pipeline(pipeline_layout, &module, entry);
         let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-        let pixels = width as u64 * height as u64;
-        let dispatch_args = buffer(gpu, "trace dispatch", 16, storage | wgpu::BufferUsages::INDIRECT);
+        let dispatch_args = buffer(
+            gpu,
+            "trace dispatch",
+            chunks as u64 * 16,
+            storage | wgpu::BufferUsages::INDIRECT,
+        );
+        // Each chunk's first ray, one word at every dynamic-offset step.
+        let chunk_stride = device.limits().min_storage_buffer_offset_alignment.max(4);
+        let first_rays: Vec<u32> = (0..chunks)
+            .flat_map(|c| {
+                let mut slot = vec![0; chunk_stride as usize / 4];
+                slot[0] = c * chunk_rays;
+                slot
+            })
+            .collect();
+        let chunk_firsts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("trace chunk firsts"),
+            contents: bytemuck::cast_slice(&first_rays),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let chunk_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trace chunk"),
+            layout: &chunk_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &chunk_firsts,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(4),
+                }),
+            }],
+        });
         let args_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trace dispatch"),
             layout: &args_layout,
@@ -273,6 +348,10 @@ impl TracePass {
             trace: pipeline("trace", &trace_layout),
             group,
             args_group,
+            chunk_group,
+            chunk_stride,
+            chunks,
+            chunk_rays,
             params,
             counters,
             dispatch_args,
@@ -297,7 +376,7 @@ impl TracePass {
             region_rows,
             region_period,
             pixel_angle,
-            _pad: 0,
+            chunk_rays: self.chunk_rays,
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
     }
@@ -321,13 +400,30 @@ impl TracePass {
         pass.dispatch_workgroups(1, 1, 1);
     }
 
-    /// Traces the listed pixels, one invocation each (indirect: as many as were listed), through
-    /// what `traversal` binds (the A-buffers' read group, or the BVH's).
-    pub fn record_trace(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, traversal: &wgpu::BindGroup) {
-        let mut pass = self.begin(encoder, scene);
-        pass.set_bind_group(1, traversal, &[]);
-        pass.set_pipeline(&self.trace);
-        pass.dispatch_workgroups_indirect(&self.dispatch_args, 0);
+    /// Traces the listed pixels, one invocation each, through what `traversal` binds (the
+    /// A-buffers' read group, or the BVH's): chunk after chunk of the list, each chunk an
+    /// indirect dispatch of as many rays as it holds (none past the list's end) and its own
+    /// submission (the encoder is submitted and replaced between chunks). Returns the
+    /// submissions.
+    pub fn record_trace(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &SceneGpu,
+        traversal: &wgpu::BindGroup,
+    ) -> u32 {
+        for chunk in 0..self.chunks {
+            if chunk > 0 {
+                let done = std::mem::replace(encoder, gpu.device.create_command_encoder(&Default::default()));
+                gpu.queue.submit([done.finish()]);
+            }
+            let mut pass = self.begin(encoder, scene);
+            pass.set_bind_group(1, traversal, &[]);
+            pass.set_bind_group(3, &self.chunk_group, &[chunk * self.chunk_stride]);
+            pass.set_pipeline(&self.trace);
+            pass.dispatch_workgroups_indirect(&self.dispatch_args, chunk as u64 * 16);
+        }
+        self.chunks
     }
 
     /// The pixels traced and the work the last frame's trace counted.
@@ -342,6 +438,7 @@ impl TracePass {
                 exact_tests: pair(6),
                 texels_visited: pair(8),
                 nodes_visited: pair(10),
+                submissions: 0,
             },
         ))
     }

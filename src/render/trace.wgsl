@@ -20,7 +20,8 @@ struct TraceParams {
     region_period: u32,
     // The angle of one pixel: a ray cone's width per distance travelled (texture filtering).
     pixel_angle: f32,
-    _pad: u32,
+    // Rays per chunk: the trace is dispatched (and submitted) chunk by chunk.
+    chunk_rays: u32,
 }
 
 // Storage, not uniform: see trace.rs (lavapipe's inline uniforms).
@@ -35,8 +36,11 @@ struct TraceParams {
 // (TRACE_LOADED), entries in a ray's depth window, exact triangle tests, texels visited, BVH
 // nodes visited.
 @group(2) @binding(8) var<storage, read_write> trace_counters: array<atomic<u32>>;
-// Its own group: the trace reads it as its indirect arguments, which excludes storage use.
+// Per chunk of the list, 4 words: its indirect dispatch arguments. Its own group: the trace
+// reads it as its indirect arguments, which excludes storage use.
 @group(3) @binding(0) var<storage, read_write> dispatch_args: array<u32>;
+// The trace's chunk: the index in pixel_list of its first ray (a dynamic offset per chunk).
+@group(3) @binding(1) var<storage, read> chunk_first: u32;
 // Per pixel: the reflected colour (linear) and 1 in .w where traced.
 @group(2) @binding(10) var<storage, read_write> reflections: array<vec4<f32>>;
 // The scene's vertices (this frame's positions; each names its triangle's material) and, by
@@ -100,12 +104,17 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
     }
 }
 
+// Each chunk's share of the list: chunk_rays rays, the last ones fewer, those past the end none.
 @compute @workgroup_size(1)
 fn prepare_dispatch() {
-    let groups = (atomicLoad(&trace_counters[0]) + GROUP - 1u) / GROUP;
-    dispatch_args[0] = min(groups, 65535u);
-    dispatch_args[1] = (groups + 65534u) / 65535u;
-    dispatch_args[2] = 1u;
+    let listed = atomicLoad(&trace_counters[0]);
+    for (var chunk = 0u; chunk < arrayLength(&dispatch_args) / 4u; chunk++) {
+        let first = chunk * params.chunk_rays;
+        let rays = min(listed - min(listed, first), params.chunk_rays);
+        dispatch_args[4u * chunk] = (rays + GROUP - 1u) / GROUP;
+        dispatch_args[4u * chunk + 1u] = 1u;
+        dispatch_args[4u * chunk + 2u] = 1u;
+    }
 }
 
 struct Hit {
@@ -193,9 +202,9 @@ fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
 }
 
 @compute @workgroup_size(64)
-fn trace(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let k = id.x + id.y * groups.x * GROUP;
-    if k >= atomicLoad(&trace_counters[0]) {
+fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
+    let k = chunk_first + id.x;
+    if id.x >= params.chunk_rays || k >= atomicLoad(&trace_counters[0]) {
         return;
     }
     let pixel = pixel_list[k];
