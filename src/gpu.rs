@@ -252,6 +252,23 @@ impl Gpu {
         Ok(out)
     }
 
+    /// An RGBA float texture (32- or 16-bit channels) read back as `[f32; 4]` per texel,
+    /// row-major.
+    pub fn read_rgba_f32(&self, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>> {
+        let bytes = self.read_texture(texture)?;
+        match texture.format() {
+            wgpu::TextureFormat::Rgba32Float => Ok(bytemuck::pod_collect_to_vec(&bytes)),
+            wgpu::TextureFormat::Rgba16Float => {
+                let halves: Vec<half::f16> = bytemuck::pod_collect_to_vec(&bytes);
+                Ok(halves
+                    .chunks_exact(4)
+                    .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
+                    .collect())
+            }
+            f => Err(anyhow!("cannot read a {f:?} texture as RGBA floats")),
+        }
+    }
+
     /// A shader module from WGSL parts joined in order (shared modules first: WGSL has no
     /// imports).
     pub fn shader(&self, label: &str, parts: &[&str]) -> wgpu::ShaderModule {

@@ -1,6 +1,7 @@
 //! srrt — real-time reflections by selective rasterized ray tracing (Frid Kastrati & Goswami,
 //! STAG 2016). See DESIGN.md in the shared folder and README.md.
 
+pub mod color;
 pub mod experiments;
 pub mod gpu;
 pub mod metrics;

@@ -4,6 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use srrt::output::{ExrChannel, ImageFormat, save_exr, save_png, save_text};
 use srrt::render::abuffer::AbufferLayout;
+use srrt::render::debug::DebugPicture;
 use srrt::render::stats::Refresh;
 use srrt::render::trace::{MAX_CHUNK_RAYS, TRACE_CHUNK_RAYS};
 use srrt::render::{DEFAULT_ABUFFER, RenderSettings};
@@ -286,7 +287,7 @@ struct RenderArgs {
     /// Also write pictures of the representation: `voxels` (occupancy coloured by dominant
     /// axis, seen down x, y and z) or `abuffer` (per-axis list-length heat maps), next to --out.
     #[arg(long, value_enum)]
-    debug: Vec<DebugView>,
+    debug: Vec<DebugPicture>,
     /// Frames rendered and discarded first, so timings exclude shader compilation.
     #[arg(long, default_value_t = 1)]
     warmup: u32,
@@ -363,12 +364,6 @@ fn parse_point(text: &str) -> std::result::Result<glam::Vec3, String> {
         [x, y, z] if parts.len() == 3 && numbers.iter().all(|n| n.is_finite()) => Ok(glam::Vec3::new(x, y, z)),
         _ => Err(format!("expected three numbers X,Y,Z (say 0,1.5,4), not '{text}'")),
     }
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum DebugView {
-    Voxels,
-    Abuffer,
 }
 
 fn main() {
@@ -701,7 +696,6 @@ fn numbered(out: &Path, i: u32) -> PathBuf {
 
 /// Writes a frame's image and the pictures asked for beside it (`OUT_voxels.png`, …).
 fn write_frame(renderer: &Renderer, camera: &Camera, args: &RenderArgs, format: ImageFormat, out: &Path) -> Result<()> {
-    let gpu = renderer.gpu();
     let beside_as = |suffix: &str, ext: &str| {
         out.with_file_name(format!(
             "{}_{suffix}.{ext}",
@@ -722,23 +716,14 @@ fn write_frame(renderer: &Renderer, camera: &Camera, args: &RenderArgs, format: 
             }
         }
     }
-    for view in &args.debug {
-        let Some(rep) = renderer.last_representation() else {
+    for &which in &args.debug {
+        let Some(picture) = renderer.debug_picture(which)? else {
             anyhow::bail!("--debug needs a scenario that builds the representation (full or selective)");
         };
-        let (suffix, picture) = match view {
-            DebugView::Voxels => (
-                "voxels",
-                srrt::render::debug::voxel_picture(&rep.voxels.read_states(gpu)?, rep.voxels.resolution),
-            ),
-            DebugView::Abuffer => (
-                "abuffer",
-                srrt::render::debug::abuffer_picture(&rep.abuffers.read_back(gpu)?, rep.abuffers.resolution),
-            ),
-        };
-        save_png(&beside(suffix), &picture)?;
+        let path = beside(which.name());
+        save_png(&path, &picture)?;
         if args.frames <= 1 {
-            println!("{}: {suffix} debug picture", beside(suffix).display());
+            println!("{}: {} debug picture", path.display(), which.name());
         }
     }
     if let Some(path) = &args.reflective_mask {

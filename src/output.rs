@@ -128,7 +128,7 @@ pub fn open_rgb8(path: &Path) -> Result<image::RgbImage> {
         path,
         |resolution, _| image::RgbImage::new(resolution.width() as u32, resolution.height() as u32),
         |img, pos, (r, g, b, _): (f32, f32, f32, f32)| {
-            let c = crate::render::shading::encode_srgb8(glam::Vec3::new(r, g, b));
+            let c = crate::color::encode_srgb8(glam::Vec3::new(r, g, b));
             img.put_pixel(pos.x() as u32, pos.y() as u32, image::Rgb(c));
         },
     )

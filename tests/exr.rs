@@ -3,8 +3,8 @@
 //! reads EXR.
 
 mod common;
+use srrt::color::encode_srgb8;
 use srrt::render::aov::{Aov, exr_channels};
-use srrt::render::shading::encode_srgb8;
 use srrt::{Camera, Renderer, Scenario};
 use std::collections::HashMap;
 

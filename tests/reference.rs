@@ -4,8 +4,9 @@
 mod common;
 use glam::Vec3;
 use image::RgbImage;
+use srrt::color::encode_srgb8;
 use srrt::reference::{ReferenceSettings, render};
-use srrt::render::shading::{encode_srgb8, shade_surface};
+use srrt::render::shading::shade_surface;
 use srrt::scene::Scene;
 use srrt::{Camera, RenderSettings, Renderer, Scenario};
 use std::path::Path;

@@ -3,7 +3,8 @@
 
 mod common;
 use glam::Vec3;
-use srrt::render::shading::{encode_srgb8, shade_surface};
+use srrt::color::encode_srgb8;
+use srrt::render::shading::shade_surface;
 use srrt::{Camera, Renderer, Scenario};
 
 fn check_scene(name: &str, view: Option<&str>) {

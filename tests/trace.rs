@@ -3,7 +3,8 @@
 
 mod common;
 use glam::Vec3;
-use srrt::render::shading::{encode_srgb8, shade_surface};
+use srrt::color::encode_srgb8;
+use srrt::render::shading::shade_surface;
 use srrt::scene::Scene;
 use srrt::{Camera, RenderSettings, Renderer, Scenario};
 use std::path::Path;

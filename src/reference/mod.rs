@@ -12,7 +12,8 @@
 
 pub mod accel;
 
-use crate::render::shading::{encode_srgb8, shade_surface, srgb_to_linear};
+use crate::color::{encode_srgb8, srgb_to_linear};
+use crate::render::shading::shade_surface;
 use crate::render::trace::ReflectionRay;
 use crate::scene::{Camera, Scene, Texture, View};
 use accel::{Accel, with_accel};

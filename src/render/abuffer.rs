@@ -6,10 +6,12 @@
 //! the voxel pass, at M²), each fragment stored in one projection (dominant) or in all three
 //! (all-axes).
 
+use super::entries::ENTRY_BYTES;
 use super::packed::{AbufferReadback, LongSort, PackedLists};
-use super::pool::Pool;
+use super::pool::{self, Pool};
 use super::scene_gpu::{MATERIAL_WGSL, SceneGpu, VERTEX_WGSL};
 use super::shading;
+use super::stats::{AbufferStats, AxisStats};
 use super::voxels::Voxels;
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
@@ -317,5 +319,54 @@ impl Abuffers {
         if let Storage::Packed { lists, fill, .. } = &self.storage {
             self.rasterize(encoder, scene, fill, lists.group());
         }
+    }
+
+    /// The last build's figures, per axis and for the storage.
+    pub fn read_stats(&self, gpu: &Gpu) -> Result<AbufferStats> {
+        let stats = AbufferStats {
+            layout: self.layout(),
+            resolution: self.resolution,
+            ..Default::default()
+        };
+        let axis = |entries: u64, allocated_bytes: u64| {
+            let used_bytes = entries * ENTRY_BYTES;
+            AxisStats {
+                entries,
+                used_bytes,
+                allocated_bytes,
+                waste_bytes: allocated_bytes - used_bytes,
+            }
+        };
+        Ok(match &self.storage {
+            Storage::Paged { pool, .. } => {
+                let c = pool.read_counters(gpu)?;
+                let paged = |a: usize| axis(c.entries(a), c.taken_pages[a] * pool::PAGE_BYTES);
+                AbufferStats {
+                    x: paged(0),
+                    y: paged(1),
+                    z: paged(2),
+                    overflow: c.overflowed,
+                    requested_pages: c.requested_pages,
+                    lost_pages: c.lost_pages.iter().sum(),
+                    gave_up: c.gave_up,
+                    pool_bytes: pool.capacity_bytes(),
+                    ..stats
+                }
+            }
+            Storage::Packed { lists, .. } => {
+                let c = lists.read_counters(gpu)?;
+                let packed = |a: usize| axis(c.entries[a], c.entries[a] * ENTRY_BYTES);
+                AbufferStats {
+                    x: packed(0),
+                    y: packed(1),
+                    z: packed(2),
+                    overflow: c.overflowed,
+                    gave_up: c.miscounted,
+                    pool_bytes: lists.capacity_bytes(),
+                    offsets_bytes: lists.offsets_bytes(),
+                    ..stats
+                }
+            }
+        })
     }
 }

@@ -1,9 +1,39 @@
 //! Pictures of the representation, so a user can look at what the rays will see.
 
+use super::frame::Representation;
 use super::grid::{dominant_axis, from_uvw, voxel_count, voxel_index};
 use super::packed::AbufferReadback;
+use crate::gpu::Gpu;
+use anyhow::Result;
 use glam::UVec3;
 use image::{Rgb, RgbImage};
+
+/// Which picture of the representation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum DebugPicture {
+    /// Occupancy coloured by dominant axis, seen down x, y and z.
+    Voxels,
+    /// Per-axis list-length heat maps.
+    Abuffer,
+}
+
+impl DebugPicture {
+    /// The suffix of its file beside the image (`OUT_voxels.png`).
+    pub fn name(self) -> &'static str {
+        match self {
+            DebugPicture::Voxels => "voxels",
+            DebugPicture::Abuffer => "abuffer",
+        }
+    }
+
+    /// The picture of `rep` as the GPU holds it now.
+    pub fn draw(self, gpu: &Gpu, rep: &Representation) -> Result<RgbImage> {
+        Ok(match self {
+            DebugPicture::Voxels => voxel_picture(&rep.voxels.read_states(gpu)?, rep.voxels.resolution),
+            DebugPicture::Abuffer => abuffer_picture(&rep.abuffers.read_back(gpu)?, rep.abuffers.resolution),
+        })
+    }
+}
 
 /// Axis colours: x red, y green, z blue.
 const AXIS_COLOURS: [[f32; 3]; 3] = [[0.9, 0.25, 0.2], [0.3, 0.85, 0.3], [0.25, 0.45, 0.95]];

@@ -18,15 +18,14 @@
 use super::abuffer::{AbufferLayout, AbufferMode, Abuffers, FragmentEstimate, Storage, StorageSettings};
 use super::animate::AnimatePass;
 use super::bvh::{Bvh, BvhGeometry};
-use super::entries::ENTRY_BYTES;
+use super::debug::DebugPicture;
 use super::gbuffer::{GBuffer, GBufferPass, GBufferReadback};
 use super::grid::GridUniform;
 use super::packed::LongSort;
-use super::pool;
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
 use super::stats::{
-    AbufferStats, AxisStats, BvhStats, FrameStats, Refresh, RefreshStats, Scenario, Table2, TraceStats, VoxelStats,
+    AbufferStats, BvhStats, FrameStats, Refresh, RefreshStats, Scenario, Table2, TraceStats, VoxelStats,
 };
 use super::trace::{ReflectionRay, TRACE_CHUNK_RAYS, TracePass, TraceSet, Traversal, reflection_rays};
 use super::voxels::Voxels;
@@ -510,10 +509,9 @@ impl<'g> Renderer<'g> {
             timings.passes.insert(0, ("bvh_build".into(), bvh_stats.build_ms));
             timings.total += bvh_stats.build_ms;
         }
-        let counters = gpu.read_buffer(&self.shade_pass.counters, 0, 4)?;
-        let reflective_pixels = u32::from_le_bytes(counters[0..4].try_into().expect("4 bytes")) as u64;
+        let reflective_pixels = self.shade_pass.read_reflective_pixels(gpu)?;
         let (abuffer, voxels) = match &representation {
-            Some(rep) => (abuffer_stats(gpu, &rep.abuffers)?, voxel_stats(gpu, &rep.voxels)?),
+            Some(rep) => (rep.abuffers.read_stats(gpu)?, rep.voxels.read_stats(gpu)?),
             None => (
                 AbufferStats {
                     layout: self.settings.layout,
@@ -565,7 +563,16 @@ impl<'g> Renderer<'g> {
 
     /// The representation of the last frame, if its scenario built one.
     pub fn last_representation(&self) -> Option<&Representation> {
-        self.representation.as_ref()
+        self.representation
+            .as_ref()
+            .filter(|_| matches!(self.last_scenario, Some(Scenario::Full | Scenario::Selective)))
+    }
+
+    /// A picture of the last frame's representation (`None`: its scenario built none).
+    pub fn debug_picture(&self, which: DebugPicture) -> Result<Option<image::RgbImage>> {
+        self.last_representation()
+            .map(|rep| which.draw(self.gpu, rep))
+            .transpose()
     }
 
     pub fn gpu(&self) -> &'g Gpu {
@@ -587,7 +594,7 @@ impl<'g> Renderer<'g> {
 
     /// The last frame linear, before sRGB encoding (RGBA, half precision), row by row.
     pub fn read_linear_output(&self) -> Result<Vec<[f32; 4]>> {
-        Ok(rgba_halves(&self.gpu.read_texture(&self.output.linear)?))
+        self.gpu.read_rgba_f32(&self.output.linear)
     }
 
     /// The last frame's traced reflection per pixel (linear RGB; meaningful on the pixels it
@@ -613,86 +620,6 @@ impl<'g> Renderer<'g> {
 
     /// The last frame's G-buffer.
     pub fn read_gbuffer(&self) -> Result<GBufferReadback> {
-        let read_f32 = |i: usize| -> Result<Vec<[f32; 4]>> {
-            let bytes = self.gpu.read_texture(&self.gbuffer.targets[i])?;
-            Ok(bytemuck::pod_collect_to_vec(&bytes))
-        };
-        let read_f16 =
-            |i: usize| -> Result<Vec<[f32; 4]>> { Ok(rgba_halves(&self.gpu.read_texture(&self.gbuffer.targets[i])?)) };
-        Ok(GBufferReadback {
-            width: self.width(),
-            height: self.height(),
-            position_id: read_f32(0)?,
-            normal_material: read_f32(1)?,
-            diffuse_reflectivity: read_f16(2)?,
-            ray_origin_power: read_f32(3)?,
-        })
+        self.gbuffer.read(self.gpu)
     }
-}
-
-/// RGBA texels of half floats, as f32.
-fn rgba_halves(bytes: &[u8]) -> Vec<[f32; 4]> {
-    let halves: Vec<half::f16> = bytemuck::pod_collect_to_vec(bytes);
-    halves
-        .chunks_exact(4)
-        .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
-        .collect()
-}
-
-fn abuffer_stats(gpu: &Gpu, abuffers: &Abuffers) -> Result<AbufferStats> {
-    let stats = AbufferStats {
-        layout: abuffers.layout(),
-        resolution: abuffers.resolution,
-        ..Default::default()
-    };
-    let axis = |entries: u64, allocated_bytes: u64| {
-        let used_bytes = entries * ENTRY_BYTES;
-        AxisStats {
-            entries,
-            used_bytes,
-            allocated_bytes,
-            waste_bytes: allocated_bytes - used_bytes,
-        }
-    };
-    Ok(match &abuffers.storage {
-        Storage::Paged { pool, .. } => {
-            let c = pool.read_counters(gpu)?;
-            let paged = |a: usize| axis(c.entries(a), c.taken_pages[a] * pool::PAGE_BYTES);
-            AbufferStats {
-                x: paged(0),
-                y: paged(1),
-                z: paged(2),
-                overflow: c.overflowed,
-                requested_pages: c.requested_pages,
-                lost_pages: c.lost_pages.iter().sum(),
-                gave_up: c.gave_up,
-                pool_bytes: pool.capacity_bytes(),
-                ..stats
-            }
-        }
-        Storage::Packed { lists, .. } => {
-            let c = lists.read_counters(gpu)?;
-            let packed = |a: usize| axis(c.entries[a], c.entries[a] * ENTRY_BYTES);
-            AbufferStats {
-                x: packed(0),
-                y: packed(1),
-                z: packed(2),
-                overflow: c.overflowed,
-                gave_up: c.miscounted,
-                pool_bytes: lists.capacity_bytes(),
-                offsets_bytes: lists.offsets_bytes(),
-                ..stats
-            }
-        }
-    })
-}
-
-fn voxel_stats(gpu: &Gpu, voxels: &Voxels) -> Result<VoxelStats> {
-    let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&voxels.counters, 0, 8)?);
-    Ok(VoxelStats {
-        resolution: voxels.resolution,
-        filled: words[1] as u64,
-        bytes: voxels.bytes(),
-        saturated: words[0] as u64,
-    })
 }

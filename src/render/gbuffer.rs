@@ -9,24 +9,55 @@ use crate::gpu::{Gpu, layout};
 use crate::scene::Camera;
 use bytemuck::{Pod, Zeroable};
 
-/// Render-target formats, in the order of `GBufferOut` in `gbuffer.wgsl`. Position, normal and
-/// ray origin are full floats: the trace starts rays from them, and 16-bit normals would turn
-/// reflected rays by ~10⁻³ rad, about one A-buffer texel across Sponza. Diffuse colour and
-/// reflectivity are fine in half floats.
-pub const TARGETS: [(&str, wgpu::TextureFormat); 4] = [
-    ("position + triangle id", wgpu::TextureFormat::Rgba32Float),
-    ("normal + material id", wgpu::TextureFormat::Rgba32Float),
-    ("diffuse + reflectivity", wgpu::TextureFormat::Rgba16Float),
-    ("ray origin + ray power", wgpu::TextureFormat::Rgba32Float),
-];
+/// The G-buffer's render targets, in the order of `GBufferOut` in `gbuffer.wgsl`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target {
+    /// .xyz world position, .w triangle id (−1: no surface).
+    PositionId,
+    /// .xyz shading normal, .w material id.
+    NormalMaterial,
+    /// .rgb diffuse colour (linear), .a reflectivity.
+    DiffuseReflectivity,
+    /// .xyz the eye ray's origin, .w its power.
+    RayOriginPower,
+}
+
+impl Target {
+    pub const ALL: [Target; 4] = [
+        Target::PositionId,
+        Target::NormalMaterial,
+        Target::DiffuseReflectivity,
+        Target::RayOriginPower,
+    ];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Target::PositionId => "position + triangle id",
+            Target::NormalMaterial => "normal + material id",
+            Target::DiffuseReflectivity => "diffuse + reflectivity",
+            Target::RayOriginPower => "ray origin + ray power",
+        }
+    }
+
+    /// Position, normal and ray origin are full floats: the trace starts rays from them, and
+    /// 16-bit normals would turn reflected rays by ~10⁻³ rad, about one A-buffer texel across
+    /// Sponza. Diffuse colour and reflectivity are fine in half floats.
+    pub fn format(self) -> wgpu::TextureFormat {
+        match self {
+            Target::DiffuseReflectivity => wgpu::TextureFormat::Rgba16Float,
+            _ => wgpu::TextureFormat::Rgba32Float,
+        }
+    }
+}
+
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 pub struct GBuffer {
     pub width: u32,
     pub height: u32,
-    /// In the order of [`TARGETS`].
-    pub targets: Vec<wgpu::Texture>,
-    pub views: Vec<wgpu::TextureView>,
+    /// In the order of [`Target::ALL`]; see [`GBuffer::view`].
+    targets: Vec<wgpu::Texture>,
+    views: Vec<wgpu::TextureView>,
     pub depth: wgpu::TextureView,
 }
 
@@ -52,10 +83,7 @@ impl GBuffer {
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC;
-        let targets: Vec<wgpu::Texture> = TARGETS
-            .iter()
-            .map(|(label, format)| make(label, *format, usage))
-            .collect();
+        let targets: Vec<wgpu::Texture> = Target::ALL.iter().map(|t| make(t.label(), t.format(), usage)).collect();
         let views = targets.iter().map(|t| t.create_view(&Default::default())).collect();
         let depth =
             make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
@@ -71,12 +99,35 @@ impl GBuffer {
     /// Bytes of all targets and the depth buffer.
     pub fn bytes(&self) -> u64 {
         let px = self.width as u64 * self.height as u64;
-        let per_px: u64 = TARGETS
+        let per_px: u64 = Target::ALL
             .iter()
-            .chain([&("depth", DEPTH_FORMAT)])
-            .map(|(_, f)| f.block_copy_size(None).unwrap_or(4) as u64)
+            .map(|t| t.format())
+            .chain([DEPTH_FORMAT])
+            .map(|f| f.block_copy_size(None).unwrap_or(4) as u64)
             .sum();
         px * per_px
+    }
+
+    pub fn view(&self, target: Target) -> &wgpu::TextureView {
+        &self.views[target as usize]
+    }
+
+    /// The targets, in the order of [`Target::ALL`] (the colour attachments).
+    pub fn views(&self) -> &[wgpu::TextureView] {
+        &self.views
+    }
+
+    /// The targets read back to the CPU.
+    pub fn read(&self, gpu: &Gpu) -> anyhow::Result<GBufferReadback> {
+        let read = |t: Target| gpu.read_rgba_f32(&self.targets[t as usize]);
+        Ok(GBufferReadback {
+            width: self.width,
+            height: self.height,
+            position_id: read(Target::PositionId)?,
+            normal_material: read(Target::NormalMaterial)?,
+            diffuse_reflectivity: read(Target::DiffuseReflectivity)?,
+            ray_origin_power: read(Target::RayOriginPower)?,
+        })
     }
 }
 
@@ -127,11 +178,11 @@ impl GBufferPass {
             ],
             immediate_size: 0,
         });
-        let targets: Vec<Option<wgpu::ColorTargetState>> = TARGETS
+        let targets: Vec<Option<wgpu::ColorTargetState>> = Target::ALL
             .iter()
-            .map(|(_, format)| {
+            .map(|t| {
                 Some(wgpu::ColorTargetState {
-                    format: *format,
+                    format: t.format(),
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })
@@ -202,7 +253,7 @@ impl GBufferPass {
                 },
             })
         };
-        let attachments: Vec<_> = gbuffer.views.iter().map(clear).collect();
+        let attachments: Vec<_> = gbuffer.views().iter().map(clear).collect();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("gbuffer"),
             color_attachments: &attachments,

@@ -1,7 +1,7 @@
 //! Deferred shading of every pixel from the G-buffer into the sRGB output image (paper §3.2.3),
 //! and the same colours linear, in half floats, for OpenEXR (`--out FILE.exr`).
 
-use super::gbuffer::GBuffer;
+use super::gbuffer::{GBuffer, Target};
 use super::scene_gpu::SceneGpu;
 use super::shading;
 use crate::gpu::{Gpu, layout};
@@ -27,7 +27,7 @@ pub struct ShadePass {
     layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
     /// `[reflective pixels]`, cleared each frame.
-    pub counters: wgpu::Buffer,
+    counters: wgpu::Buffer,
     /// Bound in frames that trace nothing.
     no_reflections: wgpu::Buffer,
     /// Group 1 and the reflections buffer it binds (`None`: `no_reflections`).
@@ -172,15 +172,15 @@ impl ShadePass {
                 entries: &[
                     wgpu::BindGroupEntry {
                         binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&gbuffer.views[0]),
+                        resource: wgpu::BindingResource::TextureView(gbuffer.view(Target::PositionId)),
                     },
                     wgpu::BindGroupEntry {
                         binding: 1,
-                        resource: wgpu::BindingResource::TextureView(&gbuffer.views[1]),
+                        resource: wgpu::BindingResource::TextureView(gbuffer.view(Target::NormalMaterial)),
                     },
                     wgpu::BindGroupEntry {
                         binding: 2,
-                        resource: wgpu::BindingResource::TextureView(&gbuffer.views[2]),
+                        resource: wgpu::BindingResource::TextureView(gbuffer.view(Target::DiffuseReflectivity)),
                     },
                     wgpu::BindGroupEntry {
                         binding: 3,
@@ -216,5 +216,11 @@ impl ShadePass {
         pass.set_bind_group(0, &scene.scene_group, &[]);
         pass.set_bind_group(1, group, &[]);
         pass.dispatch_workgroups(gbuffer.width.div_ceil(8), gbuffer.height.div_ceil(8), 1);
+    }
+
+    /// The reflective pixels the last frame shaded (covered, reflectivity > 0).
+    pub fn read_reflective_pixels(&self, gpu: &Gpu) -> anyhow::Result<u64> {
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, 4)?);
+        Ok(words[0] as u64)
     }
 }

@@ -4,7 +4,7 @@
 
 use super::abuffer::ReadAccess;
 use super::entries;
-use super::gbuffer::{GBuffer, GBufferReadback};
+use super::gbuffer::{GBuffer, GBufferReadback, Target};
 use super::grid;
 use super::scene_gpu::{SceneGpu, VERTEX_WGSL};
 use super::shading;
@@ -311,17 +311,17 @@ impl TracePass {
         let pixel_list = buffer(gpu, "pixels to trace", pixels * 4, storage);
         let counters = buffer(gpu, "trace counters", COUNTER_WORDS * 4, storage);
         let reflections = buffer(gpu, "reflections", pixels * 16, storage);
-        let view = |binding, i: usize| wgpu::BindGroupEntry {
+        let view = |binding, target| wgpu::BindGroupEntry {
             binding,
-            resource: wgpu::BindingResource::TextureView(&gbuffer.views[i]),
+            resource: wgpu::BindingResource::TextureView(gbuffer.view(target)),
         };
         let group_entries = [
             entries::bind(0, &params),
             entries::bind(1, grid),
-            view(3, 0),
-            view(4, 1),
-            view(5, 2),
-            view(6, 3),
+            view(3, Target::PositionId),
+            view(4, Target::NormalMaterial),
+            view(5, Target::DiffuseReflectivity),
+            view(6, Target::RayOriginPower),
             entries::bind(7, &pixel_list),
             entries::bind(8, &counters),
             entries::bind(10, &reflections),

@@ -3,6 +3,7 @@
 //! does not depend on the order of the fragments. Cleared and rebuilt every frame.
 
 use super::scene_gpu::{self, SceneGpu};
+use super::stats::VoxelStats;
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
 use anyhow::{Result, bail};
@@ -168,5 +169,16 @@ impl Voxels {
     /// The states the trace reads and the sums that build them.
     pub fn bytes(&self) -> u64 {
         self.states.size() + self.sums.iter().map(|b| b.size()).sum::<u64>()
+    }
+
+    /// The last build's figures: voxels filled, fixed-point sums that may have wrapped.
+    pub fn read_stats(&self, gpu: &Gpu) -> Result<VoxelStats> {
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, 8)?);
+        Ok(VoxelStats {
+            resolution: self.resolution,
+            filled: words[1] as u64,
+            bytes: self.bytes(),
+            saturated: words[0] as u64,
+        })
     }
 }

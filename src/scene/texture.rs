@@ -1,6 +1,7 @@
 //! RGBA8 textures with a full mip chain, built once on the CPU so that the GPU and the reference
 //! tracer filter the very same levels.
 
+use crate::color::{encode_srgb8, linear_to_srgb, srgb_to_linear};
 use anyhow::{Context, Result};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -57,7 +58,7 @@ impl Texture {
     pub fn checker(name: &str, a: [f32; 3], b: [f32; 3], tiles: u32) -> Texture {
         let cell = 16u32;
         let size = (tiles.max(1) * cell).min(4096);
-        let (a, b) = (encode_rgb(a), encode_rgb(b));
+        let (a, b) = (encode_srgb8(a.into()), encode_srgb8(b.into()));
         let mut rgba = Vec::with_capacity((size * size * 4) as usize);
         for y in 0..size {
             for x in 0..size {
@@ -92,10 +93,6 @@ impl Texture {
     }
 }
 
-fn encode_rgb(c: [f32; 3]) -> [u8; 3] {
-    c.map(|v| (crate::render::shading::linear_to_srgb(v) * 255.0 + 0.5) as u8)
-}
-
 /// 2×2 box filter (clamped at odd edges), in linear space for sRGB colour channels.
 fn downsample(src: &MipLevel, srgb: bool) -> MipLevel {
     let w = (src.width / 2).max(1);
@@ -103,11 +100,7 @@ fn downsample(src: &MipLevel, srgb: bool) -> MipLevel {
     let decode: Vec<f32> = (0..256)
         .map(|v| {
             let f = v as f32 / 255.0;
-            if srgb {
-                crate::render::shading::srgb_to_linear(f)
-            } else {
-                f
-            }
+            if srgb { srgb_to_linear(f) } else { f }
         })
         .collect();
     let mut rgba = Vec::with_capacity((w * h * 4) as usize);
@@ -126,7 +119,7 @@ fn downsample(src: &MipLevel, srgb: bool) -> MipLevel {
             for (c, a) in acc.iter().enumerate() {
                 let mut v = a * 0.25;
                 if c < 3 && srgb {
-                    v = crate::render::shading::linear_to_srgb(v);
+                    v = linear_to_srgb(v);
                 }
                 rgba.push((v * 255.0 + 0.5).clamp(0.0, 255.0) as u8);
             }

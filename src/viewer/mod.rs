@@ -7,6 +7,7 @@ mod camera;
 
 use crate::gpu::{AdapterChoice, Gpu};
 use crate::render::abuffer::AbufferLayout;
+use crate::render::debug::DebugPicture;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::{Camera, Scene};
 use anyhow::{Context, Result, anyhow};
@@ -30,13 +31,6 @@ pub struct ViewerOptions {
     pub settings: RenderSettings,
     /// Render this many frames, save the last one's image here, and exit.
     pub screenshot: Option<(PathBuf, u32)>,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Debug {
-    Off,
-    Voxels,
-    Abuffer,
 }
 
 /// Opens the window and runs until it is closed (or the screenshot is taken).
@@ -79,7 +73,8 @@ struct State {
     view_index: usize,
     scenario: Scenario,
     settings: RenderSettings,
-    debug: Debug,
+    /// The picture shown instead of the image, if any.
+    debug: Option<DebugPicture>,
     camera: CameraControl,
     playing: bool,
     /// Print the camera as a scene file's `[[view]]` block after the next frame (key C).
@@ -225,7 +220,7 @@ impl State {
             view_index,
             scenario: options.scenario,
             settings: options.settings,
-            debug: Debug::Off,
+            debug: None,
             camera,
             playing: scene.is_animated(),
             print_camera: false,
@@ -313,21 +308,15 @@ impl State {
 
     /// The debug picture of the representation, when one is asked for (read back each frame).
     fn update_debug_picture(&mut self) -> Result<()> {
-        // Only the scenarios that build it (`bvh` and `none` would show a stale one).
-        let builds = matches!(self.scenario, Scenario::Full | Scenario::Selective);
-        let Some(rep) = self
-            .renderer
-            .last_representation()
-            .filter(|_| self.debug != Debug::Off && builds)
+        // Only the scenarios that build it (`bvh` and `none` have none to show).
+        let Some(picture) = self
+            .debug
+            .map(|w| self.renderer.debug_picture(w))
+            .transpose()?
+            .flatten()
         else {
             self.debug_texture = None;
             return Ok(());
-        };
-        let picture = match self.debug {
-            Debug::Voxels => {
-                crate::render::debug::voxel_picture(&rep.voxels.read_states(self.gpu)?, rep.voxels.resolution)
-            }
-            _ => crate::render::debug::abuffer_picture(&rep.abuffers.read_back(self.gpu)?, rep.abuffers.resolution),
         };
         let image = egui::ColorImage::from_rgb([picture.width() as usize, picture.height() as usize], picture.as_raw());
         match &mut self.debug_texture {
@@ -407,9 +396,9 @@ impl State {
         ui.add(egui::Slider::new(&mut settings.bounces, 1..=4).text("bounces"));
         ui.horizontal(|ui| {
             ui.label("show");
-            ui.radio_value(&mut self.debug, Debug::Off, "image");
-            ui.radio_value(&mut self.debug, Debug::Voxels, "voxels");
-            ui.radio_value(&mut self.debug, Debug::Abuffer, "A-buffers");
+            ui.radio_value(&mut self.debug, None, "image");
+            ui.radio_value(&mut self.debug, Some(DebugPicture::Voxels), "voxels");
+            ui.radio_value(&mut self.debug, Some(DebugPicture::Abuffer), "A-buffers");
         });
         ui.separator();
         let mut view_index = self.view_index;
