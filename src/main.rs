@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use srrt::output::{ExrChannel, ImageFormat, save_exr, save_png, save_text};
 use srrt::render::abuffer::AbufferLayout;
 use srrt::render::debug::DebugPicture;
-use srrt::render::stats::Refresh;
+use srrt::render::stats::{Refresh, SequenceTimings};
 use srrt::render::trace::{MAX_CHUNK_RAYS, TRACE_CHUNK_RAYS};
 use srrt::render::{DEFAULT_ABUFFER, RenderSettings};
 use srrt::{AdapterChoice, Camera, Gpu, Renderer, Scenario};
@@ -81,42 +81,21 @@ struct SummaryArgs {
 }
 
 #[derive(clap::Args)]
+// The viewer's defaults are smaller, to stay interactive on a CPU.
+#[command(mut_arg("width", |a| a.default_value("640")), mut_arg("height", |a| a.default_value("360")))]
+#[command(mut_arg("abuffer", |a| a.default_value("512")))]
 struct ViewArgs {
-    /// Scene, as for `render` (try sphere-animated).
-    #[arg(long, default_value = "sphere")]
-    scene: String,
-    /// Named view to start from (default: the scene's first).
-    #[arg(long)]
-    view: Option<String>,
+    #[command(flatten)]
+    scene: SceneArgs,
     /// The scenario to start in (switchable in the window): none, full, selective or bvh, as
     /// for `render`.
     #[arg(long, value_enum, default_value_t = Scenario::Selective)]
     scenario: Scenario,
-    /// Width the frames are rendered at (shown scaled into the window); small enough by default
-    /// to stay interactive on a CPU.
-    #[arg(long, default_value_t = 640)]
-    width: u32,
-    /// Height the frames are rendered at.
-    #[arg(long, default_value_t = 360)]
-    height: u32,
-    /// Voxel grid resolution N (default: the scene's).
-    #[arg(long)]
-    voxels: Option<u32>,
-    /// A-buffer resolution M.
-    #[arg(long, default_value_t = 512)]
-    abuffer: u32,
-    /// A-buffer layout: packed (ours: contiguous per texel, sorted by depth, exact memory) or
-    /// paged (the paper's linked lists of 4-entry pages).
-    #[arg(long, value_enum, default_value_t = AbufferLayout::Packed)]
-    layout: AbufferLayout,
-    /// Reflection bounces per traced pixel (the paper: 1).
-    #[arg(long, default_value_t = 1)]
-    bounces: u32,
-    /// What each frame rebuilds of the voxels and A-buffers: all (every frame, as the paper
-    /// measures) or moving (a scene in which nothing moves is built once and kept, whatever the
-    /// camera does; a scene in which something moves is still rebuilt whole every frame).
-    #[arg(long, value_enum, default_value_t = Refresh::Moving)]
-    refresh: Refresh,
+    /// The frames' size (they are shown scaled into the window).
+    #[command(flatten)]
+    size: SizeArgs,
+    #[command(flatten)]
+    representation: RepresentationArgs,
     /// Render --frames frames in the window, save the last frame's image here (PNG) and exit.
     #[arg(long, requires = "frames")]
     screenshot: Option<PathBuf>,
@@ -179,20 +158,12 @@ struct BenchArgs {
 
 #[derive(clap::Args)]
 struct ReferenceArgs {
-    /// Scene, as for `render`.
-    #[arg(long, default_value = "sphere")]
-    scene: String,
-    /// Named view of the scene (default: its first).
-    #[arg(long)]
-    view: Option<String>,
+    #[command(flatten)]
+    scene: SceneArgs,
     #[command(flatten)]
     camera: CameraArgs,
-    /// Image width, pixels (the paper: 1920).
-    #[arg(long, default_value_t = 1920)]
-    width: u32,
-    /// Image height, pixels (the paper: 1080).
-    #[arg(long, default_value_t = 1080)]
-    height: u32,
+    #[command(flatten)]
+    size: SizeArgs,
     /// Samples per pixel on a regular grid (1: the pixel centre, exactly as the rasterizer).
     #[arg(long, default_value_t = 1)]
     spp: u32,
@@ -243,12 +214,8 @@ struct CompareArgs {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Scene: sphere, teapot, sponza, sponza:PATH, a .toml scene file or an .obj/.gltf/.glb mesh.
-    #[arg(long, default_value = "sphere")]
-    scene: String,
-    /// Named view of the scene (default: its first).
-    #[arg(long)]
-    view: Option<String>,
+    #[command(flatten)]
+    scene: SceneArgs,
     #[command(flatten)]
     camera: CameraArgs,
     /// none: deferred shading only; full: Hu et al. 2014, every pixel traced; selective: the
@@ -256,34 +223,10 @@ struct RenderArgs {
     /// (built on the CPU, traversed on the GPU) instead of the rasterized representation.
     #[arg(long, value_enum, default_value_t = Scenario::Selective)]
     scenario: Scenario,
-    /// Image width, pixels (the paper: 1920).
-    #[arg(long, default_value_t = 1920)]
-    width: u32,
-    /// Image height, pixels (the paper: 1080).
-    #[arg(long, default_value_t = 1080)]
-    height: u32,
-    /// Voxel grid resolution N (default: the scene's; 64, or 256 for Sponza, as the paper).
-    #[arg(long)]
-    voxels: Option<u32>,
-    /// A-buffer resolution M (M² texels per axis).
-    #[arg(long, default_value_t = DEFAULT_ABUFFER)]
-    abuffer: u32,
-    /// A-buffer layout: packed (ours: contiguous per texel, sorted by depth, exact memory) or
-    /// paged (the paper's linked lists of 4-entry pages).
-    #[arg(long, value_enum, default_value_t = AbufferLayout::Packed)]
-    layout: AbufferLayout,
-    /// Reflection bounces per traced pixel (the paper: 1).
-    #[arg(long, default_value_t = 1)]
-    bounces: u32,
-    /// What each frame rebuilds of the voxels and A-buffers: all (every frame, as the paper
-    /// measures) or moving (a scene in which nothing moves is built once and kept, whatever the
-    /// camera does; a scene in which something moves is still rebuilt whole every frame).
-    #[arg(long, value_enum, default_value_t = Refresh::Moving)]
-    refresh: Refresh,
-    /// Rays per submission of the trace: a long trace is split into submissions of at most
-    /// this many rays, so that none runs for seconds on a GPU with a watchdog (64 to 4194240).
-    #[arg(long, default_value_t = TRACE_CHUNK_RAYS, value_parser = clap::value_parser!(u32).range(64..=MAX_CHUNK_RAYS as i64))]
-    trace_chunk: u32,
+    #[command(flatten)]
+    size: SizeArgs,
+    #[command(flatten)]
+    representation: RepresentationArgs,
     /// Also write pictures of the representation: `voxels` (occupancy coloured by dominant
     /// axis, seen down x, y and z) or `abuffer` (per-axis list-length heat maps), next to --out.
     #[arg(long, value_enum)]
@@ -318,6 +261,88 @@ struct RenderArgs {
     /// Also write the reflective pixels as a white-on-black mask (for `compare --mask`).
     #[arg(long)]
     reflective_mask: Option<PathBuf>,
+}
+
+/// The scene and its view (`render`, `view`, `reference`).
+#[derive(clap::Args)]
+struct SceneArgs {
+    /// Scene: sphere, teapot, sponza (moving: sphere-animated, teapot-animated,
+    /// sponza-animated), sponza:PATH, a .toml scene file or an .obj/.gltf/.glb mesh.
+    #[arg(long, default_value = "sphere")]
+    scene: String,
+    /// Named view of the scene (default: its first).
+    #[arg(long)]
+    view: Option<String>,
+}
+
+impl SceneArgs {
+    fn load(&self) -> Result<srrt::Scene> {
+        srrt::scene::load(&self.scene)
+    }
+}
+
+/// The image size (`render`, `view`, `reference`).
+#[derive(clap::Args)]
+struct SizeArgs {
+    /// Image width, pixels (the paper: 1920).
+    #[arg(long, default_value_t = 1920)]
+    width: u32,
+    /// Image height, pixels (the paper: 1080).
+    #[arg(long, default_value_t = 1080)]
+    height: u32,
+}
+
+/// How the representation is built and traced (`render`, `view`).
+#[derive(clap::Args)]
+struct RepresentationArgs {
+    /// Voxel grid resolution N (default: the scene's; 64, or 256 for Sponza, as the paper).
+    #[arg(long)]
+    voxels: Option<u32>,
+    /// A-buffer resolution M (M² texels per axis).
+    #[arg(long, default_value_t = DEFAULT_ABUFFER)]
+    abuffer: u32,
+    /// A-buffer layout: packed (ours: contiguous per texel, sorted by depth, exact memory) or
+    /// paged (the paper's linked lists of 4-entry pages).
+    #[arg(long, value_enum, default_value_t = AbufferLayout::Packed)]
+    layout: AbufferLayout,
+    /// Reflection bounces per traced pixel (the paper: 1).
+    #[arg(long, default_value_t = 1)]
+    bounces: u32,
+    /// What each frame rebuilds of the voxels and A-buffers: all (every frame, as the paper
+    /// measures) or moving (a scene in which nothing moves is built once and kept, whatever the
+    /// camera does; a scene in which something moves is still rebuilt whole every frame).
+    #[arg(long, value_enum, default_value_t = Refresh::Moving)]
+    refresh: Refresh,
+    /// Rays per submission of the trace: a long trace is split into submissions of at most
+    /// this many rays, so that none runs for seconds on a GPU with a watchdog (64 to 4194240).
+    #[arg(long, default_value_t = TRACE_CHUNK_RAYS, value_parser = clap::value_parser!(u32).range(64..=MAX_CHUNK_RAYS as i64))]
+    trace_chunk: u32,
+}
+
+impl RepresentationArgs {
+    fn settings(&self, size: &SizeArgs) -> RenderSettings {
+        RenderSettings {
+            voxels: self.voxels,
+            abuffer: self.abuffer,
+            layout: self.layout,
+            bounces: self.bounces,
+            refresh: self.refresh,
+            trace_chunk: self.trace_chunk,
+            ..RenderSettings::new(size.width, size.height)
+        }
+    }
+}
+
+impl From<&RenderArgs> for RenderSettings {
+    fn from(args: &RenderArgs) -> RenderSettings {
+        args.representation.settings(&args.size)
+    }
+}
+
+impl From<&ViewArgs> for RenderSettings {
+    fn from(args: &ViewArgs) -> RenderSettings {
+        args.representation.settings(&args.size)
+    }
 }
 
 /// The camera from the command line, over the scene's view.
@@ -392,20 +417,13 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench(args) => bench(&choice, args),
         Command::Summary(args) => summary(args),
         Command::View(args) => {
-            let scene = srrt::scene::load(&args.scene)?;
-            scene.view(args.view.as_deref())?;
+            let scene = args.scene.load()?;
+            scene.view(args.scene.view.as_deref())?;
             let options = srrt::viewer::ViewerOptions {
                 adapter: choice,
-                view: args.view,
+                settings: RenderSettings::from(&args),
+                view: args.scene.view,
                 scenario: args.scenario,
-                settings: RenderSettings {
-                    voxels: args.voxels,
-                    abuffer: args.abuffer,
-                    layout: args.layout,
-                    bounces: args.bounces,
-                    refresh: args.refresh,
-                    ..RenderSettings::new(args.width, args.height)
-                },
                 screenshot: args.screenshot.map(|p| (p, args.frames.unwrap_or(1).max(1))),
             };
             srrt::viewer::run(scene, options)
@@ -477,11 +495,11 @@ fn summary(args: SummaryArgs) -> Result<()> {
 
 fn reference(args: ReferenceArgs) -> Result<()> {
     let t0 = Instant::now();
-    let scene = srrt::scene::load(&args.scene)?.at(args.time);
-    let view = args.camera.apply(scene.view(args.view.as_deref())?)?;
+    let scene = args.scene.load()?.at(args.time);
+    let view = args.camera.apply(scene.view(args.scene.view.as_deref())?)?;
     let settings = srrt::reference::ReferenceSettings {
-        width: args.width,
-        height: args.height,
+        width: args.size.width,
+        height: args.size.height,
         spp: args.spp,
         bounces: args.bounces,
     };
@@ -493,15 +511,15 @@ fn reference(args: ReferenceArgs) -> Result<()> {
             let channel = |c: usize| linear.iter().map(|p| p[c]).collect();
             let rgb = ["R", "G", "B"].iter().enumerate();
             let channels = rgb.map(|(c, name)| ExrChannel::float(name, channel(c))).collect();
-            save_exr(&out, args.width, args.height, channels)?;
+            save_exr(&out, args.size.width, args.size.height, channels)?;
         }
     }
     println!(
         "{}: reference of {} {}×{}, {} spp, {} bounce(s), in {:.1} s",
         out.display(),
         scene.name,
-        args.width,
-        args.height,
+        args.size.width,
+        args.size.height,
         args.spp,
         args.bounces,
         t0.elapsed().as_secs_f64()
@@ -511,16 +529,19 @@ fn reference(args: ReferenceArgs) -> Result<()> {
 
 /// `reference --reflection-rays`: the CPU ray tracer on the rays the renderer traces.
 fn reflection_rays(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
-    let scene = srrt::scene::load(&args.scene)?;
-    let view = args.camera.apply(scene.view(args.view.as_deref())?)?.at(args.time);
+    let scene = args.scene.load()?;
+    let view = args
+        .camera
+        .apply(scene.view(args.scene.view.as_deref())?)?
+        .at(args.time);
     let gpu = Gpu::new(choice)?;
     let settings = RenderSettings {
         abuffer: args.abuffer,
-        ..RenderSettings::new(args.width, args.height)
+        ..RenderSettings::new(args.size.width, args.size.height)
     };
     let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;
     renderer.set_time(args.time);
-    let camera = Camera::new(&view, args.width, args.height, scene.bounds_at(args.time));
+    let camera = Camera::new(&view, args.size.width, args.size.height, scene.bounds_at(args.time));
     // The G-buffer is the same in every scenario; `none` makes it without tracing.
     renderer.render(&camera, &view.name, Scenario::None)?;
     let rays = renderer.reflection_rays()?;
@@ -528,8 +549,8 @@ fn reflection_rays(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
     println!(
         "{} {}×{}: {} reflection rays traced by {} on {} threads in {:.1} ms ({:.2} Mrays/s; BVH built in {:.1} ms), {} hit",
         scene.name,
-        args.width,
-        args.height,
+        args.size.width,
+        args.size.height,
         stats.rays,
         srrt::reference::accel::ENGINE,
         stats.threads,
@@ -582,7 +603,7 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     if let Some(mask) = &args.reflective_mask {
         png_path(mask)?;
     }
-    let scene = srrt::scene::load(&args.scene)?;
+    let scene = args.scene.load()?;
     log::info!(
         "scene '{}': {} triangles, {} materials, {} textures, {} lights (loaded in {:.1} s)",
         scene.name,
@@ -595,22 +616,13 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
     if scene.report.degenerate_triangles > 0 {
         log::info!("skipped {} degenerate triangles", scene.report.degenerate_triangles);
     }
-    let view = args.camera.apply(scene.view(args.view.as_deref())?)?;
+    let view = args.camera.apply(scene.view(args.scene.view.as_deref())?)?;
     if !(args.fps.is_finite() && args.fps > 0.0) {
         anyhow::bail!("--fps must be a positive number, not {}", args.fps);
     }
     let gpu = Gpu::new(choice)?;
     log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
-    let settings = RenderSettings {
-        voxels: args.voxels,
-        abuffer: args.abuffer,
-        layout: args.layout,
-        bounces: args.bounces,
-        refresh: args.refresh,
-        trace_chunk: args.trace_chunk,
-        ..RenderSettings::new(args.width, args.height)
-    };
-    let mut renderer = Renderer::with_settings(&gpu, &scene, settings)?;
+    let mut renderer = Renderer::with_settings(&gpu, &scene, RenderSettings::from(&args))?;
     let frames = args.frames.max(1);
     let sequence = frames > 1;
     // A frame is seconds on a CPU: show the frames (warm-up and measured) as they go.
@@ -627,12 +639,11 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         )),
         _ => None,
     };
-    // Per pass (and "total"), every frame's milliseconds, for the sequence's summary.
-    let mut times: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut times = SequenceTimings::default();
     for frame in 0..frames {
         let t = args.time + frame as f32 / args.fps;
         renderer.set_time(t);
-        let camera = Camera::new(&view.at(t), args.width, args.height, scene.bounds_at(t));
+        let camera = Camera::new(&view.at(t), args.size.width, args.size.height, scene.bounds_at(t));
         let warmup = if frame == 0 { args.warmup } else { 0 };
         let stats = renderer.measure(&camera, &view.name, args.scenario, (warmup, args.repeat), || bar.inc(1))?;
         let out = if sequence {
@@ -650,16 +661,10 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
         } else if let Some(path) = &args.stats {
             save_text(path, &serde_json::to_string_pretty(&stats)?)?;
         }
-        let passes = stats.timings_ms.passes.iter().cloned();
-        for (name, ms) in passes.chain([("total".to_string(), stats.timings_ms.total)]) {
-            match times.iter_mut().find(|(n, _)| *n == name) {
-                Some((_, v)) => v.push(ms),
-                None => times.push((name, vec![ms])),
-            }
-        }
+        times.add(&stats.timings_ms);
         if !sequence {
             bar.finish_and_clear();
-            print_summary(&out, &stats);
+            println!("{}: {}", out.display(), stats.report());
         }
     }
     bar.finish_and_clear();
@@ -672,17 +677,7 @@ fn render(choice: &AdapterChoice, args: RenderArgs) -> Result<()> {
             args.fps,
             args.time
         );
-        // Mean and 95th percentile (nearest rank) of each pass over the frames.
-        let summary: Vec<String> = times
-            .iter_mut()
-            .map(|(name, v)| {
-                let mean = v.iter().sum::<f64>() / v.len() as f64;
-                v.sort_by(f64::total_cmp);
-                let p95 = v[((v.len() as f64 * 0.95).ceil() as usize).clamp(1, v.len()) - 1];
-                format!("{name} {mean:.2} / {p95:.2}")
-            })
-            .collect();
-        println!("ms mean / p95: {}", summary.join(" | "));
+        println!("ms mean / p95: {}", times.summary());
     }
     Ok(())
 }
@@ -731,45 +726,6 @@ fn write_frame(renderer: &Renderer, camera: &Camera, args: &RenderArgs, format: 
         save_png(&path, &renderer.read_gbuffer()?.reflective_mask())?;
     }
     Ok(())
-}
-
-fn print_summary(out: &Path, stats: &srrt::FrameStats) {
-    let coverage = 100.0 * stats.reflective_pixels as f64 / (stats.width as f64 * stats.height as f64);
-    println!(
-        "{}: {} {}×{} scenario {}, reflective pixels {:.1}%",
-        out.display(),
-        stats.scene,
-        stats.width,
-        stats.height,
-        stats.scenario,
-        coverage
-    );
-    if stats.abuffer.resolution > 0 {
-        println!(
-            "{}; voxels {}³: {} filled",
-            stats.abuffer.summary(),
-            stats.voxels.resolution,
-            stats.voxels.filled
-        );
-    }
-    if stats.bvh.nodes > 0 {
-        println!("{}", stats.bvh.summary());
-    }
-    if stats.traced_pixels > 0 {
-        println!("{}", stats.trace.summary(stats.traced_pixels));
-    }
-    let passes: Vec<String> = stats
-        .timings_ms
-        .passes
-        .iter()
-        .map(|(n, ms)| format!("{n} {ms:.2}"))
-        .collect();
-    println!(
-        "ms ({:?}): {} | total {:.2}",
-        stats.timing_source,
-        passes.join(" | "),
-        stats.timings_ms.total
-    );
 }
 
 #[cfg(test)]

@@ -293,3 +293,42 @@ fn a_trace_in_chunks_traces_what_one_submission_traces() {
         assert!(one.0 == chunked.0, "{scenario}: the chunked trace gives the same image");
     }
 }
+
+/// Every pass a frame times is one of `stats::Pass` (the names Table 2 groups), in every
+/// scenario and both layouts, and Table 2's groups add up to the timed passes but the census.
+#[test]
+fn every_timed_pass_is_a_known_pass() {
+    use srrt::render::abuffer::AbufferLayout;
+    use srrt::render::stats::{Pass, Refresh};
+    let gpu = common::gpu();
+    for scene_name in ["sphere", "sphere-animated"] {
+        let scene = srrt::scene::load(scene_name).unwrap();
+        let view = scene.view(None).unwrap();
+        let camera = Camera::new(view, 64, 36, scene.bounds());
+        for layout in [AbufferLayout::Packed, AbufferLayout::Paged] {
+            let settings = RenderSettings {
+                abuffer: 128,
+                layout,
+                refresh: Refresh::All,
+                ..RenderSettings::new(64, 36)
+            };
+            let mut r = Renderer::with_settings(&gpu, &scene, settings).unwrap();
+            for scenario in [Scenario::None, Scenario::Full, Scenario::Selective, Scenario::Bvh] {
+                let stats = r.render(&camera, &view.name, scenario).unwrap();
+                let mut grouped = 0.0;
+                for (name, ms) in &stats.timings_ms.passes {
+                    let pass = Pass::from_name(name).unwrap_or_else(|| panic!("{scenario}: unknown pass {name}"));
+                    if pass.group().is_some() {
+                        grouped += ms;
+                    }
+                }
+                let t = &stats.table2_ms;
+                assert!((t.total - grouped).abs() < 1e-9, "{scene_name} {layout} {scenario}");
+                assert!(
+                    t.ray_tracing > 0.0 || !scenario.traces(),
+                    "{scenario}: the trace is timed"
+                );
+            }
+        }
+    }
+}

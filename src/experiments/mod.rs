@@ -20,7 +20,7 @@ use crate::metrics::Comparison;
 use crate::output::{save_png, save_text};
 use crate::reference::{self, ReferenceSettings};
 use crate::render::abuffer::AbufferLayout;
-use crate::render::stats::Refresh;
+use crate::render::stats::{Pass, Refresh};
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::Camera;
 use anyhow::{Context, Result};
@@ -487,7 +487,7 @@ fn run_scene(
             region_percent: 100.0 * region,
             traced_pixels: stats.traced_pixels,
             coverage_percent: 100.0 * stats.traced_pixels as f64 / screen,
-            trace_ms: stats.timings_ms.get("trace").unwrap_or(0.0),
+            trace_ms: stats.timings_ms.get(Pass::Trace.name()).unwrap_or(0.0),
         });
     }
     renderer.set_coverage_region(None);

@@ -25,7 +25,7 @@ use super::packed::LongSort;
 use super::scene_gpu::SceneGpu;
 use super::shade::{Output, ShadePass};
 use super::stats::{
-    AbufferStats, BvhStats, FrameStats, Refresh, RefreshStats, Scenario, Table2, TraceStats, VoxelStats,
+    AbufferStats, BvhStats, FrameStats, Pass, Refresh, RefreshStats, Scenario, Table2, TraceStats, VoxelStats,
 };
 use super::trace::{ReflectionRay, TRACE_CHUNK_RAYS, TracePass, TraceSet, Traversal, reflection_rays};
 use super::voxels::Voxels;
@@ -426,10 +426,10 @@ impl<'g> Renderer<'g> {
         // 0. Moving objects: the vertices at rest moved to this frame's time, on the GPU.
         if let Some(animate) = &self.animate {
             self.profiler
-                .scope(gpu, &mut encoder, "animate", |enc| animate.record(enc));
+                .scope(gpu, &mut encoder, Pass::Animate.name(), |enc| animate.record(enc));
         }
         // 1. Deferred geometry step: G-buffers (Figure 3).
-        self.profiler.scope(gpu, &mut encoder, "gbuffer", |enc| {
+        self.profiler.scope(gpu, &mut encoder, Pass::Gbuffer.name(), |enc| {
             self.gbuffer_pass.record(enc, &self.scene, &self.gbuffer)
         });
         // A representation is kept while nothing moves and the mode stays (`--refresh moving`);
@@ -443,35 +443,37 @@ impl<'g> Renderer<'g> {
         if let Some(rep) = representation.as_mut().filter(|_| rebuild) {
             // 2. Coarse layer: conservative voxels with averaged |normals| (§3.2.1).
             self.profiler
-                .scope(gpu, &mut encoder, "voxels", |enc| rep.voxels.record(enc));
+                .scope(gpu, &mut encoder, Pass::Voxels.name(), |enc| rep.voxels.record(enc));
             // 3. Fine layer: every triangle rasterized once, conservatively, along its dominant
             //    axis; each fragment stored in its voxel's dominant A-buffer only (selective) or
             //    in all three (full, Hu et al.). Paged: appended to the lists. Packed: counted
             //    per texel…
-            self.profiler.scope(gpu, &mut encoder, "abuffers", |enc| {
+            self.profiler.scope(gpu, &mut encoder, Pass::Abuffers.name(), |enc| {
                 rep.abuffers.record_build(enc, &self.scene)
             });
             if let Storage::Packed { lists, .. } = &mut rep.abuffers.storage {
                 // …the counts scanned into offsets, the storage sized to exactly the count
                 //   (the one wait for the GPU inside a frame), every fragment written at its
                 //   texel's offset, and each texel sorted by depth.
-                self.profiler
-                    .scope(gpu, &mut encoder, "abuffer_scan", |enc| lists.record_scan(enc));
+                self.profiler.scope(gpu, &mut encoder, Pass::AbufferScan.name(), |enc| {
+                    lists.record_scan(enc)
+                });
                 gpu.queue
                     .submit([std::mem::replace(&mut encoder, new_encoder()).finish()]);
                 lists.reserve_counted(gpu)?;
-                self.profiler.scope(gpu, &mut encoder, "abuffer_fill", |enc| {
+                self.profiler.scope(gpu, &mut encoder, Pass::AbufferFill.name(), |enc| {
                     rep.abuffers.record_fill(enc, &self.scene)
                 });
                 let lists = rep.abuffers.packed().expect("packed storage");
-                self.profiler
-                    .scope(gpu, &mut encoder, "abuffer_sort", |enc| lists.record_sort(enc));
+                self.profiler.scope(gpu, &mut encoder, Pass::AbufferSort.name(), |enc| {
+                    lists.record_sort(enc)
+                });
             }
             // Bookkeeping for the statistics (not part of the method): the paged lists' entries
             // (the voxels count theirs as they resolve; packed storage knows its count).
             if let Some(pool) = rep.abuffers.pool() {
                 self.profiler
-                    .scope(gpu, &mut encoder, "census", |enc| pool.record_census(enc));
+                    .scope(gpu, &mut encoder, Pass::Census.name(), |enc| pool.record_census(enc));
             }
         }
         // The trace and what it runs through: the representation, or the BVH.
@@ -485,18 +487,18 @@ impl<'g> Renderer<'g> {
             trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,
             //    bvh), compacted into a list that sizes the trace's indirect dispatch.
-            self.profiler.scope(gpu, &mut encoder, "compact", |enc| {
+            self.profiler.scope(gpu, &mut encoder, Pass::Compact.name(), |enc| {
                 trace.record_compaction(enc, &self.scene)
             });
             // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2); or the BVH. In chunks
             //    of rays, each its own submission (a GPU's watchdog).
-            trace_submissions = self.profiler.scope(gpu, &mut encoder, "trace", |enc| {
+            trace_submissions = self.profiler.scope(gpu, &mut encoder, Pass::Trace.name(), |enc| {
                 trace.record_trace(gpu, enc, &self.scene, traversal)
             });
         }
         // 6. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).
         let reflections = tracer.map(|(trace, _)| &trace.reflections);
-        self.profiler.scope(gpu, &mut encoder, "shade", |enc| {
+        self.profiler.scope(gpu, &mut encoder, Pass::Shade.name(), |enc| {
             self.shade_pass
                 .record(gpu, enc, &self.scene, &self.gbuffer, &self.output, reflections)
         });
@@ -506,7 +508,9 @@ impl<'g> Renderer<'g> {
         let mut timings = self.profiler.finish(gpu)?;
         if bvh_stats.rebuilt {
             // CPU time, before the GPU's passes.
-            timings.passes.insert(0, ("bvh_build".into(), bvh_stats.build_ms));
+            timings
+                .passes
+                .insert(0, (Pass::BvhBuild.name().into(), bvh_stats.build_ms));
             timings.total += bvh_stats.build_ms;
         }
         let reflective_pixels = self.shade_pass.read_reflective_pixels(gpu)?;

@@ -256,20 +256,99 @@ pub struct Table2 {
     pub total: f64,
 }
 
+/// The frame's passes, by the names `timings_ms` gives them, each in its group of Table 2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    Animate,
+    Gbuffer,
+    Voxels,
+    Abuffers,
+    AbufferScan,
+    AbufferFill,
+    AbufferSort,
+    Census,
+    /// On the CPU, in the frames that build scenario `bvh`'s tree.
+    BvhBuild,
+    Compact,
+    Trace,
+    Shade,
+}
+
+/// A column of the paper's Table 2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Table2Group {
+    Construction,
+    Deferred,
+    RayTracing,
+    Others,
+}
+
+impl Pass {
+    pub const ALL: [Pass; 12] = [
+        Pass::Animate,
+        Pass::Gbuffer,
+        Pass::Voxels,
+        Pass::Abuffers,
+        Pass::AbufferScan,
+        Pass::AbufferFill,
+        Pass::AbufferSort,
+        Pass::Census,
+        Pass::BvhBuild,
+        Pass::Compact,
+        Pass::Trace,
+        Pass::Shade,
+    ];
+
+    /// Its key in `timings_ms` (a contract: scripts and the bench read these).
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::Animate => "animate",
+            Pass::Gbuffer => "gbuffer",
+            Pass::Voxels => "voxels",
+            Pass::Abuffers => "abuffers",
+            Pass::AbufferScan => "abuffer_scan",
+            Pass::AbufferFill => "abuffer_fill",
+            Pass::AbufferSort => "abuffer_sort",
+            Pass::Census => "census",
+            Pass::BvhBuild => "bvh_build",
+            Pass::Compact => "compact",
+            Pass::Trace => "trace",
+            Pass::Shade => "shade",
+        }
+    }
+
+    /// Its column of Table 2; `None` for the statistics' census (it serves only these numbers).
+    pub fn group(self) -> Option<Table2Group> {
+        use Table2Group::*;
+        match self {
+            Pass::Voxels
+            | Pass::Abuffers
+            | Pass::AbufferScan
+            | Pass::AbufferFill
+            | Pass::AbufferSort
+            | Pass::BvhBuild => Some(Construction),
+            Pass::Gbuffer => Some(Deferred),
+            Pass::Trace => Some(RayTracing),
+            Pass::Animate | Pass::Compact | Pass::Shade => Some(Others),
+            Pass::Census => None,
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Pass> {
+        Pass::ALL.into_iter().find(|p| p.name() == name)
+    }
+}
+
 impl From<&PassTimings> for Table2 {
     fn from(t: &PassTimings) -> Table2 {
-        let ms = |names: &[&str]| names.iter().filter_map(|n| t.get(n)).fold(0.0, |a, b| a + b);
-        let construction = ms(&[
-            "voxels",
-            "abuffers",
-            "abuffer_scan",
-            "abuffer_fill",
-            "abuffer_sort",
-            "bvh_build",
-        ]);
-        let deferred = ms(&["gbuffer"]);
-        let ray_tracing = ms(&["trace"]);
-        let others = ms(&["animate", "compact", "shade"]);
+        let ms = |group: Table2Group| -> f64 {
+            let in_group = |name: &String| Pass::from_name(name).and_then(Pass::group) == Some(group);
+            t.passes.iter().filter(|(n, _)| in_group(n)).map(|(_, ms)| ms).sum()
+        };
+        let construction = ms(Table2Group::Construction);
+        let deferred = ms(Table2Group::Deferred);
+        let ray_tracing = ms(Table2Group::RayTracing);
+        let others = ms(Table2Group::Others);
         Table2 {
             construction,
             deferred,
@@ -310,4 +389,78 @@ pub fn median_frame(mut frames: Vec<FrameStats>) -> FrameStats {
         total: group(|t| t.total),
     };
     last
+}
+
+impl FrameStats {
+    /// What the frame was and did, for people: the scene and coverage, the representation or
+    /// the tree, the trace's work per ray, the passes' milliseconds (one line each).
+    pub fn report(&self) -> String {
+        let coverage = 100.0 * self.reflective_pixels as f64 / (self.width as f64 * self.height as f64);
+        let mut lines = vec![format!(
+            "{} {}×{} scenario {}, reflective pixels {:.1}%",
+            self.scene, self.width, self.height, self.scenario, coverage
+        )];
+        if self.abuffer.resolution > 0 {
+            lines.push(format!(
+                "{}; voxels {}³: {} filled",
+                self.abuffer.summary(),
+                self.voxels.resolution,
+                self.voxels.filled
+            ));
+        }
+        if self.bvh.nodes > 0 {
+            lines.push(self.bvh.summary());
+        }
+        if self.traced_pixels > 0 {
+            lines.push(self.trace.summary(self.traced_pixels));
+        }
+        let passes: Vec<String> = self
+            .timings_ms
+            .passes
+            .iter()
+            .map(|(n, ms)| format!("{n} {ms:.2}"))
+            .collect();
+        lines.push(format!(
+            "ms ({:?}): {} | total {:.2}",
+            self.timing_source,
+            passes.join(" | "),
+            self.timings_ms.total
+        ));
+        lines.join("\n")
+    }
+}
+
+/// Per pass (and "total"), every frame's milliseconds over a sequence, for its summary.
+#[derive(Default)]
+pub struct SequenceTimings {
+    passes: Vec<(String, Vec<f64>)>,
+}
+
+impl SequenceTimings {
+    pub fn add(&mut self, timings: &PassTimings) {
+        let passes = timings.passes.iter().cloned();
+        for (name, ms) in passes.chain([("total".to_string(), timings.total)]) {
+            match self.passes.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, v)) => v.push(ms),
+                None => self.passes.push((name, vec![ms])),
+            }
+        }
+    }
+
+    /// Each pass's mean and 95th percentile (nearest rank) over the frames:
+    /// `name mean / p95 | …`.
+    pub fn summary(&self) -> String {
+        let parts: Vec<String> = self
+            .passes
+            .iter()
+            .map(|(name, v)| {
+                let mean = v.iter().sum::<f64>() / v.len() as f64;
+                let mut sorted = v.clone();
+                sorted.sort_by(f64::total_cmp);
+                let p95 = sorted[((v.len() as f64 * 0.95).ceil() as usize).clamp(1, v.len()) - 1];
+                format!("{name} {mean:.2} / {p95:.2}")
+            })
+            .collect();
+        parts.join(" | ")
+    }
 }
