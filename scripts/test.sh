@@ -10,4 +10,15 @@ cargo fmt --check
 cargo clippy --all-targets --quiet -- -D warnings
 # The build without Embree (no C++ ray-tracing library; the reference traces through obvhs).
 cargo check --no-default-features --quiet
+# Tests that need what this machine lacks (Crytek Sponza in ../shared/scenes, /proc, dpkg)
+# pass after listing themselves here (tests/common: skip); the count is the summary's last line.
+skipped=target/tmp/skipped-tests.txt
+mkdir -p target/tmp
+rm -f "$skipped"
 cargo test --quiet
+if [[ -s $skipped ]]; then
+    echo "$(wc -l <"$skipped") tests skipped (what they need is not on this machine):"
+    sort "$skipped" | sed 's/^/  /'
+else
+    echo "0 tests skipped"
+fi

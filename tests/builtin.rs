@@ -1,5 +1,6 @@
 //! The built-in scenes: triangle counts, views and lights, and Sponza when it is present.
 
+mod common;
 use srrt::scene::{self, teapot};
 use std::path::Path;
 
@@ -33,8 +34,7 @@ fn teapot_at_16_per_patch_has_16256_triangles() {
 fn embedded_teapot_patches_equal_the_shared_file() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/utah-teapot/teapot_newell.bpt");
     let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("SKIPPED: {} is not here", path.display());
-        return;
+        return common::skip(format!("{} is not here", path.display()));
     };
     let mut words = text.split_whitespace().map(|w| w.parse::<f32>().unwrap());
     let count = words.next().unwrap() as usize;
@@ -77,13 +77,7 @@ fn sphere_and_teapot_have_lights_views_and_mirrors() {
 
 #[test]
 fn sponza_loads_with_its_degenerate_triangles_counted() {
-    let dir = match scene::builtin::sponza_dir(None) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("SKIPPED: {e}");
-            return;
-        }
-    };
+    let Some(dir) = common::sponza_dir() else { return };
     let s = scene::load("sponza").unwrap();
     // The file has 262,267 triangles; 422 of them have exactly zero area (an exact f64 test).
     assert_eq!(s.triangle_count() + s.report.degenerate_triangles, 262_267);

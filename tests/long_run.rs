@@ -23,7 +23,7 @@ fn memory() -> Option<(usize, u64)> {
 #[test]
 fn frames_after_the_warm_up_add_no_memory() {
     if memory().is_none() {
-        return eprintln!("SKIPPED: no /proc on this system");
+        return common::skip("no /proc on this system");
     }
     let gpu = common::gpu();
     let scene = srrt::scene::load("sphere").unwrap();

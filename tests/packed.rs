@@ -219,8 +219,8 @@ fn packed_and_paged_render_the_same_teapot() {
 
 #[test]
 fn packed_and_paged_render_the_same_sponza() {
-    if let Err(e) = srrt::scene::builtin::sponza_dir(None) {
-        return eprintln!("SKIPPED: {e}");
+    if common::sponza_dir().is_none() {
+        return;
     }
     check_images("sponza", &[Scenario::Selective]);
 }

@@ -135,7 +135,7 @@ fn gpu_frame(
 fn check_deferred_agrees(name: &str) {
     let mut scene = match srrt::scene::load(name) {
         Ok(s) => s,
-        Err(e) if name == "sponza" => return eprintln!("SKIPPED: {e}"),
+        Err(e) if name == "sponza" => return common::skip(e),
         Err(e) => panic!("{e}"),
     };
     for m in &mut scene.materials {

@@ -2,6 +2,7 @@
 //! never calls sudo (even with /usr/sbin off the PATH, where ldconfig lives); with something
 //! missing and no way to install it, it fails and prints the exact command.
 
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -38,7 +39,7 @@ fn setup(dir: &Path, missing: &str) -> std::process::Output {
 #[test]
 fn setup_as_a_user_with_everything_installed_never_calls_sudo() {
     if Command::new("dpkg-query").arg("--version").output().is_err() {
-        return eprintln!("SKIPPED: not a Debian/Ubuntu machine");
+        return common::skip("not a Debian/Ubuntu machine");
     }
     let dir = tempfile::tempdir().unwrap();
     let out = setup(dir.path(), "");
@@ -55,7 +56,7 @@ fn setup_as_a_user_with_everything_installed_never_calls_sudo() {
 #[test]
 fn setup_that_cannot_install_prints_the_exact_command() {
     if Command::new("dpkg-query").arg("--version").output().is_err() {
-        return eprintln!("SKIPPED: not a Debian/Ubuntu machine");
+        return common::skip("not a Debian/Ubuntu machine");
     }
     let dir = tempfile::tempdir().unwrap();
     let out = setup(dir.path(), "libxcursor1");

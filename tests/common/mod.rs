@@ -17,6 +17,39 @@ pub fn gpu() -> Gpu {
     Gpu::new(&AdapterChoice::from_env_or(None)).expect("a Vulkan device (install mesa-vulkan-drivers)")
 }
 
+/// Where skipped tests are listed, one line each, for the test command's summary
+/// (`scripts/test.sh` empties it first and counts it after).
+pub const SKIPPED_LIST: &str = concat!(env!("CARGO_TARGET_TMPDIR"), "/skipped-tests.txt");
+
+/// Marks the running test as skipped (what it needs is not on this machine): says so on stderr
+/// and lists it for the summary. Call as `return common::skip(…)`.
+pub fn skip(reason: impl std::fmt::Display) {
+    use std::io::Write;
+    let test = std::thread::current().name().unwrap_or("?").to_string();
+    let binary = std::env::current_exe()
+        .ok()
+        .and_then(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .map(|s| s.rsplit_once('-').map(|(name, _)| name.to_string()).unwrap_or(s))
+        .unwrap_or_default();
+    eprintln!("SKIPPED: {binary}::{test}: {reason}");
+    let line = format!("{binary}::{test}: {reason}\n");
+    if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(SKIPPED_LIST) {
+        let _ = f.write_all(line.as_bytes());
+    }
+}
+
+/// Crytek Sponza's folder, or `None` after marking the test skipped (a clone without the
+/// shared assets).
+pub fn sponza_dir() -> Option<std::path::PathBuf> {
+    match srrt::scene::builtin::sponza_dir(None) {
+        Ok(dir) => Some(dir),
+        Err(e) => {
+            skip(e);
+            None
+        }
+    }
+}
+
 /// A scene from TOML text; relative paths resolve against `dir`.
 pub fn scene_from_toml(text: &str, dir: &Path) -> Scene {
     srrt::scene::description::load_str(text, dir, Path::new("test.toml"), "test").expect("valid test scene")
