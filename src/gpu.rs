@@ -480,6 +480,27 @@ pub mod layout {
         }
     }
 
+    /// `entry` with the size of one `T` as its minimum: wgpu then checks, when it makes a
+    /// pipeline, that the shader's struct (or array element) is no larger than `T`, and when it
+    /// makes a bind group, that the buffer holds one (the sizes themselves are tested equal:
+    /// `render/wgsl_twins.rs`).
+    pub fn sized<T>(entry: BindGroupLayoutEntry) -> BindGroupLayoutEntry {
+        let BindingType::Buffer {
+            ty, has_dynamic_offset, ..
+        } = entry.ty
+        else {
+            panic!("only a buffer binding has a size");
+        };
+        BindGroupLayoutEntry {
+            ty: BindingType::Buffer {
+                ty,
+                has_dynamic_offset,
+                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<T>() as u64),
+            },
+            ..entry
+        }
+    }
+
     pub fn uniform(binding: u32, visibility: ShaderStages) -> BindGroupLayoutEntry {
         buffer(binding, visibility, BufferBindingType::Uniform)
     }

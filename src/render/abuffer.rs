@@ -147,7 +147,7 @@ impl Abuffers {
         let grid_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("abuffer grid"),
             entries: &[
-                layout::uniform(0, wgpu::ShaderStages::VERTEX_FRAGMENT),
+                layout::sized::<grid::GridUniform>(layout::uniform(0, wgpu::ShaderStages::VERTEX_FRAGMENT)),
                 layout::storage(1, wgpu::ShaderStages::FRAGMENT, true),
                 layout::storage(2, wgpu::ShaderStages::VERTEX_FRAGMENT, true),
             ],

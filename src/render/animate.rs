@@ -14,7 +14,7 @@ const GROUP: u32 = 64;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct MeshTransform {
+pub(super) struct MeshTransform {
     position: [[f32; 4]; 4],
     normal: [[f32; 4]; 4],
 }

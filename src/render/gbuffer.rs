@@ -133,7 +133,7 @@ impl GBuffer {
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct CameraUniform {
+pub(super) struct CameraUniform {
     view_proj: [[f32; 4]; 4],
     eye: [f32; 4],
 }
@@ -153,7 +153,10 @@ impl GBufferPass {
         );
         let camera_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("camera"),
-            entries: &[layout::uniform(0, wgpu::ShaderStages::VERTEX_FRAGMENT)],
+            entries: &[layout::sized::<CameraUniform>(layout::uniform(
+                0,
+                wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ))],
         });
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera"),

@@ -17,6 +17,8 @@ pub mod shading;
 pub mod stats;
 pub mod trace;
 pub mod voxels;
+#[cfg(test)]
+mod wgsl_twins;
 
 pub use frame::{DEFAULT_ABUFFER, RenderSettings, Renderer};
 pub use gbuffer::GBufferReadback;

@@ -16,7 +16,7 @@ const COUNTERS: u64 = 8;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct PackedParams {
+pub(super) struct PackedParams {
     capacity: u32,
     texels: u32,
     blocks: u32,
@@ -95,7 +95,7 @@ impl PackedLists {
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let storage = wgpu::BufferBindingType::Storage { read_only };
         let mut entries = vec![
-            layout::buffer(0, stages, wgpu::BufferBindingType::Uniform),
+            layout::sized::<PackedParams>(layout::buffer(0, stages, wgpu::BufferBindingType::Uniform)),
             layout::buffer(2, stages, storage),
         ];
         if !read_only {

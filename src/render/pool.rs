@@ -16,7 +16,7 @@ const COUNTERS: usize = 20;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct PoolParams {
+pub(super) struct PoolParams {
     capacity_pages: u32,
     texels_per_axis: u32,
     _pad: [u32; 2],
@@ -70,7 +70,7 @@ impl Pool {
         let entry = |binding, ty| layout::buffer(binding, stages, ty);
         let storage = wgpu::BufferBindingType::Storage { read_only };
         let mut entries = vec![
-            entry(0, wgpu::BufferBindingType::Uniform),
+            layout::sized::<PoolParams>(entry(0, wgpu::BufferBindingType::Uniform)),
             entry(1, storage),
             entry(2, storage),
         ];

@@ -267,9 +267,9 @@ impl SceneGpu {
         let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene (shading.wgsl group 0)"),
             entries: &[
-                layout::uniform(0, all),
-                layout::storage(1, all, true),
-                layout::storage(2, all, true),
+                layout::sized::<GpuLighting>(layout::uniform(0, all)),
+                layout::sized::<GpuLight>(layout::storage(1, all, true)),
+                layout::sized::<GpuMaterial>(layout::storage(2, all, true)),
             ],
         });
         let lighting = GpuLighting {

@@ -15,7 +15,7 @@ pub const LINEAR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct ShadeParams {
+pub(super) struct ShadeParams {
     eye: [f32; 3],
     traced: u32,
     size: [u32; 2],
@@ -103,7 +103,7 @@ impl ShadePass {
                 texture(1),
                 texture(2),
                 storage_texture(3, OUTPUT_FORMAT),
-                buffer(4, wgpu::BufferBindingType::Uniform),
+                layout::sized::<ShadeParams>(buffer(4, wgpu::BufferBindingType::Uniform)),
                 buffer(5, wgpu::BufferBindingType::Storage { read_only: false }),
                 buffer(6, wgpu::BufferBindingType::Storage { read_only: true }),
                 storage_texture(7, LINEAR_FORMAT),

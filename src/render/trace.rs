@@ -5,8 +5,8 @@
 use super::abuffer::ReadAccess;
 use super::entries;
 use super::gbuffer::{GBuffer, GBufferReadback, Target};
-use super::grid;
-use super::scene_gpu::{SceneGpu, VERTEX_WGSL};
+use super::grid::{self, GridUniform};
+use super::scene_gpu::{GpuVertex, SceneGpu, VERTEX_WGSL};
 use super::shading;
 use super::stats::TraceStats;
 use super::voxels::Voxels;
@@ -69,7 +69,7 @@ const COUNTER_WORDS: u64 = 12;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct TraceParams {
+pub(super) struct TraceParams {
     width: u32,
     height: u32,
     all_covered: u32,
@@ -199,8 +199,8 @@ impl TracePass {
         // recompiles a shader whose loop bounds come from a uniform buffer on every dispatch
         // ("inline uniforms"), leaking its JIT code each frame (issue 16).
         let layout_entries = [
-            buf(0, read),
-            buf(1, read),
+            layout::sized::<TraceParams>(buf(0, read)),
+            layout::sized::<GridUniform>(buf(1, read)),
             tex(3),
             tex(4),
             tex(5),
@@ -208,7 +208,7 @@ impl TracePass {
             buf(7, rw),
             buf(8, rw),
             buf(10, rw),
-            buf(12, read),
+            layout::sized::<GpuVertex>(buf(12, read)),
             buf(13, read),
             wgpu::BindGroupLayoutEntry {
                 ty: wgpu::BindingType::Texture {

@@ -70,7 +70,7 @@ impl Voxels {
             label: Some("voxels"),
             entries: &[
                 entry(0, storage(true)),
-                entry(1, wgpu::BufferBindingType::Uniform),
+                layout::sized::<grid::GridUniform>(entry(1, wgpu::BufferBindingType::Uniform)),
                 entry(2, storage(false)),
                 entry(3, storage(false)),
                 entry(4, storage(false)),
