@@ -1,5 +1,5 @@
 //! srrt — real-time reflections by selective rasterized ray tracing (Frid Kastrati & Goswami,
-//! STAG 2016). See DESIGN.md in the shared folder and README.md.
+//! STAG 2016). See docs/ARCHITECTURE.md and README.md.
 
 pub mod color;
 pub mod experiments;

@@ -1,4 +1,4 @@
-//! The command line as a user runs it: the contract of DESIGN.md.
+//! The command line as a user runs it: its contract (docs/ARCHITECTURE.md, README.md).
 
 use std::process::Command;
 

@@ -1,6 +1,6 @@
 // Paged per-pixel linked lists in one global pool (Crassin 2010; the paper's §3.2.1), shared
 // by the three A-buffer projections. Pages hold 4 entries; page 0 is the null page. Each pixel's
-// head word packs (page << 3 | fill). Appends are lock-free (DESIGN.md): claim a slot with a
+// head word packs (page << 3 | fill). Appends are lock-free (docs/ARCHITECTURE.md): claim a slot with a
 // compare-exchange on the head, or take a new page with one atomic add on the pool's counter and
 // link it in with a compare-exchange. Every failed exchange means another fragment made progress;
 // the loop bound only guards against bugs, and give-ups are counted (they must stay 0).

@@ -1,4 +1,4 @@
-//! What one frame did, serialised by `--stats` (the contract in DESIGN.md).
+//! What one frame did, serialised by `--stats` (the contract in docs/ARCHITECTURE.md, "Statistics").
 
 use super::abuffer::AbufferLayout;
 use crate::profiler::{PassTimings, TimingSource};
