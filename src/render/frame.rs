@@ -513,6 +513,31 @@ impl<'g> Renderer<'g> {
                 .insert(0, (Pass::BvhBuild.name().into(), bvh_stats.build_ms));
             timings.total += bvh_stats.build_ms;
         }
+        if let (Some(rep), true) = (&mut representation, rebuild) {
+            rep.kept = mode;
+        }
+        self.read_frame_stats(view_name, scenario, timings, (rebuild, trace_submissions, bvh_stats))
+    }
+
+    /// What the frame did: the timings with Table 2's groups, and the counters of the passes
+    /// that ran, read back; with whether the representation was rebuilt, the trace's
+    /// submissions and the BVH's figures, which the frame knows.
+    fn read_frame_stats(
+        &self,
+        view_name: &str,
+        scenario: Scenario,
+        timings: crate::profiler::PassTimings,
+        (rebuild, trace_submissions, bvh_stats): (bool, u32, BvhStats),
+    ) -> Result<FrameStats> {
+        let gpu = self.gpu;
+        let representation = self
+            .representation
+            .as_ref()
+            .filter(|_| scenario.builds_representation());
+        let tracer = match scenario {
+            Scenario::Bvh => self.bvh.as_ref().map(|b| &b.trace),
+            _ => representation.map(|rep| &rep.trace),
+        };
         let reflective_pixels = self.shade_pass.read_reflective_pixels(gpu)?;
         let (abuffer, voxels) = match &representation {
             Some(rep) => (rep.abuffers.read_stats(gpu)?, rep.voxels.read_stats(gpu)?),
@@ -530,17 +555,13 @@ impl<'g> Renderer<'g> {
             representation_bytes: abuffer.pool_bytes + abuffer.offsets_bytes + voxels.bytes,
         };
         let (traced_pixels, trace) = match tracer {
-            Some((t, _)) => {
+            Some(t) => {
                 let (pixels, work) = t.read_counters(gpu)?;
                 let submissions = trace_submissions as u64;
                 (pixels, TraceStats { submissions, ..work })
             }
             None => (0, TraceStats::default()),
         };
-        if let (Some(rep), true) = (&mut representation, rebuild) {
-            rep.kept = mode;
-        }
-
         Ok(FrameStats {
             scene: self.scene_name.clone(),
             view: view_name.to_string(),
@@ -569,7 +590,7 @@ impl<'g> Renderer<'g> {
     pub fn last_representation(&self) -> Option<&Representation> {
         self.representation
             .as_ref()
-            .filter(|_| matches!(self.last_scenario, Some(Scenario::Full | Scenario::Selective)))
+            .filter(|_| self.last_scenario.is_some_and(Scenario::builds_representation))
     }
 
     /// A picture of the last frame's representation (`None`: its scenario built none).

@@ -23,6 +23,11 @@ impl Scenario {
     pub fn traces(self) -> bool {
         self != Scenario::None
     }
+
+    /// Whether the frame builds (or keeps) the voxels and A-buffers.
+    pub fn builds_representation(self) -> bool {
+        matches!(self, Scenario::Full | Scenario::Selective)
+    }
 }
 
 impl std::fmt::Display for Scenario {
