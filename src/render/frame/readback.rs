@@ -1,0 +1,147 @@
+//! What the renderer hands out after a frame, read back from the GPU: the frame's statistics
+//! (the counters of the passes that ran), the image (sRGB and linear), the G-buffer, the traced
+//! reflections and rays, the representation and its pictures. Apart from `frame.rs`, which is
+//! the pipeline.
+
+use super::Renderer;
+use crate::gpu::Gpu;
+use crate::profiler::PassTimings;
+use crate::render::debug::DebugPicture;
+use crate::render::frame::Representation;
+use crate::render::gbuffer::GBufferReadback;
+use crate::render::stats::{
+    AbufferStats, BvhStats, FrameStats, RefreshStats, Scenario, Table2, TraceStats, VoxelStats,
+};
+use crate::render::trace::{ReflectionRay, reflection_rays};
+use anyhow::Result;
+
+impl<'g> Renderer<'g> {
+    /// What the frame did: the timings with Table 2's groups, and the counters of the passes
+    /// that ran, read back; with whether the representation was rebuilt, the trace's
+    /// submissions and the BVH's figures, which the frame knows.
+    pub(super) fn read_frame_stats(
+        &self,
+        view_name: &str,
+        scenario: Scenario,
+        timings: PassTimings,
+        (rebuild, trace_submissions, bvh_stats): (bool, u32, BvhStats),
+    ) -> Result<FrameStats> {
+        let gpu = self.gpu;
+        let representation = self
+            .representation
+            .as_ref()
+            .filter(|_| scenario.builds_representation());
+        let tracer = match scenario {
+            Scenario::Bvh => self.bvh.as_ref().map(|b| &b.trace),
+            _ => representation.map(|rep| &rep.trace),
+        };
+        let reflective_pixels = self.shade_pass.read_reflective_pixels(gpu)?;
+        let (abuffer, voxels) = match &representation {
+            Some(rep) => (rep.abuffers.read_stats(gpu)?, rep.voxels.read_stats(gpu)?),
+            None => (
+                AbufferStats {
+                    layout: self.settings.layout,
+                    ..Default::default()
+                },
+                VoxelStats::default(),
+            ),
+        };
+        let refresh = RefreshStats {
+            mode: self.settings.refresh,
+            triangles_rasterized: if rebuild { self.triangles as u64 } else { 0 },
+            representation_bytes: abuffer.pool_bytes + abuffer.offsets_bytes + voxels.bytes,
+        };
+        let (traced_pixels, trace) = match tracer {
+            Some(t) => {
+                let (pixels, work) = t.read_counters(gpu)?;
+                let submissions = trace_submissions as u64;
+                (pixels, TraceStats { submissions, ..work })
+            }
+            None => (0, TraceStats::default()),
+        };
+        Ok(FrameStats {
+            scene: self.scene_name.clone(),
+            view: view_name.to_string(),
+            time: self.time,
+            adapter: gpu.info.name.clone(),
+            scenario,
+            width: self.width(),
+            height: self.height(),
+            triangles: self.triangles,
+            degenerate_triangles: self.degenerate_triangles,
+            timing_source: timings.source,
+            table2_ms: Table2::from(&timings),
+            timings_ms: timings,
+            gbuffer_bytes: self.gbuffer.bytes(),
+            abuffer,
+            voxels,
+            reflective_pixels,
+            traced_pixels,
+            trace,
+            bvh: bvh_stats,
+            refresh,
+        })
+    }
+
+    /// The representation of the last frame, if its scenario built one.
+    pub fn last_representation(&self) -> Option<&Representation> {
+        self.representation
+            .as_ref()
+            .filter(|_| self.last_scenario.is_some_and(Scenario::builds_representation))
+    }
+
+    /// A picture of the last frame's representation (`None`: its scenario built none).
+    pub fn debug_picture(&self, which: DebugPicture) -> Result<Option<image::RgbImage>> {
+        self.last_representation()
+            .map(|rep| which.draw(self.gpu, rep))
+            .transpose()
+    }
+
+    pub fn gpu(&self) -> &'g Gpu {
+        self.gpu
+    }
+
+    /// The texture the frame is shaded into (RGBA8 holding sRGB values; it may be viewed as
+    /// `Rgba8UnormSrgb`).
+    pub fn output_texture(&self) -> &wgpu::Texture {
+        &self.output.texture
+    }
+
+    /// The last frame's image, sRGB RGBA8.
+    pub fn read_output(&self) -> Result<image::RgbaImage> {
+        let data = self.gpu.read_texture(&self.output.texture)?;
+        image::RgbaImage::from_raw(self.width(), self.height(), data)
+            .ok_or_else(|| anyhow::anyhow!("output readback has the wrong size"))
+    }
+
+    /// The last frame linear, before sRGB encoding (RGBA, half precision), row by row.
+    pub fn read_linear_output(&self) -> Result<Vec<[f32; 4]>> {
+        self.gpu.read_rgba_f32(&self.output.linear)
+    }
+
+    /// The last frame's traced reflection per pixel (linear RGB; meaningful on the pixels it
+    /// traced), or `None` when it traced nothing.
+    pub fn read_reflections(&self) -> Result<Option<Vec<[f32; 4]>>> {
+        let trace = match self.last_scenario {
+            Some(Scenario::Bvh) => self.bvh.as_ref().map(|b| &b.trace),
+            Some(Scenario::Full | Scenario::Selective) => self.representation.as_ref().map(|r| &r.trace),
+            _ => None,
+        };
+        let Some(trace) = trace else { return Ok(None) };
+        let pixels = self.width() as u64 * self.height() as u64;
+        let bytes = self.gpu.read_buffer(&trace.reflections, 0, pixels * 16)?;
+        Ok(Some(bytemuck::pod_collect_to_vec(&bytes)))
+    }
+
+    /// The first-bounce reflection rays that the last frame's `selective` or `bvh` traced (or
+    /// would have traced, from its G-buffer).
+    pub fn reflection_rays(&self) -> Result<Vec<ReflectionRay>> {
+        let texel = self.scene_box.size / self.settings.abuffer as f32;
+        Ok(reflection_rays(&self.read_gbuffer()?, texel))
+    }
+
+    /// The last frame's G-buffer.
+    pub fn read_gbuffer(&self) -> Result<GBufferReadback> {
+        self.gbuffer.read(self.gpu)
+    }
+}
