@@ -26,7 +26,7 @@ check_rust() {
 
 if [ "$(uname -s)" = Darwin ]; then
     say "on macOS install with Homebrew what is missing of: brew install vulkan-loader molten-vk embree"
-    say "(Homebrew's Embree is version 4: build with cargo build --no-default-features, which traces the reference through obvhs)"
+    say "(Homebrew's Embree is version 4: build with --no-default-features --features embree4)"
     check_rust
     say "ok"
     exit 0
@@ -53,22 +53,30 @@ command -v xvfb-run >/dev/null || need+=(xvfb xauth)
 installed libxkbcommon-x11-0 || need+=(libxkbcommon-x11-0)
 installed libxcursor1 || need+=(libxcursor1)
 
-if [ ${#need[@]} -gt 0 ]; then
-    line="apt-get install -y --no-install-recommends ${need[*]}"
-    say "installing ${need[*]}"
+install() {
+    [ $# -gt 0 ] || return 0
+    local line="apt-get install -y --no-install-recommends $*" run
+    say "installing $*"
     if [ "$(id -u)" -eq 0 ]; then
         run=()
     elif command -v sudo >/dev/null; then
         run=(sudo)
     else
-        say "missing ${need[*]} and not root (no sudo): run as root: apt-get update && $line" >&2
+        say "missing $* and not root (no sudo): run as root: apt-get update && $line" >&2
         exit 1
     fi
     export DEBIAN_FRONTEND=noninteractive
-    if ! { "${run[@]}" apt-get update -qq && "${run[@]}" apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null; }; then
+    if ! { "${run[@]}" apt-get update -qq && "${run[@]}" apt-get install -y -qq --no-install-recommends "$@" >/dev/null; }; then
         say "could not install; run: ${run[*]:+${run[*]} }apt-get update && ${run[*]:+${run[*]} }$line" >&2
         exit 1
     fi
+}
+install "${need[@]}"
+# Debian 13 and Ubuntu 24.04 ship Embree 4 as libembree-dev: the `embree4` feature, whose
+# bindings are generated with libclang (scripts/embree-features.sh picks the features).
+if [ "$(./scripts/embree-features.sh)" != "" ]; then
+    installed libclang-dev || install libclang-dev
+    say "this system's Embree is version 4: build with $(./scripts/embree-features.sh) (scripts/test.sh does)"
 fi
 check_rust
 say "ok"

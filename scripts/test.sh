@@ -7,7 +7,9 @@ cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp}"
 cargo fmt --check
-cargo clippy --all-targets --quiet -- -D warnings
+# The features of this system's Embree (empty: Embree 3, the default).
+read -r -a features <<<"$(./scripts/embree-features.sh)"
+cargo clippy --all-targets --quiet "${features[@]}" -- -D warnings
 # The build without Embree (no C++ ray-tracing library; the reference traces through obvhs).
 cargo check --no-default-features --quiet
 # Tests that need what this machine lacks (Crytek Sponza in ../shared/scenes, /proc, dpkg)
@@ -15,7 +17,7 @@ cargo check --no-default-features --quiet
 skipped=target/tmp/skipped-tests.txt
 mkdir -p target/tmp
 rm -f "$skipped"
-cargo test --quiet
+cargo test --quiet "${features[@]}"
 if [[ -s $skipped ]]; then
     echo "$(wc -l <"$skipped") tests skipped (what they need is not on this machine):"
     sort "$skipped" | sed 's/^/  /'

@@ -271,7 +271,7 @@ fov = 50.0
 /// The portable tracer (obvhs) answers as Embree does: the same nearest triangle, distance and
 /// barycentrics for rays from random points in random directions through the sphere and teapot
 /// scenes (a build without the `embree` feature traces the reference through it).
-#[cfg(feature = "embree")]
+#[cfg(any(feature = "embree", feature = "embree4"))]
 #[test]
 fn obvhs_finds_the_hits_embree_finds() {
     use srrt::reference::accel::{Hit, with_accel, with_obvhs};

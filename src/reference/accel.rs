@@ -1,7 +1,8 @@
-//! The reference's one geometric query, the nearest hit of a ray: through Embree (cargo
-//! feature `embree`, the default) or, in a build without it, through a BVH of `obvhs` walked on
-//! the CPU (Möller–Trumbore hits, the test Embree's own intersector makes). Either answers the
-//! same (a test checks them against each other where Embree is built in); Embree is faster.
+//! The reference's one geometric query, the nearest hit of a ray: through Embree 3 (cargo
+//! feature `embree`, the default) or Embree 4 (feature `embree4`), or, in a build with neither,
+//! through a BVH of `obvhs` walked on the CPU (Möller–Trumbore hits, the test Embree's own
+//! intersector makes). All answer the same (a test checks them against each other where Embree
+//! is built in); Embree is faster.
 
 use glam::Vec3;
 use std::time::Instant;
@@ -23,7 +24,13 @@ pub trait Accel: Sync {
 }
 
 /// The ray tracer this build uses, for reports ("Embree", "obvhs").
-pub const ENGINE: &str = if cfg!(feature = "embree") { "Embree" } else { "obvhs" };
+pub const ENGINE: &str = if cfg!(feature = "embree") {
+    "Embree"
+} else if cfg!(feature = "embree4") {
+    "Embree 4"
+} else {
+    "obvhs"
+};
 
 /// Builds the acceleration structure over `triangles` (indices into `positions`; triangle id =
 /// position in the list) and runs `f` with it; returns what `f` returns and the build's ms.
@@ -32,7 +39,11 @@ pub fn with_accel<R>(positions: &[Vec3], triangles: &[[u32; 3]], f: impl FnOnce(
     {
         embree_backend::with_accel(positions, triangles, f)
     }
-    #[cfg(not(feature = "embree"))]
+    #[cfg(all(feature = "embree4", not(feature = "embree")))]
+    {
+        embree4_backend::with_accel(positions, triangles, f)
+    }
+    #[cfg(not(any(feature = "embree", feature = "embree4")))]
     {
         with_obvhs(positions, triangles, f)
     }
@@ -152,5 +163,61 @@ mod embree_backend {
         let committed = scene.commit();
         let build_ms = start.elapsed().as_secs_f64() * 1e3;
         (f(&EmbreeAccel(&committed)), build_ms)
+    }
+}
+
+#[cfg(all(feature = "embree4", not(feature = "embree")))]
+mod embree4_backend {
+    use super::{Accel, Hit};
+    use embree4_rs::geometry::TriangleMeshGeometry;
+    use embree4_rs::{CommittedScene, Device, Scene, SceneOptions};
+    use embree4_sys::RTCRay;
+    use glam::Vec3;
+    use std::time::Instant;
+
+    struct Embree4Accel(CommittedScene);
+
+    impl Accel for Embree4Accel {
+        fn first_hit(&self, o: Vec3, d: Vec3, t_min: f32) -> Option<Hit> {
+            let ray = RTCRay {
+                org_x: o.x,
+                org_y: o.y,
+                org_z: o.z,
+                tnear: t_min,
+                dir_x: d.x,
+                dir_y: d.y,
+                dir_z: d.z,
+                time: 0.0,
+                tfar: f32::INFINITY,
+                mask: u32::MAX,
+                id: 0,
+                flags: 0,
+            };
+            // An error here is Embree's own failure, not a miss: the reference stops.
+            let hit = self.0.intersect_1(ray, None).expect("Embree 4 failed to trace a ray")?;
+            Some(Hit {
+                triangle: hit.hit.primID,
+                t: hit.ray.tfar,
+                u: hit.hit.u,
+                v: hit.hit.v,
+            })
+        }
+    }
+
+    pub fn with_accel<R>(positions: &[Vec3], triangles: &[[u32; 3]], f: impl FnOnce(&dyn Accel) -> R) -> (R, f64) {
+        let start = Instant::now();
+        let build = || -> anyhow::Result<CommittedScene> {
+            let device = Device::try_new(None)?;
+            let vertices: Vec<(f32, f32, f32)> = positions.iter().map(|p| (p.x, p.y, p.z)).collect();
+            let indices: Vec<(u32, u32, u32)> = triangles.iter().map(|t| (t[0], t[1], t[2])).collect();
+            // One geometry: Embree's primID is the triangle's place in `triangles`.
+            let mesh = TriangleMeshGeometry::try_new(&device, &vertices, &indices)?;
+            let scene = Scene::try_new(device, SceneOptions::default())?;
+            scene.attach_geometry(&mesh)?;
+            scene.commit()
+        };
+        let committed = build().expect("Embree 4 could not build the scene");
+        let build_ms = start.elapsed().as_secs_f64() * 1e3;
+        (f(&Embree4Accel(committed)), build_ms)
     }
 }
