@@ -481,7 +481,6 @@ impl<'g> Renderer<'g> {
             (None, Some(b)) => Some((&b.trace, &b.bvh.group)),
             (None, None) => None,
         };
-        let mut trace_submissions = 0;
         if let Some((trace, traversal)) = tracer {
             trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,
@@ -491,7 +490,7 @@ impl<'g> Renderer<'g> {
             });
             // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2); or the BVH. In chunks
             //    of rays, each its own submission (a GPU's watchdog).
-            trace_submissions = self.profiler.scope(gpu, &mut encoder, Pass::Trace.name(), |enc| {
+            self.profiler.scope(gpu, &mut encoder, Pass::Trace.name(), |enc| {
                 trace.record_trace(gpu, enc, &self.scene, traversal)
             });
         }
@@ -515,6 +514,6 @@ impl<'g> Renderer<'g> {
         if let (Some(rep), true) = (&mut representation, rebuild) {
             rep.kept = mode;
         }
-        self.read_frame_stats(view_name, scenario, timings, (rebuild, trace_submissions, bvh_stats))
+        self.read_frame_stats(view_name, scenario, timings, (rebuild, bvh_stats))
     }
 }

@@ -403,15 +403,14 @@ impl TracePass {
     /// Traces the listed pixels, one invocation each, through what `traversal` binds (the
     /// A-buffers' read group, or the BVH's): chunk after chunk of the list, each chunk an
     /// indirect dispatch of as many rays as it holds (none past the list's end) and its own
-    /// submission (the encoder is submitted and replaced between chunks). Returns the
-    /// submissions.
+    /// submission (the encoder is submitted and replaced between chunks).
     pub fn record_trace(
         &self,
         gpu: &Gpu,
         encoder: &mut wgpu::CommandEncoder,
         scene: &SceneGpu,
         traversal: &wgpu::BindGroup,
-    ) -> u32 {
+    ) {
         for chunk in 0..self.chunks {
             if chunk > 0 {
                 let done = std::mem::replace(encoder, gpu.device.create_command_encoder(&Default::default()));
@@ -423,6 +422,10 @@ impl TracePass {
             pass.set_pipeline(&self.trace);
             pass.dispatch_workgroups_indirect(&self.dispatch_args, chunk as u64 * 16);
         }
+    }
+
+    /// The submissions a trace is split into (chunks past the list's end dispatch nothing).
+    pub fn submissions(&self) -> u32 {
         self.chunks
     }
 

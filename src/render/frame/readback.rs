@@ -17,14 +17,14 @@ use anyhow::Result;
 
 impl<'g> Renderer<'g> {
     /// What the frame did: the timings with Table 2's groups, and the counters of the passes
-    /// that ran, read back; with whether the representation was rebuilt, the trace's
-    /// submissions and the BVH's figures, which the frame knows.
+    /// that ran, read back; with whether the representation was rebuilt and
+    /// the BVH's figures, which the frame knows.
     pub(super) fn read_frame_stats(
         &self,
         view_name: &str,
         scenario: Scenario,
         timings: PassTimings,
-        (rebuild, trace_submissions, bvh_stats): (bool, u32, BvhStats),
+        (rebuild, bvh_stats): (bool, BvhStats),
     ) -> Result<FrameStats> {
         let gpu = self.gpu;
         let representation = self
@@ -54,7 +54,7 @@ impl<'g> Renderer<'g> {
         let (traced_pixels, trace) = match tracer {
             Some(t) => {
                 let (pixels, work) = t.read_counters(gpu)?;
-                let submissions = trace_submissions as u64;
+                let submissions = t.submissions() as u64;
                 (pixels, TraceStats { submissions, ..work })
             }
             None => (0, TraceStats::default()),
