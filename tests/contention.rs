@@ -176,10 +176,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 #[test]
 fn packed_fill_places_every_entry_once_under_contention() {
     use srrt::render::packed::{LongSort, PackedLists};
+    use srrt::render::scene_gpu::Geometry;
     let gpu = common::gpu();
     let appends = 1u32 << 18;
-    for long_sort in [LongSort::Invocation, LongSort::Workgroup] {
-        let mut lists = PackedLists::new(&gpu, 4096, long_sort).unwrap();
+    // With moving lists (selective refresh): a second job appended after the first one's
+    // entries, the storage grown keeping them.
+    for (long_sort, moving) in [
+        (LongSort::Invocation, false),
+        (LongSort::Workgroup, false),
+        (LongSort::Invocation, true),
+    ] {
+        let mut lists = PackedLists::new(&gpu, 4096, long_sort, moving).unwrap();
         let device = &gpu.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("packed contention"),
@@ -222,41 +229,56 @@ fn packed_fill_places_every_entry_once_under_contention() {
                     resource: job.as_entire_binding(),
                 }],
             });
-            let run = |enc: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline, lists: &PackedLists| {
+            let run = |enc: &mut wgpu::CommandEncoder,
+                       pipeline: &wgpu::ComputePipeline,
+                       lists: &PackedLists,
+                       geometry: Geometry| {
                 let mut pass = enc.begin_compute_pass(&Default::default());
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &job_group, &[]);
-                pass.set_bind_group(1, lists.group(), &[]);
+                pass.set_bind_group(1, lists.group(geometry), &[]);
                 let groups = appends.div_ceil(64);
                 pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
             };
-            let mut enc = device.create_command_encoder(&Default::default());
-            lists.record_clear(&mut enc);
-            run(&mut enc, &count, &lists);
-            lists.record_scan(&mut enc);
-            gpu.queue.submit([enc.finish()]);
-            assert_eq!(lists.reserve_counted(&gpu).unwrap(), appends as u64);
-            let mut enc = device.create_command_encoder(&Default::default());
-            run(&mut enc, &fill, &lists);
-            lists.record_sort(&mut enc);
-            gpu.queue.submit([enc.finish()]);
+            let jobs: &[Geometry] = if moving {
+                &[Geometry::Static, Geometry::Moving]
+            } else {
+                &[Geometry::All]
+            };
+            for (k, &geometry) in jobs.iter().enumerate() {
+                let mut enc = device.create_command_encoder(&Default::default());
+                lists.record_clear(&mut enc, geometry);
+                run(&mut enc, &count, &lists, geometry);
+                lists.record_scan(&mut enc, geometry);
+                gpu.queue.submit([enc.finish()]);
+                let total = (k as u64 + 1) * appends as u64;
+                assert_eq!(lists.reserve_counted(&gpu, &[geometry]).unwrap(), total);
+                let mut enc = device.create_command_encoder(&Default::default());
+                run(&mut enc, &fill, &lists, geometry);
+                lists.record_sort(&mut enc, geometry);
+                gpu.queue.submit([enc.finish()]);
+            }
             let c = lists.read_counters(&gpu).unwrap();
             assert_eq!((c.overflowed, c.miscounted), (0, 0), "{texels} texels");
-            assert_eq!(c.entries, [appends as u64, 0, 0]);
+            assert_eq!(c.entries, [jobs.len() as u64 * appends as u64, 0, 0]);
             let back = lists.read_back(&gpu).unwrap();
             for t in 0..texels as usize {
                 let list = back.list(t);
-                let mut ids: Vec<u32> = list.iter().map(|e| e.triangle_id).collect();
-                assert!(
-                    list.windows(2).all(|w| w[0].depth <= w[1].depth),
-                    "{long_sort:?}, {texels} texels: texel {t} sorted"
-                );
-                ids.sort_unstable();
-                let expected: Vec<u32> = (t as u32..appends).step_by(texels as usize).collect();
-                assert_eq!(
-                    ids, expected,
-                    "{long_sort:?}, {texels} texels: texel {t} holds its ids once"
-                );
+                // Each job's entries apart (the static ones first), each sorted.
+                let per_job = list.len() / jobs.len();
+                for (j, part) in list.chunks(per_job.max(1)).enumerate() {
+                    assert!(
+                        part.windows(2).all(|w| w[0].depth <= w[1].depth),
+                        "{long_sort:?}, {texels} texels: texel {t} sorted (job {j})"
+                    );
+                    let mut ids: Vec<u32> = part.iter().map(|e| e.triangle_id).collect();
+                    ids.sort_unstable();
+                    let expected: Vec<u32> = (t as u32..appends).step_by(texels as usize).collect();
+                    assert_eq!(
+                        ids, expected,
+                        "{long_sort:?}, {texels} texels: texel {t} holds job {j}'s ids once"
+                    );
+                }
             }
         }
     }

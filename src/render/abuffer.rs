@@ -9,7 +9,7 @@
 use super::entries::ENTRY_BYTES;
 use super::packed::{AbufferReadback, LongSort, PackedLists};
 use super::pool::{self, Pool};
-use super::scene_gpu::{MATERIAL_WGSL, SceneGpu, VERTEX_WGSL};
+use super::scene_gpu::{Geometry, MATERIAL_WGSL, SceneGpu, VERTEX_WGSL};
 use super::shading;
 use super::stats::{AbufferStats, AxisStats};
 use super::voxels::Voxels;
@@ -109,6 +109,10 @@ pub struct StorageSettings {
     pub guard_pages: u32,
     /// Packed: how long lists are sorted; `None`: what suits the adapter.
     pub long_sort: Option<LongSort>,
+    /// Selective refresh of a scene in which something moves: the static meshes' entries are
+    /// kept and the moving meshes' rebuilt each frame (paged: the static lists' heads kept and
+    /// restored; packed: a second set of lists).
+    pub moving: bool,
 }
 
 /// What the trace needs to read the entries: its WGSL (group 1), that group's layout, and the
@@ -190,13 +194,16 @@ impl Abuffers {
         let texels = texels as u32;
         let storage = match storage.layout {
             AbufferLayout::Paged => {
-                let pool = Pool::new(gpu, texels, storage.initial_pages, storage.guard_pages)?;
+                let mut pool = Pool::new(gpu, texels, storage.initial_pages, storage.guard_pages)?;
+                if storage.moving {
+                    pool.keep_static(gpu);
+                }
                 let append = raster(&pool.wgsl(), &pool.layout, "abuffer (paged)", None);
                 Storage::Paged { pool, append }
             }
             AbufferLayout::Packed => {
                 let long_sort = storage.long_sort.unwrap_or_else(|| LongSort::for_adapter(gpu));
-                let lists = PackedLists::new(gpu, texels, long_sort)?;
+                let lists = PackedLists::new(gpu, texels, long_sort, storage.moving)?;
                 let wgsl = lists.wgsl();
                 let count = raster(&wgsl, &lists.layout, "abuffer count", Some(false));
                 let fill = raster(&wgsl, &lists.layout, "abuffer fill", Some(true));
@@ -250,12 +257,13 @@ impl Abuffers {
         }
     }
 
-    /// Rasterizes every triangle once, along its dominant axis, through `pipeline` (after the
-    /// voxels are built).
+    /// Rasterizes each triangle of `geometry` once, along its dominant axis, through
+    /// `pipeline` (after the voxels are built).
     fn rasterize(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         scene: &SceneGpu,
+        geometry: Geometry,
         pipeline: &wgpu::RenderPipeline,
         store: &wgpu::BindGroup,
     ) {
@@ -268,23 +276,30 @@ impl Abuffers {
         pass.set_bind_group(0, &scene.scene_group, &[]);
         pass.set_bind_group(1, store, &[]);
         pass.set_bind_group(3, &self.grid_group, &[]);
-        for draw in &scene.draws {
+        for draw in scene.draws.iter().filter(|d| geometry.holds(d)) {
             pass.set_bind_group(2, &scene.material_groups[draw.material], &[]);
             pass.draw(draw.vertices.clone(), 0..1);
         }
     }
 
-    /// Paged: empties the lists and appends every fragment by the mode. Packed: counts the
-    /// fragments per texel ([`PackedLists::record_scan`] follows).
-    pub fn record_build(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu) {
+    /// Paged: empties the lists (`All`, `Static`) or restores the static ones (`Moving`) and
+    /// appends `geometry`'s fragments by the mode; `Static` then keeps the lists. Packed:
+    /// counts `geometry`'s fragments per texel ([`PackedLists::record_scan`] follows).
+    pub fn record_build(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, geometry: Geometry) {
         match &self.storage {
             Storage::Paged { pool, append } => {
-                pool.record_clear(encoder);
-                self.rasterize(encoder, scene, append, pool.group());
+                match geometry {
+                    Geometry::Moving => pool.record_restore(encoder),
+                    Geometry::All | Geometry::Static => pool.record_clear(encoder),
+                }
+                self.rasterize(encoder, scene, geometry, append, pool.group());
+                if geometry == Geometry::Static {
+                    pool.record_keep(encoder);
+                }
             }
             Storage::Packed { lists, count, .. } => {
-                lists.record_clear(encoder);
-                self.rasterize(encoder, scene, count, lists.group());
+                lists.record_clear(encoder, geometry);
+                self.rasterize(encoder, scene, geometry, count, lists.group(geometry));
             }
         }
     }
@@ -306,6 +321,12 @@ impl Abuffers {
         }
     }
 
+    /// Bytes beside the entries and offsets that selective refresh keeps (the paged lists'
+    /// static heads and counters).
+    pub fn kept_lists_bytes(&self) -> u64 {
+        self.pool().map_or(0, Pool::kept_bytes)
+    }
+
     /// The paged pool, if this is that layout.
     pub fn pool(&self) -> Option<&Pool> {
         match &self.storage {
@@ -314,10 +335,11 @@ impl Abuffers {
         }
     }
 
-    /// Packed only: writes every fragment at its texel's offset (once the storage is sized).
-    pub fn record_fill(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu) {
+    /// Packed only: writes each fragment of `geometry` at its texel's offset (once the storage
+    /// is sized).
+    pub fn record_fill(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, geometry: Geometry) {
         if let Storage::Packed { lists, fill, .. } = &self.storage {
-            self.rasterize(encoder, scene, fill, lists.group());
+            self.rasterize(encoder, scene, geometry, fill, lists.group(geometry));
         }
     }
 

@@ -89,7 +89,8 @@ impl AnimatePass {
         })
     }
 
-    /// Writes the meshes' matrices at `t` seconds; returns bounds that hold the moved scene.
+    /// Writes the meshes' matrices at `t` seconds; returns bounds that hold the moving meshes
+    /// there.
     pub fn prepare(&self, gpu: &Gpu, t: f32) -> Bounds {
         let matrices: Vec<Mat4> = self
             .meshes
@@ -104,7 +105,13 @@ impl AnimatePass {
             })
             .collect();
         gpu.queue.write_buffer(&self.transforms, 0, bytemuck::cast_slice(&rows));
-        Bounds::union(self.meshes.iter().zip(&matrices).map(|((b, _), m)| b.transformed(*m)))
+        Bounds::union(
+            self.meshes
+                .iter()
+                .zip(&matrices)
+                .filter(|((_, motion), _)| motion.is_some())
+                .map(|((b, _), m)| b.transformed(*m)),
+        )
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {

@@ -85,6 +85,20 @@ impl EntryStore {
         Ok(())
     }
 
+    /// Reallocates room for `capacity` (≥ the present) entries keeping the present ones (with
+    /// selective refresh the static entries stay from frame to frame).
+    pub fn grow_keeping(&mut self, gpu: &Gpu, capacity: u64) -> Result<()> {
+        let old = std::mem::take(&mut self.chunks);
+        self.resize(gpu, capacity.max(self.capacity), 0)?;
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        // Chunk i holds the same entries in both (every chunk but the last is full).
+        for (from, to) in old.iter().zip(&self.chunks) {
+            encoder.copy_buffer_to_buffer(from, 0, to, 0, from.size().min(to.size()));
+        }
+        gpu.queue.submit([encoder.finish()]);
+        Ok(())
+    }
+
     /// Bytes of entry storage held (the capacity, not what a frame used).
     pub fn capacity_bytes(&self) -> u64 {
         self.capacity * ENTRY_BYTES

@@ -21,14 +21,14 @@ use super::bvh::{Bvh, BvhGeometry};
 use super::gbuffer::{GBuffer, GBufferPass};
 use super::grid::GridUniform;
 use super::packed::LongSort;
-use super::scene_gpu::SceneGpu;
+use super::scene_gpu::{Geometry, SceneGpu};
 use super::shade::{Output, ShadePass};
 use super::stats::{AbufferStats, BvhStats, FrameStats, Pass, Refresh, Scenario};
 use super::trace::{TRACE_CHUNK_RAYS, TracePass, TraceSet, Traversal};
 use super::voxels::Voxels;
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
-use crate::scene::{Camera, Scene, SceneBox};
+use crate::scene::{Bounds, Camera, Scene, SceneBox};
 use anyhow::{Result, bail};
 
 mod readback;
@@ -90,9 +90,15 @@ pub struct Representation {
     pub voxels: Voxels,
     pub abuffers: Abuffers,
     pub trace: TracePass,
-    /// The mode the voxels and A-buffers now hold, if a later frame may keep them (`None`: the
-    /// next frame builds).
+    /// The mode the voxels and A-buffers (those of the static meshes, where something moves)
+    /// now hold, if a later frame may keep them (`None`: the next frame builds them).
     kept: Option<AbufferMode>,
+}
+
+/// The scene box of the voxels and A-buffers: around the static meshes and all that the moving
+/// ones can reach, so that it stays put while they move (and the static part can be kept).
+fn scene_box_of(static_bounds: Option<Bounds>, moving_bounds: Option<Bounds>) -> SceneBox {
+    Bounds::union(static_bounds.into_iter().chain(moving_bounds)).enclosing_cube()
 }
 
 /// Scenario `bvh`: the BVH and the trace through it.
@@ -119,6 +125,10 @@ pub struct Renderer<'g> {
     scene_name: String,
     voxel_resolution: u32,
     scene_box: SceneBox,
+    /// The bounds of the meshes that do not move, and those the moving ones stay inside
+    /// ([`Scene::swept_moving_bounds`], grown if a motion ever leaves them).
+    static_bounds: Option<Bounds>,
+    moving_bounds: Option<Bounds>,
     triangles: usize,
     degenerate_triangles: usize,
     /// What the A-buffers will hold at most, to refuse a scene they cannot before building.
@@ -157,12 +167,15 @@ impl<'g> Renderer<'g> {
         }
         let scene_gpu = SceneGpu::new(gpu, scene)?;
         let animate = AnimatePass::new(gpu, scene, &scene_gpu);
+        let (static_bounds, moving_bounds) = (scene.static_bounds(), scene.swept_moving_bounds());
         let renderer = Renderer {
             gpu,
             settings,
             scene_name: scene.name.clone(),
             voxel_resolution: settings.voxels.unwrap_or(scene.voxels),
-            scene_box: scene.bounds().enclosing_cube(),
+            scene_box: scene_box_of(static_bounds, moving_bounds),
+            static_bounds,
+            moving_bounds,
             triangles: scene.triangle_count(),
             degenerate_triangles: scene.report.degenerate_triangles,
             fragments: FragmentEstimate::of(scene),
@@ -208,6 +221,7 @@ impl<'g> Renderer<'g> {
                     initial_pages: pages,
                     guard_pages: self.settings.guard_pages,
                     long_sort: self.settings.long_sort,
+                    moving: self.refreshes_moving_only(),
                 },
             )?;
             let trace = TracePass::new(
@@ -232,6 +246,12 @@ impl<'g> Renderer<'g> {
         Ok(self.representation.as_ref().expect("just built"))
     }
 
+    /// Whether frames rebuild only the moving meshes' part (`--refresh moving` in a scene in
+    /// which something moves).
+    fn refreshes_moving_only(&self) -> bool {
+        self.settings.refresh == Refresh::Moving && self.animate.is_some()
+    }
+
     /// Scenario `bvh`'s tree and trace, made on first use (its tree is built by the frame).
     fn bvh_trace(&mut self) -> &mut BvhTrace {
         if self.bvh.is_none() {
@@ -246,9 +266,8 @@ impl<'g> Renderer<'g> {
         self.bvh.as_mut().expect("just made")
     }
 
-    /// Moves the scene's moving meshes to `t` seconds for the frames that follow; the scene
-    /// box (and with it the voxels and A-buffers) follows the moved geometry. The camera is the
-    /// caller's: see [`crate::View::at`].
+    /// Moves the scene's moving meshes to `t` seconds for the frames that follow (the scene box
+    /// holds them at every time). The camera is the caller's: see [`crate::View::at`].
     pub fn set_time(&mut self, t: f32) {
         self.time = t;
     }
@@ -366,7 +385,28 @@ impl<'g> Renderer<'g> {
             gpu.provoke_validation_error();
         }
         if let Some(animate) = &self.animate {
-            self.scene_box = animate.prepare(gpu, self.time).enclosing_cube();
+            let moved = animate.prepare(gpu, self.time);
+            if let Some(swept) = self.moving_bounds
+                && !swept.contains(&moved)
+            {
+                // Outside the bounds computed for the motion (its sampling missed a corner): a
+                // box that holds it, with room to spare, and everything built anew in it.
+                let grown = Bounds::union([swept, moved]);
+                let room = (grown.max - grown.min) * 0.05;
+                let grown = Bounds {
+                    min: grown.min - room,
+                    max: grown.max + room,
+                };
+                log::info!(
+                    "a moving mesh left its swept bounds at t = {}: rebuilding in a larger box",
+                    self.time
+                );
+                self.moving_bounds = Some(grown);
+                self.scene_box = scene_box_of(self.static_bounds, self.moving_bounds);
+                if let Some(rep) = &mut self.representation {
+                    rep.kept = None;
+                }
+            }
         }
         if let Some(mode) = mode {
             let (fragments, box_size) = (self.fragments, self.scene_box.size);
@@ -404,6 +444,7 @@ impl<'g> Renderer<'g> {
             BvhStats::default()
         };
         self.gbuffer_pass.prepare(gpu, camera);
+        let moving_only = self.refreshes_moving_only();
         let mut representation = mode.and(self.representation.as_mut());
         let bvh = self.bvh.as_ref().filter(|_| scenario == Scenario::Bvh);
         self.shade_pass.prepare(gpu, camera, scenario.traces());
@@ -431,41 +472,63 @@ impl<'g> Renderer<'g> {
         self.profiler.scope(gpu, &mut encoder, Pass::Gbuffer.name(), |enc| {
             self.gbuffer_pass.record(enc, &self.scene, &self.gbuffer)
         });
-        // A representation is kept while nothing moves and the mode stays (`--refresh moving`);
-        // it holds no view-dependent state, so the camera may move.
-        let rebuild = match (&representation, mode) {
-            (Some(rep), Some(mode)) => {
-                self.settings.refresh == Refresh::All || self.animate.is_some() || rep.kept != Some(mode)
-            }
-            _ => false,
+        // What this frame builds. `--refresh all` (the paper): everything. `--refresh moving`:
+        // a representation is kept while the mode stays (it holds no view-dependent state, so
+        // the camera may move); where something moves, the static meshes' part is kept and the
+        // moving meshes' part built anew each frame.
+        let builds: &[Geometry] = match (&representation, mode) {
+            (Some(_), _) if self.settings.refresh == Refresh::All => &[Geometry::All],
+            (Some(rep), Some(mode)) => match (rep.kept == Some(mode), moving_only) {
+                (false, false) => &[Geometry::All],
+                (false, true) => &[Geometry::Static, Geometry::Moving],
+                (true, false) => &[],
+                (true, true) => &[Geometry::Moving],
+            },
+            _ => &[],
         };
-        if let Some(rep) = representation.as_mut().filter(|_| rebuild) {
+        let keeps_static = builds == [Geometry::Moving];
+        if let Some(rep) = representation.as_mut().filter(|_| builds.contains(&Geometry::Static)) {
+            let moving = self.moving_bounds.map(|b| (self.scene_box, b));
+            rep.voxels.set_moving_bounds(gpu, &self.scene, &rep.grid, moving);
+        }
+        if let Some(rep) = representation.as_mut().filter(|_| !builds.is_empty()) {
             // 2. Coarse layer: conservative voxels with averaged |normals| (§3.2.1).
-            self.profiler
-                .scope(gpu, &mut encoder, Pass::Voxels.name(), |enc| rep.voxels.record(enc));
+            self.profiler.scope(gpu, &mut encoder, Pass::Voxels.name(), |enc| {
+                for &geometry in builds {
+                    rep.voxels.record(enc, &self.scene, geometry);
+                }
+            });
             // 3. Fine layer: every triangle rasterized once, conservatively, along its dominant
             //    axis; each fragment stored in its voxel's dominant A-buffer only (selective) or
             //    in all three (full, Hu et al.). Paged: appended to the lists. Packed: counted
             //    per texel…
             self.profiler.scope(gpu, &mut encoder, Pass::Abuffers.name(), |enc| {
-                rep.abuffers.record_build(enc, &self.scene)
+                for &geometry in builds {
+                    rep.abuffers.record_build(enc, &self.scene, geometry);
+                }
             });
             if let Storage::Packed { lists, .. } = &mut rep.abuffers.storage {
                 // …the counts scanned into offsets, the storage sized to exactly the count
                 //   (the one wait for the GPU inside a frame), every fragment written at its
                 //   texel's offset, and each texel sorted by depth.
                 self.profiler.scope(gpu, &mut encoder, Pass::AbufferScan.name(), |enc| {
-                    lists.record_scan(enc)
+                    for &geometry in builds {
+                        lists.record_scan(enc, geometry);
+                    }
                 });
                 gpu.queue
                     .submit([std::mem::replace(&mut encoder, new_encoder()).finish()]);
-                lists.reserve_counted(gpu)?;
+                lists.reserve_counted(gpu, builds)?;
                 self.profiler.scope(gpu, &mut encoder, Pass::AbufferFill.name(), |enc| {
-                    rep.abuffers.record_fill(enc, &self.scene)
+                    for &geometry in builds {
+                        rep.abuffers.record_fill(enc, &self.scene, geometry);
+                    }
                 });
                 let lists = rep.abuffers.packed().expect("packed storage");
                 self.profiler.scope(gpu, &mut encoder, Pass::AbufferSort.name(), |enc| {
-                    lists.record_sort(enc)
+                    for &geometry in builds {
+                        lists.record_sort(enc, geometry);
+                    }
                 });
             }
             // Bookkeeping for the statistics (not part of the method): the paged lists' entries
@@ -511,9 +574,10 @@ impl<'g> Renderer<'g> {
                 .insert(0, (Pass::BvhBuild.name().into(), bvh_stats.build_ms));
             timings.total += bvh_stats.build_ms;
         }
-        if let (Some(rep), true) = (&mut representation, rebuild) {
+        if let Some(rep) = representation.as_mut().filter(|_| !keeps_static && !builds.is_empty()) {
             rep.kept = mode;
         }
-        self.read_frame_stats(view_name, scenario, timings, (rebuild, bvh_stats))
+        let rasterized = builds.iter().map(|&g| self.scene.triangles_of(g)).sum();
+        self.read_frame_stats(view_name, scenario, timings, (rasterized, bvh_stats))
     }
 }

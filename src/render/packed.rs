@@ -2,8 +2,11 @@
 //! texel and sorted by depth — count, scan, fill, sort. The entry storage is sized exactly
 //! from the count: nothing is lost to races and nothing is wasted, and a search reads only
 //! the entries in its depth window (binary search, `trace_packed.wgsl`).
+//! With selective refresh a second set of lists holds the moving meshes' entries, stored
+//! after the kept static ones and rebuilt each frame; a search reads both.
 
 use super::entries::{self, ENTRY_BYTES, EntryStore};
+use super::scene_gpu::Geometry;
 use crate::gpu::{Gpu, layout};
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
@@ -20,7 +23,8 @@ pub(super) struct PackedParams {
     capacity: u32,
     texels: u32,
     blocks: u32,
-    _pad: u32,
+    /// Where the set's entries start (the moving set's: after the static ones).
+    base: u32,
 }
 
 /// The packed layout's counters after a frame.
@@ -34,24 +38,63 @@ pub struct PackedCounters {
     pub miscounted: u64,
 }
 
+/// One set of per-texel lists over the entry store: counts, offsets and what the scan and the
+/// sort need. The scene's (or the static meshes') set, and with selective refresh the moving
+/// meshes' set.
+struct ListSet {
+    /// Per texel: the count, then (during the fill) the slots still free.
+    counts: wgpu::Buffer,
+    /// 3·M² + 1 offsets: texel t holds entries `offsets[t] .. offsets[t + 1]`.
+    offsets: wgpu::Buffer,
+    block_sums: wgpu::Buffer,
+    /// The texels of two or more entries, for the sort.
+    sort_queue: wgpu::Buffer,
+    counters: wgpu::Buffer,
+    params: wgpu::Buffer,
+    group: Option<wgpu::BindGroup>,
+}
+
+impl ListSet {
+    fn new(gpu: &Gpu, texels: u64, label: &str) -> ListSet {
+        let buffer = |what: &str, bytes| entries::storage_buffer(gpu, &format!("{label} {what}"), bytes);
+        ListSet {
+            counts: buffer("counts", texels * 4),
+            offsets: buffer("offsets", (texels + 1) * 4),
+            block_sums: buffer("scan blocks", texels.div_ceil(SCAN_BLOCK) * 4),
+            sort_queue: buffer("sort queue", texels * 4),
+            counters: buffer("counters", COUNTERS * 4),
+            params: gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&format!("{label} params")),
+                size: std::mem::size_of::<PackedParams>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            group: None,
+        }
+    }
+
+    fn group(&self) -> &wgpu::BindGroup {
+        self.group.as_ref().expect("set by resize() in new()")
+    }
+
+    fn bytes(&self) -> u64 {
+        self.offsets.size() + self.sort_queue.size()
+    }
+}
+
 pub struct PackedLists {
     pub texels_per_axis: u32,
     /// The longest list one workgroup sorts (`LONG_KEYS`).
     long_keys: u32,
-    /// Per texel: the count, then (during the fill) the slots still free.
-    counts: wgpu::Buffer,
-    /// 3·M² + 1 offsets: texel t holds entries `offsets[t] .. offsets[t + 1]`.
-    pub offsets: wgpu::Buffer,
-    block_sums: wgpu::Buffer,
-    /// The texels of two or more entries, for the sort, and its indirect arguments.
-    sort_queue: wgpu::Buffer,
+    /// The scene's lists, or the static meshes' (kept).
+    lists: ListSet,
+    /// Selective refresh: the moving meshes' lists, rebuilt each frame.
+    moving: Option<Box<ListSet>>,
+    /// The sort's indirect arguments.
     sort_args: wgpu::Buffer,
     sort_args_group: wgpu::BindGroup,
-    counters: wgpu::Buffer,
-    params: wgpu::Buffer,
     pub entries: EntryStore,
     pub layout: wgpu::BindGroupLayout,
-    group: Option<wgpu::BindGroup>,
     pub read_layout: wgpu::BindGroupLayout,
     read_group: Option<wgpu::BindGroup>,
     scan_blocks: wgpu::ComputePipeline,
@@ -98,7 +141,10 @@ impl PackedLists {
             layout::sized::<PackedParams>(layout::buffer(0, stages, wgpu::BufferBindingType::Uniform)),
             layout::buffer(2, stages, storage),
         ];
-        if !read_only {
+        if read_only {
+            // The moving meshes' offsets (selective refresh; else the scene's again).
+            entries.push(layout::buffer(3, stages, storage));
+        } else {
             entries.push(layout::buffer(1, stages, storage));
             entries.push(layout::buffer(3, stages, storage));
             entries.push(layout::buffer(20, stages, storage));
@@ -131,13 +177,15 @@ impl PackedLists {
         [
             entries::ENTRY_WGSL,
             &self.entries.wgsl(1, true),
+            &format!("const MOVING_LISTS: bool = {};", self.moving.is_some()),
             include_str!("packed_read.wgsl"),
         ]
         .join("\n")
     }
 
-    /// `long_sort`: how lists of more than 64 entries are sorted.
-    pub fn new(gpu: &Gpu, texels_per_axis: u32, long_sort: LongSort) -> Result<PackedLists> {
+    /// `long_sort`: how lists of more than 64 entries are sorted; `moving`: a second set of
+    /// lists for the moving meshes (selective refresh).
+    pub fn new(gpu: &Gpu, texels_per_axis: u32, long_sort: LongSort, moving: bool) -> Result<PackedLists> {
         let device = &gpu.device;
         let texels = 3 * texels_per_axis as u64;
         let binding = gpu.limits.max_storage_buffer_binding_size;
@@ -161,7 +209,6 @@ impl PackedLists {
             immediate_size: 0,
         });
         let pipeline = |entry: &str| gpu.compute_pipeline(&pipeline_layout, &module, entry);
-        let blocks = texels.div_ceil(SCAN_BLOCK);
         let args_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("packed sort dispatch"),
             entries: &[layout::storage(0, wgpu::ShaderStages::COMPUTE, false)],
@@ -185,23 +232,13 @@ impl PackedLists {
         let mut lists = PackedLists {
             texels_per_axis,
             long_keys,
-            counts: entries::storage_buffer(gpu, "packed counts", texels * 4),
-            offsets: entries::storage_buffer(gpu, "packed offsets", (texels + 1) * 4),
-            block_sums: entries::storage_buffer(gpu, "packed scan blocks", blocks * 4),
-            sort_queue: entries::storage_buffer(gpu, "packed sort queue", texels * 4),
+            lists: ListSet::new(gpu, texels, "packed"),
+            moving: moving.then(|| Box::new(ListSet::new(gpu, texels, "packed moving"))),
             sort_args,
             sort_args_group,
-            counters: entries::storage_buffer(gpu, "packed counters", COUNTERS * 4),
-            params: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("packed params"),
-                size: std::mem::size_of::<PackedParams>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
             entries,
             read_layout: Self::make_layout(device, true),
             layout,
-            group: None,
             read_group: None,
             scan_blocks: pipeline("scan_blocks"),
             scan_block_sums: pipeline("scan_block_sums"),
@@ -237,38 +274,66 @@ impl PackedLists {
         3 * self.texels_per_axis as u64
     }
 
-    /// Room for exactly `capacity` entries; binds the storage anew.
+    /// Room for exactly `capacity` entries (the contents are not kept); binds the storage anew.
     fn resize(&mut self, gpu: &Gpu, capacity: u64) -> Result<()> {
         self.entries.resize(gpu, capacity, 0)?;
-        let params = PackedParams {
-            capacity: capacity as u32,
-            texels: self.texels() as u32,
-            blocks: self.texels().div_ceil(SCAN_BLOCK) as u32,
-            _pad: 0,
-        };
-        gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-        let mut bound = vec![entries::bind(0, &self.params), entries::bind(2, &self.offsets)];
-        bound.extend(self.entries.bind_entries());
-        self.read_group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("packed (read)"),
-            layout: &self.read_layout,
-            entries: &bound,
-        }));
-        bound.push(entries::bind(1, &self.counts));
-        bound.push(entries::bind(3, &self.counters));
-        bound.push(entries::bind(20, &self.block_sums));
-        bound.push(entries::bind(21, &self.sort_queue));
-        self.group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("packed"),
-            layout: &self.layout,
-            entries: &bound,
-        }));
+        self.bind(gpu);
         Ok(())
     }
 
-    /// Bind group 1 of [`PackedLists::wgsl`].
-    pub fn group(&self) -> &wgpu::BindGroup {
-        self.group.as_ref().expect("set by resize() in new()")
+    /// Binds the storage (after it changed) to every group.
+    fn bind(&mut self, gpu: &Gpu) {
+        let capacity = self.entries.capacity;
+        let texels = self.texels();
+        let moving_offsets = &self.moving.as_deref().unwrap_or(&self.lists).offsets;
+        let mut read = vec![
+            entries::bind(0, &self.lists.params),
+            entries::bind(2, &self.lists.offsets),
+            entries::bind(3, moving_offsets),
+        ];
+        read.extend(self.entries.bind_entries());
+        self.read_group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("packed (read)"),
+            layout: &self.read_layout,
+            entries: &read,
+        }));
+        for set in std::iter::once(&mut self.lists).chain(self.moving.as_deref_mut()) {
+            let params = PackedParams {
+                capacity: capacity as u32,
+                texels: texels as u32,
+                blocks: texels.div_ceil(SCAN_BLOCK) as u32,
+                // The moving set's is written by its scan (after the static entries).
+                base: 0,
+            };
+            gpu.queue.write_buffer(&set.params, 0, bytemuck::bytes_of(&params));
+            let mut bound = vec![
+                entries::bind(0, &set.params),
+                entries::bind(1, &set.counts),
+                entries::bind(2, &set.offsets),
+                entries::bind(3, &set.counters),
+                entries::bind(20, &set.block_sums),
+                entries::bind(21, &set.sort_queue),
+            ];
+            bound.extend(self.entries.bind_entries());
+            set.group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("packed"),
+                layout: &self.layout,
+                entries: &bound,
+            }));
+        }
+    }
+
+    /// The lists that hold `geometry`'s entries.
+    fn set(&self, geometry: Geometry) -> &ListSet {
+        match geometry {
+            Geometry::Moving => self.moving.as_deref().expect("moving lists (selective refresh)"),
+            Geometry::All | Geometry::Static => &self.lists,
+        }
+    }
+
+    /// Bind group 1 of [`PackedLists::wgsl`] for the lists of `geometry`.
+    pub fn group(&self, geometry: Geometry) -> &wgpu::BindGroup {
+        self.set(geometry).group()
     }
 
     /// Bind group 1 of [`PackedLists::read_wgsl`].
@@ -276,47 +341,63 @@ impl PackedLists {
         self.read_group.as_ref().expect("set by resize() in new()")
     }
 
-    /// Zero counts before the counting rasterization.
-    pub fn record_clear(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.clear_buffer(&self.counts, 0, None);
-        encoder.clear_buffer(&self.counters, 0, None);
+    /// Zero counts of `geometry`'s lists before the counting rasterization.
+    pub fn record_clear(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
+        let set = self.set(geometry);
+        encoder.clear_buffer(&set.counts, 0, None);
+        encoder.clear_buffer(&set.counters, 0, None);
     }
 
-    fn dispatch(&self, encoder: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline, groups: (u32, u32)) {
+    fn dispatch(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        set: &ListSet,
+        pipeline: &wgpu::ComputePipeline,
+        groups: (u32, u32),
+    ) {
         let mut pass = encoder.begin_compute_pass(&Default::default());
         pass.set_pipeline(pipeline);
-        pass.set_bind_group(1, self.group(), &[]);
+        pass.set_bind_group(1, set.group(), &[]);
         pass.dispatch_workgroups(groups.0, groups.1, 1);
     }
 
-    /// The exclusive prefix sum of the counts into the offsets (and the total after them);
-    /// copies the per-axis starts into the counters.
-    pub fn record_scan(&self, encoder: &mut wgpu::CommandEncoder) {
+    /// The exclusive prefix sum of `geometry`'s counts into its offsets (and the total after
+    /// them); copies the per-axis starts into its counters. The moving lists start where the
+    /// static entries end.
+    pub fn record_scan(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
+        let set = self.set(geometry);
+        let total_at = self.texels() * 4;
+        if geometry == Geometry::Moving {
+            let base_at = std::mem::offset_of!(PackedParams, base) as u64;
+            encoder.copy_buffer_to_buffer(&self.lists.offsets, total_at, &set.params, base_at, 4);
+        }
         let blocks = self.texels().div_ceil(SCAN_BLOCK);
         self.dispatch(
             encoder,
+            set,
             &self.scan_blocks,
             (blocks.min(65535) as u32, blocks.div_ceil(65535) as u32),
         );
-        self.dispatch(encoder, &self.scan_block_sums, (1, 1));
-        self.dispatch(encoder, &self.scan_add, groups_for(self.texels()));
+        self.dispatch(encoder, set, &self.scan_block_sums, (1, 1));
+        self.dispatch(encoder, set, &self.scan_add, groups_for(self.texels()));
         for axis in 0..=3u64 {
             let at = axis * self.texels_per_axis as u64 * 4;
-            encoder.copy_buffer_to_buffer(&self.offsets, at, &self.counters, (4 + axis) * 4, 4);
+            encoder.copy_buffer_to_buffer(&set.offsets, at, &set.counters, (4 + axis) * 4, 4);
         }
     }
 
-    /// Sorts every queued texel's entries by depth (after the fill).
-    pub fn record_sort(&self, encoder: &mut wgpu::CommandEncoder) {
+    /// Sorts every queued texel of `geometry`'s lists by depth (after the fill).
+    pub fn record_sort(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
+        let group = self.set(geometry).group();
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
             pass.set_pipeline(&self.prepare_sort);
-            pass.set_bind_group(1, self.group(), &[]);
+            pass.set_bind_group(1, group, &[]);
             pass.set_bind_group(2, &self.sort_args_group, &[]);
             pass.dispatch_workgroups(1, 1, 1);
         }
         let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_bind_group(1, self.group(), &[]);
+        pass.set_bind_group(1, group, &[]);
         pass.set_pipeline(&self.sort);
         pass.dispatch_workgroups_indirect(&self.sort_args, 0);
         match self.long_sort {
@@ -333,32 +414,56 @@ impl PackedLists {
         }
     }
 
-    /// After the scan has run: grows the storage to exactly the counted entries if it holds
-    /// fewer (or shrinks it when it holds more than twice as many), so that the fill that
-    /// follows loses nothing. Returns the count.
-    pub fn reserve_counted(&mut self, gpu: &Gpu) -> Result<u64> {
-        let bytes = gpu.read_buffer(&self.offsets, self.texels() * 4, 4)?;
-        let total = u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as u64;
+    /// The total that `set`'s scan wrote (where its entries end).
+    fn read_total(&self, gpu: &Gpu, set: &ListSet) -> Result<u64> {
+        let bytes = gpu.read_buffer(&set.offsets, self.texels() * 4, 4)?;
+        Ok(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as u64)
+    }
+
+    /// After the scans of `built` have run: grows the storage to what the counts need if it
+    /// holds fewer, so that the fills that follow lose nothing. When only the moving lists were
+    /// built (the static entries were filled in an earlier frame) it grows keeping the entries;
+    /// otherwise it is sized afresh (shrunk when it holds more than twice the count). The moving
+    /// meshes' entries get room for twice as many as now, so that their frame-to-frame changes
+    /// seldom grow it. Returns the count.
+    pub fn reserve_counted(&mut self, gpu: &Gpu, built: &[Geometry]) -> Result<u64> {
+        let scene = self.read_total(gpu, &self.lists)?;
+        // The moving lists' total includes the static entries.
+        let total = match self.moving.as_deref().filter(|_| built.contains(&Geometry::Moving)) {
+            Some(moving) => self.read_total(gpu, moving)?,
+            None => scene,
+        };
+        let wanted = total + (total - scene);
         let capacity = self.entries.capacity;
-        if total > capacity || total < capacity / 2 {
-            log::info!("packed A-buffers: room for {capacity} → {total} entries");
-            self.resize(gpu, total)?;
+        if built == [Geometry::Moving] {
+            if total > capacity {
+                log::info!("packed A-buffers: room for {capacity} → {wanted} entries (keeping the static ones)");
+                self.entries.grow_keeping(gpu, wanted)?;
+                self.bind(gpu);
+            }
+        } else if total > capacity || wanted < capacity / 2 {
+            log::info!("packed A-buffers: room for {capacity} → {wanted} entries");
+            self.resize(gpu, wanted)?;
         }
         Ok(total)
     }
 
     pub fn read_counters(&self, gpu: &Gpu) -> Result<PackedCounters> {
-        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, COUNTERS * 4)?);
-        Ok(PackedCounters {
-            entries: [0, 1, 2].map(|a| (w[5 + a] - w[4 + a]) as u64),
-            overflowed: w[0] as u64,
-            miscounted: w[1] as u64,
-        })
+        let mut sum = PackedCounters::default();
+        for set in std::iter::once(&self.lists).chain(self.moving.as_deref()) {
+            let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&set.counters, 0, COUNTERS * 4)?);
+            for a in 0..3 {
+                sum.entries[a] += (w[5 + a] - w[4 + a]) as u64;
+            }
+            sum.overflowed += w[0] as u64;
+            sum.miscounted += w[1] as u64;
+        }
+        Ok(sum)
     }
 
-    /// Bytes of the per-texel offsets and sort queue (the layout's memory beside the entries).
+    /// Bytes of the per-texel offsets and sort queues (the layout's memory beside the entries).
     pub fn offsets_bytes(&self) -> u64 {
-        self.offsets.size() + self.sort_queue.size()
+        self.lists.bytes() + self.moving.as_deref().map_or(0, ListSet::bytes)
     }
 
     /// Bytes of entry storage held.
@@ -366,16 +471,39 @@ impl PackedLists {
         self.entries.capacity * ENTRY_BYTES
     }
 
-    /// Offsets and entries, for tests and debug images.
+    /// Offsets and entries, for tests and debug images: each texel's entries (with moving
+    /// lists, the static ones, then the moving ones).
     pub fn read_back(&self, gpu: &Gpu) -> Result<AbufferReadback> {
-        let mut offsets: Vec<u32> =
-            bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.offsets, 0, self.offsets.size())?);
-        offsets.truncate(self.texels() as usize + 1);
-        Ok(AbufferReadback {
+        let texels = self.texels() as usize;
+        let offsets = |set: &ListSet| -> Result<Vec<u32>> {
+            let mut o: Vec<u32> =
+                bytemuck::pod_collect_to_vec(&gpu.read_buffer(&set.offsets, 0, set.offsets.size())?);
+            o.truncate(texels + 1);
+            Ok(o)
+        };
+        let lists = AbufferReadback {
             texels_per_axis: self.texels_per_axis,
-            offsets,
+            offsets: offsets(&self.lists)?,
             entries: self.entries.read_words(gpu)?,
-        })
+        };
+        let Some(moving) = &self.moving else {
+            return Ok(lists);
+        };
+        let moving = offsets(moving)?;
+        let words = |from: u32, to: u32| &lists.entries[from as usize * 8..to as usize * 8];
+        let mut merged = AbufferReadback {
+            texels_per_axis: self.texels_per_axis,
+            offsets: vec![0],
+            entries: Vec::new(),
+        };
+        for t in 0..texels {
+            merged
+                .entries
+                .extend_from_slice(words(lists.offsets[t], lists.offsets[t + 1]));
+            merged.entries.extend_from_slice(words(moving[t], moving[t + 1]));
+            merged.offsets.push((merged.entries.len() / 8) as u32);
+        }
+        Ok(merged)
     }
 }
 

@@ -20,7 +20,9 @@ struct PackedParams {
     texels: u32,
     // Scan blocks of 1024 texels.
     blocks: u32,
-    _pad: u32,
+    // Where this set's entries start: 0, or (the moving meshes' lists, selective refresh)
+    // after the static entries.
+    base: u32,
 }
 
 @group(1) @binding(0) var<uniform> packed: PackedParams;
@@ -136,7 +138,7 @@ fn scan_block_sums(@builtin(local_invocation_index) local: u32) {
         }
     }
     if local == 255u {
-        offsets[packed.texels] = scan_lanes[255];
+        offsets[packed.texels] = scan_lanes[255] + packed.base;
     }
 }
 
@@ -151,7 +153,7 @@ fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocat
     let t = id.x + id.y * groups.x * 256u;
     var queued = false;
     if t < packed.texels {
-        offsets[t] += block_sums[t / SCAN_BLOCK];
+        offsets[t] += block_sums[t / SCAN_BLOCK] + packed.base;
         let n = atomicLoad(&counts[t]);
         queued = n >= 2u && n <= LONG_LIST;
         // Long lists are few: one atomic add each.

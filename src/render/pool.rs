@@ -60,6 +60,10 @@ pub struct Pool {
     pub read_layout: wgpu::BindGroupLayout,
     read_group: Option<wgpu::BindGroup>,
     census: wgpu::ComputePipeline,
+    /// Selective refresh: the heads and counters after the static build, restored before each
+    /// moving build appends (new pages come after the static ones; a static page's free slots
+    /// are reused).
+    kept: Option<[wgpu::Buffer; 2]>,
 }
 
 impl Pool {
@@ -156,6 +160,7 @@ impl Pool {
             read_group: None,
             layout,
             census,
+            kept: None,
         };
         pool.resize(gpu, capacity_pages)?;
         Ok(pool)
@@ -235,6 +240,35 @@ impl Pool {
     pub fn record_clear(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.clear_buffer(&self.heads, 0, None);
         encoder.clear_buffer(&self.counters, 0, None);
+    }
+
+    /// Selective refresh: room to keep the static build's lists.
+    pub fn keep_static(&mut self, gpu: &Gpu) {
+        self.kept = Some([
+            entries::storage_buffer(gpu, "static pool heads", self.heads.size()),
+            entries::storage_buffer(gpu, "static pool counters", self.counters.size()),
+        ]);
+    }
+
+    /// After the static build: keeps its heads and counters (before the census adds to them).
+    pub fn record_keep(&self, encoder: &mut wgpu::CommandEncoder) {
+        if let Some([heads, counters]) = &self.kept {
+            encoder.copy_buffer_to_buffer(&self.heads, 0, heads, 0, heads.size());
+            encoder.copy_buffer_to_buffer(&self.counters, 0, counters, 0, counters.size());
+        }
+    }
+
+    /// Before a moving build: the lists as the static build left them.
+    pub fn record_restore(&self, encoder: &mut wgpu::CommandEncoder) {
+        if let Some([heads, counters]) = &self.kept {
+            encoder.copy_buffer_to_buffer(heads, 0, &self.heads, 0, heads.size());
+            encoder.copy_buffer_to_buffer(counters, 0, &self.counters, 0, counters.size());
+        }
+    }
+
+    /// Bytes kept for selective refresh.
+    pub fn kept_bytes(&self) -> u64 {
+        self.kept.as_ref().map_or(0, |k| k.iter().map(|b| b.size()).sum())
     }
 
     pub fn record_census(&self, encoder: &mut wgpu::CommandEncoder) {

@@ -42,16 +42,39 @@ impl GpuVertex {
     }
 }
 
-/// One material's triangles in the vertex buffer.
+/// One material's static or moving triangles in the vertex buffer.
 pub struct Draw {
     pub material: usize,
     pub vertices: Range<u32>,
+    /// Whether they belong to meshes that move (which come after all static ones).
+    pub moving: bool,
+}
+
+/// The meshes that move or those that do not (selective refresh builds them apart).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Geometry {
+    All,
+    Static,
+    Moving,
+}
+
+impl Geometry {
+    pub fn holds(self, draw: &Draw) -> bool {
+        match self {
+            Geometry::All => true,
+            Geometry::Static => !draw.moving,
+            Geometry::Moving => draw.moving,
+        }
+    }
 }
 
 pub struct SceneGpu {
     pub vertices: wgpu::Buffer,
     pub vertex_count: u32,
+    /// Static draws first, then the moving ones (from [`SceneGpu::moving_from`]).
     pub draws: Vec<Draw>,
+    /// The first vertex of the moving meshes (`vertex_count`: nothing moves).
+    pub moving_from: u32,
     /// Bind group 0 of `shading.wgsl`.
     pub scene_layout: wgpu::BindGroupLayout,
     pub scene_group: wgpu::BindGroup,
@@ -160,15 +183,18 @@ impl HitTextures {
     }
 }
 
-/// Flattens the scene into the soup, grouped by material; returns the vertices and the draws.
+/// Flattens the scene into the soup, grouped by material, the static meshes' triangles before
+/// the moving ones'; returns the vertices and the draws.
 pub fn build_vertices(scene: &Scene) -> (Vec<GpuVertex>, Vec<Draw>) {
-    let mut per_material: Vec<Vec<GpuVertex>> = vec![Vec::new(); scene.materials.len()];
+    // [static, moving] per material.
+    let mut groups: Vec<[Vec<GpuVertex>; 2]> = vec![[Vec::new(), Vec::new()]; scene.materials.len()];
     for t in scene.triangles() {
         let mesh = t.mesh;
         let material = mesh.triangle_materials[t.local];
+        let group = &mut groups[material as usize][mesh.motion.is_some() as usize];
         for &i in &mesh.triangles[t.local] {
             let i = i as usize;
-            per_material[material as usize].push(GpuVertex {
+            group.push(GpuVertex {
                 position: mesh.positions[i].into(),
                 triangle_id: t.id,
                 normal: mesh.normals[i].into(),
@@ -181,16 +207,20 @@ pub fn build_vertices(scene: &Scene) -> (Vec<GpuVertex>, Vec<Draw>) {
     }
     let mut vertices = Vec::with_capacity(scene.triangle_count() * 3);
     let mut draws = Vec::new();
-    for (material, verts) in per_material.into_iter().enumerate() {
-        if verts.is_empty() {
-            continue;
+    for moving in [false, true] {
+        for (material, group) in groups.iter_mut().enumerate() {
+            let verts = std::mem::take(&mut group[moving as usize]);
+            if verts.is_empty() {
+                continue;
+            }
+            let start = vertices.len() as u32;
+            vertices.extend(verts);
+            draws.push(Draw {
+                material,
+                vertices: start..vertices.len() as u32,
+                moving,
+            });
         }
-        let start = vertices.len() as u32;
-        vertices.extend(verts);
-        draws.push(Draw {
-            material,
-            vertices: start..vertices.len() as u32,
-        });
     }
     (vertices, draws)
 }
@@ -244,6 +274,20 @@ fn upload_texture(gpu: &Gpu, t: &Texture) -> wgpu::Texture {
 }
 
 impl SceneGpu {
+    /// The vertices of `geometry` (static meshes first, so each is one range).
+    pub fn vertices_of(&self, geometry: Geometry) -> Range<u32> {
+        match geometry {
+            Geometry::All => 0..self.vertex_count,
+            Geometry::Static => 0..self.moving_from,
+            Geometry::Moving => self.moving_from..self.vertex_count,
+        }
+    }
+
+    /// Triangles of `geometry`.
+    pub fn triangles_of(&self, geometry: Geometry) -> u64 {
+        self.vertices_of(geometry).len() as u64 / 3
+    }
+
     pub fn new(gpu: &Gpu, scene: &Scene) -> anyhow::Result<SceneGpu> {
         let device = &gpu.device;
         let (vertices, draws) = build_vertices(scene);
@@ -402,6 +446,10 @@ impl SceneGpu {
         Ok(SceneGpu {
             vertices: vertex_buffer,
             vertex_count: vertices.len() as u32,
+            moving_from: draws
+                .iter()
+                .find(|d| d.moving)
+                .map_or(vertices.len() as u32, |d| d.vertices.start),
             draws,
             scene_layout,
             scene_group,

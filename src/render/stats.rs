@@ -67,8 +67,11 @@ impl std::fmt::Display for Refresh {
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct RefreshStats {
     pub mode: Refresh,
-    /// Triangles that went through construction this frame (0: the representation was kept).
+    /// Triangles that went through construction this frame (0: the representation was kept;
+    /// the moving meshes' alone: the static meshes' part was kept).
     pub triangles_rasterized: u64,
+    /// Triangles whose voxels and A-buffer entries this frame kept from an earlier one.
+    pub kept_triangles: u64,
     /// Bytes of the representation the trace read (voxels, entry storage, offsets), kept or new.
     pub representation_bytes: u64,
 }
@@ -103,8 +106,8 @@ pub struct AbufferStats {
     pub gave_up: u64,
     /// Bytes of entry storage held (its capacity; packed: exactly the entries).
     pub pool_bytes: u64,
-    /// Bytes of the packed layout's per-texel offsets and sort queue (3·M² + 1 and 3·M² words;
-    /// 0 for paged).
+    /// Bytes of the packed layout's per-texel offsets and sort queue (3·M² + 1 and 3·M² words,
+    /// twice with selective refresh of a moving scene; 0 for paged).
     pub offsets_bytes: u64,
     /// Times this frame was re-run because the pool overflowed.
     pub regrowths: u32,

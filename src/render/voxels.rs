@@ -1,12 +1,42 @@
 //! The coarse layer: conservative voxelization into an N³ grid of average |normals| (the
 //! paper's §3.1.1 and §3.2.1; `voxels.wgsl`), summed exactly in fixed point so that the grid
-//! does not depend on the order of the fragments. Cleared and rebuilt every frame.
+//! does not depend on the order of the fragments. Rebuilt whole every frame (`--refresh all`,
+//! the paper), or — selective refresh — the static meshes' grid built once and, each frame,
+//! the moving meshes' sums over the box they stay inside resolved into it.
 
-use super::scene_gpu::{self, SceneGpu};
+use super::scene_gpu::{self, Geometry, SceneGpu};
 use super::stats::VoxelStats;
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
+use crate::scene::{Bounds, SceneBox};
 use anyhow::{Result, bail};
+use bytemuck::{Pod, Zeroable};
+
+/// The voxels a build's sums cover (`VoxelRegion` in `voxels.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub(super) struct VoxelRegion {
+    origin: [u32; 3],
+    /// Whether voxels holding static fragments keep their state (the moving build).
+    keep_static: u32,
+    size: [u32; 3],
+    _pad: u32,
+}
+
+impl VoxelRegion {
+    fn voxels(&self) -> u64 {
+        self.size.iter().map(|&s| s as u64).product()
+    }
+}
+
+/// Selective refresh: the moving meshes' sums over the voxels they can reach.
+struct MovingVoxels {
+    region: VoxelRegion,
+    sums: [wgpu::Buffer; 4],
+    group: wgpu::BindGroup,
+    /// The static build's counters, restored before each moving build adds to them.
+    static_counters: wgpu::Buffer,
+}
 
 pub struct Voxels {
     pub resolution: u32,
@@ -18,9 +48,11 @@ pub struct Voxels {
     sums: [wgpu::Buffer; 4],
     pipeline: wgpu::RenderPipeline,
     resolve: wgpu::ComputePipeline,
+    /// Group 0 of the whole grid's build.
     group: wgpu::BindGroup,
+    layout: wgpu::BindGroupLayout,
+    moving: Option<MovingVoxels>,
     target: StorageOnlyTarget,
-    triangle_vertices: u32,
 }
 
 impl Voxels {
@@ -77,34 +109,26 @@ impl Voxels {
                 entry(5, storage(false)),
                 entry(6, storage(false)),
                 entry(7, storage(false)),
+                entry(8, storage(true)),
+                layout::sized::<VoxelRegion>(entry(9, storage(true))),
             ],
         });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("voxels"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: scene.vertices.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: grid.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: states.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: counters.as_entire_binding(),
-                },
-                entries::bind(4, &sums[0]),
-                entries::bind(5, &sums[1]),
-                entries::bind(6, &sums[2]),
-                entries::bind(7, &sums[3]),
-            ],
-        });
+        let whole = VoxelRegion {
+            origin: [0; 3],
+            keep_static: 0,
+            size: [resolution; 3],
+            _pad: 0,
+        };
+        // Stands in for the static counts, which the whole grid's build does not read.
+        let dummy = entries::storage_buffer(gpu, "no static voxel counts", 16);
+        let group = Self::make_group(
+            gpu,
+            &layout,
+            [&scene.vertices, grid, &states, &counters],
+            &sums,
+            &dummy,
+            whole,
+        );
         let module = gpu.shader(
             "voxels.wgsl",
             &[grid::WGSL, scene_gpu::VERTEX_WGSL, include_str!("voxels.wgsl")],
@@ -124,17 +148,111 @@ impl Voxels {
             pipeline,
             resolve,
             group,
+            layout,
+            moving: None,
             target: StorageOnlyTarget::new(gpu, resolution),
-            triangle_vertices: scene.vertex_count,
         })
     }
 
-    /// Clears the sums, voxelizes every triangle and resolves the sums into the states.
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
-        for sums in &self.sums {
-            encoder.clear_buffer(sums, 0, None);
+    /// Group 0 for sums over `region`; `[vertices, grid, states, counters]` are shared by all.
+    fn make_group(
+        gpu: &Gpu,
+        layout: &wgpu::BindGroupLayout,
+        [vertices, grid, states, counters]: [&wgpu::Buffer; 4],
+        sums: &[wgpu::Buffer; 4],
+        static_fragments: &wgpu::Buffer,
+        region: VoxelRegion,
+    ) -> wgpu::BindGroup {
+        use wgpu::util::DeviceExt;
+        let region = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("voxel region"),
+            contents: bytemuck::bytes_of(&region),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("voxels"),
+            layout,
+            entries: &[
+                entries::bind(0, vertices),
+                entries::bind(1, grid),
+                entries::bind(2, states),
+                entries::bind(3, counters),
+                entries::bind(4, &sums[0]),
+                entries::bind(5, &sums[1]),
+                entries::bind(6, &sums[2]),
+                entries::bind(7, &sums[3]),
+                entries::bind(8, static_fragments),
+                entries::bind(9, &region),
+            ],
+        })
+    }
+
+    /// Selective refresh: the moving meshes stay inside `bounds` of `scene_box`; sizes their
+    /// sums to the voxels there (plus one around: the conservative rasterization's reach).
+    /// `None`: every build is of the whole grid.
+    pub fn set_moving_bounds(
+        &mut self,
+        gpu: &Gpu,
+        scene: &SceneGpu,
+        grid: &wgpu::Buffer,
+        moving: Option<(SceneBox, Bounds)>,
+    ) {
+        let Some((scene_box, bounds)) = moving else {
+            self.moving = None;
+            return;
+        };
+        let n = self.resolution;
+        let cell = |p: f32, lo: f32| ((p - lo) / scene_box.size * n as f32).floor();
+        let first = |a: usize| (cell(bounds.min[a], scene_box.min[a]) - 1.0).clamp(0.0, (n - 1) as f32) as u32;
+        let last = |a: usize| (cell(bounds.max[a], scene_box.min[a]) + 1.0).clamp(0.0, (n - 1) as f32) as u32;
+        let origin = [0, 1, 2].map(first);
+        let region = VoxelRegion {
+            origin,
+            keep_static: 1,
+            size: [0, 1, 2].map(|a| last(a).max(origin[a]) - origin[a] + 1),
+            _pad: 0,
+        };
+        if self.moving.as_ref().is_some_and(|m| m.region == region) {
+            return;
         }
-        encoder.clear_buffer(&self.counters, 0, None);
+        let bytes = region.voxels() * 4;
+        let sums = [
+            "moving voxel sums x",
+            "moving voxel sums y",
+            "moving voxel sums z",
+            "moving voxel fragments",
+        ]
+        .map(|label| entries::storage_buffer(gpu, label, bytes));
+        let shared = [&scene.vertices, grid, &self.states, &self.counters];
+        let group = Self::make_group(gpu, &self.layout, shared, &sums, &self.sums[3], region);
+        self.moving = Some(MovingVoxels {
+            region,
+            sums,
+            group,
+            static_counters: entries::storage_buffer(gpu, "static voxel counters", 16),
+        });
+    }
+
+    /// Builds `geometry`'s voxels. `All` (every frame under `--refresh all`) and `Static`:
+    /// clears the sums, voxelizes the triangles and resolves the whole grid (`Static` then
+    /// keeps the counters for the moving builds). `Moving`: restores the static build's
+    /// counters and resolves the moving meshes' sums into the voxels they can reach.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, geometry: Geometry) {
+        let whole = (&self.group, &self.sums, (self.resolution as u64).pow(3));
+        let (group, sums, voxels) = match (geometry, &self.moving) {
+            (Geometry::Moving, Some(m)) => {
+                encoder.copy_buffer_to_buffer(&m.static_counters, 0, &self.counters, 0, 16);
+                (&m.group, &m.sums, m.region.voxels())
+            }
+            (Geometry::Moving, None) => return,
+            _ => {
+                encoder.clear_buffer(&self.counters, 0, None);
+                whole
+            }
+        };
+        for s in sums {
+            encoder.clear_buffer(s, 0, None);
+        }
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("voxelize"),
@@ -142,19 +260,19 @@ impl Voxels {
                 ..Default::default()
             });
             pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.group, &[]);
-            pass.draw(0..self.triangle_vertices, 0..1);
+            pass.set_bind_group(0, group, &[]);
+            pass.draw(scene.vertices_of(geometry), 0..1);
         }
-        self.dispatch_per_voxel(encoder, &self.resolve);
-    }
-
-    fn dispatch_per_voxel(&self, encoder: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline) {
-        let groups = (self.resolution as u64).pow(3).div_ceil(256) as u32;
-        let (x, y) = (groups.min(65535), groups.div_ceil(65535));
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &self.group, &[]);
-        pass.dispatch_workgroups(x, y, 1);
+        let groups = voxels.div_ceil(256) as u32;
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.resolve);
+            pass.set_bind_group(0, group, &[]);
+            pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
+        }
+        if let (Geometry::Static, Some(m)) = (geometry, &self.moving) {
+            encoder.copy_buffer_to_buffer(&self.counters, 0, &m.static_counters, 0, 16);
+        }
     }
 
     /// The packed states, for tests and debug images.
@@ -168,7 +286,8 @@ impl Voxels {
 
     /// The states the trace reads and the sums that build them.
     pub fn bytes(&self) -> u64 {
-        self.states.size() + self.sums.iter().map(|b| b.size()).sum::<u64>()
+        let sums = |s: &[wgpu::Buffer; 4]| s.iter().map(|b| b.size()).sum::<u64>();
+        self.states.size() + sums(&self.sums) + self.moving.as_ref().map_or(0, |m| sums(&m.sums))
     }
 
     /// The last build's figures: voxels filled, fixed-point sums that may have wrapped.

@@ -22,6 +22,30 @@
 @group(0) @binding(5) var<storage, read_write> sum_y: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> sum_z: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> fragments: array<atomic<u32>>;
+// Selective refresh: the static meshes' fragment counts, while the sums above are the moving
+// meshes' (a dummy otherwise).
+@group(0) @binding(8) var<storage, read> static_fragments: array<u32>;
+@group(0) @binding(9) var<storage, read> region: VoxelRegion;
+
+// The voxels the sums cover: the whole grid, or (selective refresh) the box the moving meshes
+// stay inside. keep_static: the voxels that hold static fragments keep their state.
+struct VoxelRegion {
+    origin: vec3<u32>,
+    keep_static: u32,
+    size: vec3<u32>,
+    _pad: u32,
+}
+
+const OUTSIDE: u32 = 0xffffffffu;
+
+// The sums' index of a grid cell (OUTSIDE: not in the region).
+fn region_index(cell: vec3<u32>) -> u32 {
+    if any(cell < region.origin) || any(cell - region.origin >= region.size) {
+        return OUTSIDE;
+    }
+    let local = cell - region.origin;
+    return (local.z * region.size.y + local.y) * region.size.x + local.x;
+}
 
 const FIXED_ONE: f32 = 4096.0;
 
@@ -97,8 +121,10 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
         // Projected along its dominant axis a triangle's depth changes by at most 2 voxels
         // across one pixel, so this touches at most 3 voxels (bound 4).
         for (var w = w_first; w <= w_last && w < w_first + 4u; w++) {
-            let cell = from_uvw(vec3<u32>(u, v, w), in.axis);
-            accumulate(voxel_index(cell, grid.voxels), in.abs_normal);
+            let index = region_index(from_uvw(vec3<u32>(u, v, w), in.axis));
+            if index != OUTSIDE {
+                accumulate(index, in.abs_normal);
+            }
         }
     }
     return vec4<f32>(0.0);
@@ -106,26 +132,34 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
 
 // The sums into each voxel's packed state: the average |normal| in bytes 0–2 and the count,
 // saturating at 255, in byte 3 (grid.wgsl). Also counts the filled voxels for the statistics
-// (one atomic per workgroup), so that no other pass walks the grid.
+// (one atomic per workgroup), so that no other pass walks the grid. Over the region: with
+// keep_static (selective refresh), a voxel that holds static fragments keeps the state the
+// static build gave it, so static entries never change axis ("the static axis wins"); every
+// other voxel of the region takes the moving meshes' state, or none (where they have left).
 var<workgroup> filled_in_group: atomic<u32>;
 
 @compute @workgroup_size(256)
 fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
            @builtin(num_workgroups) groups: vec3<u32>) {
     let index = id.x + id.y * groups.x * 256u;
-    if index < grid.voxels * grid.voxels * grid.voxels {
-        let count = atomicLoad(&fragments[index]);
-        var state = 0u;
-        if count > 0u {
-            if count > (1u << 20u) {
-                atomicAdd(&counters[0], 1u);
+    let size = region.size;
+    if index < size.x * size.y * size.z {
+        let cell = region.origin + vec3<u32>(index % size.x, (index / size.x) % size.y, index / (size.x * size.y));
+        let voxel = voxel_index(cell, grid.voxels);
+        if region.keep_static == 0u || static_fragments[voxel] == 0u {
+            let count = atomicLoad(&fragments[index]);
+            var state = 0u;
+            if count > 0u {
+                if count > (1u << 20u) {
+                    atomicAdd(&counters[0], 1u);
+                }
+                let sum = vec3<f32>(f32(atomicLoad(&sum_x[index])), f32(atomicLoad(&sum_y[index])), f32(atomicLoad(&sum_z[index])));
+                let average = sum / (f32(count) * FIXED_ONE);
+                state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 255u) << 24u);
+                atomicAdd(&filled_in_group, 1u);
             }
-            let sum = vec3<f32>(f32(atomicLoad(&sum_x[index])), f32(atomicLoad(&sum_y[index])), f32(atomicLoad(&sum_z[index])));
-            let average = sum / (f32(count) * FIXED_ONE);
-            state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 255u) << 24u);
-            atomicAdd(&filled_in_group, 1u);
+            atomicStore(&voxels[voxel], state);
         }
-        atomicStore(&voxels[index], state);
     }
     workgroupBarrier();
     if local == 0u {

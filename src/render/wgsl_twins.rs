@@ -29,7 +29,7 @@ fn wgsl_struct_sizes(source: &str) -> Vec<(String, usize)> {
 
 #[test]
 fn rust_structs_have_the_sizes_of_their_wgsl_twins() {
-    let twins: [(&str, &str, usize); 12] = [
+    let twins: [(&str, &str, usize); 13] = [
         (
             include_str!("trace.wgsl"),
             "TraceParams",
@@ -61,6 +61,11 @@ fn rust_structs_have_the_sizes_of_their_wgsl_twins() {
             size_of::<super::animate::MeshTransform>(),
         ),
         (include_str!("grid.wgsl"), "Grid", size_of::<super::grid::GridUniform>()),
+        (
+            include_str!("voxels.wgsl"),
+            "VoxelRegion",
+            size_of::<super::voxels::VoxelRegion>(),
+        ),
         (
             include_str!("vertex.wgsl"),
             "Vertex",

@@ -4,6 +4,7 @@
 //!
 //! [`Scene::at`]: super::Scene::at
 
+use super::Bounds;
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use std::f32::consts::TAU;
 
@@ -112,6 +113,102 @@ impl Motion {
     }
 }
 
+/// Samples per part of a motion when its sweep is computed: per turn, per bob, per keyframe
+/// segment.
+const SWEEP_SAMPLES: u32 = 64;
+
+/// Bounds holding `b` moved by every matrix of `samples`, padded by half the farthest any
+/// corner moves between two samples (what the path between them can bulge past their boxes:
+/// for a rotation of a small angle the chord's sagitta is below half the chord).
+fn sweep(b: Bounds, samples: impl Iterator<Item = Mat4>) -> Bounds {
+    let corners = |m: Mat4| {
+        let t = b.transformed(m);
+        [t.min, t.max]
+    };
+    let (mut swept, mut step, mut last) = (None::<Bounds>, 0.0f32, None::<[Vec3; 2]>);
+    for m in samples {
+        let c = corners(m);
+        if let Some([lo, hi]) = last {
+            step = step.max(c[0].distance(lo)).max(c[1].distance(hi));
+        }
+        let moved = Bounds { min: c[0], max: c[1] };
+        swept = Some(swept.map_or(moved, |s| Bounds::union([s, moved])));
+        last = Some(c);
+    }
+    let s = swept.unwrap_or(b);
+    Bounds {
+        min: s.min - Vec3::splat(step * 0.5),
+        max: s.max + Vec3::splat(step * 0.5),
+    }
+}
+
+/// `SWEEP_SAMPLES + 1` times from `from` to `to`.
+fn times(from: f32, to: f32) -> impl Iterator<Item = f32> {
+    (0..=SWEEP_SAMPLES).map(move |i| from + (to - from) * i as f32 / SWEEP_SAMPLES as f32)
+}
+
+impl Motion {
+    /// Bounds that hold the object placed at `bounds` at every time: each part of the motion
+    /// swept over its whole range on its own (every spin angle, every keyframe segment, the
+    /// whole bob, every orbit angle), so the box holds the path whatever the parts' periods.
+    /// Larger than the path, never smaller (up to the sampling, which is padded).
+    pub fn swept(&self, bounds: Bounds) -> Bounds {
+        let only = |m: Motion| move |t: f32| m.matrix(t);
+        let part = |m: Motion, from: f32, to: f32, b: Bounds| sweep(b, times(from, to).map(only(m)));
+        let none = Motion {
+            pivot: self.pivot,
+            ..Default::default()
+        };
+        let mut b = bounds;
+        if let Some(spin) = self.spin {
+            b = part(
+                Motion {
+                    spin: Some(spin),
+                    ..none.clone()
+                },
+                0.0,
+                spin.period,
+                b,
+            );
+        }
+        if let Some(first) = self.keyframes.first() {
+            let keys = Motion {
+                keyframes: self.keyframes.clone(),
+                ..none.clone()
+            };
+            // Held before the first key and after the last; each segment in between.
+            let spun = b;
+            b = spun.transformed(keys.matrix(first.time));
+            for pair in self.keyframes.windows(2) {
+                b = Bounds::union([b, part(keys.clone(), pair[0].time, pair[1].time, spun)]);
+            }
+        }
+        if let Some(bob) = self.bob {
+            b = part(
+                Motion {
+                    bob: Some(bob),
+                    ..none.clone()
+                },
+                0.0,
+                bob.period,
+                b,
+            );
+        }
+        if let Some(orbit) = self.orbit {
+            b = part(
+                Motion {
+                    orbit: Some(orbit),
+                    ..none
+                },
+                0.0,
+                orbit.period,
+                b,
+            );
+        }
+        b
+    }
+}
+
 /// One point of a camera path.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraKey {
@@ -182,6 +279,52 @@ mod tests {
 
     fn close(a: Vec3, b: Vec3) -> bool {
         (a - b).length() < 1e-4
+    }
+
+    /// Every pose of every part, at any time, lies in the sweep — whatever the periods — and
+    /// the sweep is not much larger than the path.
+    #[test]
+    fn the_swept_bounds_hold_every_pose() {
+        let placed = Bounds {
+            min: Vec3::new(1.0, 0.0, -0.5),
+            max: Vec3::new(2.0, 0.5, 0.5),
+        };
+        let key = |time: f32, x: f32, rz: f32| Keyframe {
+            time,
+            translate: Vec3::new(x, 0.0, 0.0),
+            rotate: Vec3::new(0.0, 0.0, rz),
+            scale: 1.0,
+        };
+        let m = Motion {
+            pivot: placed.center(),
+            spin: Some(Spin {
+                axis: Vec3::new(0.3, 1.0, 0.0),
+                period: 4.0,
+            }),
+            orbit: Some(Orbit {
+                center: Vec3::ZERO,
+                axis: Vec3::Y,
+                period: 7.0,
+            }),
+            bob: Some(Bob {
+                offset: Vec3::new(0.0, 0.7, 0.0),
+                period: 3.3,
+            }),
+            keyframes: vec![key(1.0, 0.0, 0.0), key(3.0, 4.0, -360.0), key(6.0, 1.0, 90.0)],
+        };
+        let swept = m.swept(placed);
+        let mut path: Option<Bounds> = None;
+        for i in 0..20_000 {
+            let t = -5.0 + i as f32 * 0.0037;
+            let pose = placed.transformed(m.matrix(t));
+            assert!(swept.contains(&pose), "t = {t}: {pose:?} outside {swept:?}");
+            path = Some(path.map_or(pose, |p| Bounds::union([p, pose])));
+        }
+        // A looser box than the path (each part swept on its own), but of its order.
+        let path = path.unwrap();
+        assert!(swept.diagonal() < 2.0 * path.diagonal(), "{swept:?} against {path:?}");
+        let still = Motion::default();
+        assert_eq!(still.swept(placed), placed, "no motion: the bounds themselves");
     }
 
     #[test]

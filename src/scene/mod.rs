@@ -210,6 +210,11 @@ impl Bounds {
     pub fn center(&self) -> Vec3 {
         (self.min + self.max) * 0.5
     }
+
+    /// Whether `other` lies inside these bounds.
+    pub fn contains(&self, other: &Bounds) -> bool {
+        self.min.cmple(other.min).all() && other.max.cmple(self.max).all()
+    }
     pub fn diagonal(&self) -> f32 {
         (self.max - self.min).length()
     }
@@ -278,6 +283,28 @@ impl Scene {
                 None => b,
             }
         }))
+    }
+
+    /// Bounds that every moving mesh stays inside at all times ([`Motion::swept`]); `None`
+    /// when no mesh moves.
+    pub fn swept_moving_bounds(&self) -> Option<Bounds> {
+        let swept: Vec<Bounds> = self
+            .meshes
+            .iter()
+            .filter_map(|m| m.motion.as_ref().map(|motion| motion.swept(m.bounds())))
+            .collect();
+        (!swept.is_empty()).then(|| Bounds::union(swept))
+    }
+
+    /// Bounds of the meshes that never move; `None` when all of them move.
+    pub fn static_bounds(&self) -> Option<Bounds> {
+        let fixed: Vec<Bounds> = self
+            .meshes
+            .iter()
+            .filter(|m| m.motion.is_none())
+            .map(Mesh::bounds)
+            .collect();
+        (!fixed.is_empty()).then(|| Bounds::union(fixed))
     }
 
     /// Whether anything in the scene moves (a mesh or a view's camera).

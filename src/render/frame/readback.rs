@@ -24,7 +24,7 @@ impl<'g> Renderer<'g> {
         view_name: &str,
         scenario: Scenario,
         timings: PassTimings,
-        (rebuild, bvh_stats): (bool, BvhStats),
+        (rasterized, bvh_stats): (u64, BvhStats),
     ) -> Result<FrameStats> {
         let gpu = self.gpu;
         let representation = self
@@ -48,8 +48,15 @@ impl<'g> Renderer<'g> {
         };
         let refresh = RefreshStats {
             mode: self.settings.refresh,
-            triangles_rasterized: if rebuild { self.triangles as u64 } else { 0 },
-            representation_bytes: abuffer.pool_bytes + abuffer.offsets_bytes + voxels.bytes,
+            triangles_rasterized: rasterized,
+            kept_triangles: match representation {
+                Some(_) => self.triangles as u64 - rasterized,
+                None => 0,
+            },
+            representation_bytes: abuffer.pool_bytes
+                + abuffer.offsets_bytes
+                + voxels.bytes
+                + representation.map_or(0, |r| r.abuffers.kept_lists_bytes()),
         };
         let (traced_pixels, trace) = match tracer {
             Some(t) => {
@@ -99,6 +106,11 @@ impl<'g> Renderer<'g> {
 
     pub fn gpu(&self) -> &'g Gpu {
         self.gpu
+    }
+
+    /// The box of the voxels and A-buffers (it holds the moving meshes at every time).
+    pub fn scene_box(&self) -> crate::scene::SceneBox {
+        self.scene_box
     }
 
     /// The texture the frame is shaded into (RGBA8 holding sRGB values; it may be viewed as
