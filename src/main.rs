@@ -309,8 +309,8 @@ struct RepresentationArgs {
     #[arg(long, default_value_t = 1)]
     bounces: u32,
     /// What each frame rebuilds of the voxels and A-buffers: all (every frame, as the paper
-    /// measures) or moving (a scene in which nothing moves is built once and kept, whatever the
-    /// camera does; a scene in which something moves is still rebuilt whole every frame).
+    /// measures) or moving (the static meshes' part is built once and kept, whatever the camera
+    /// does; each frame rebuilds only the moving meshes' part).
     #[arg(long, value_enum, default_value_t = Refresh::Moving)]
     refresh: Refresh,
     /// Rays per submission of the trace: a long trace is split into submissions of at most
@@ -545,7 +545,7 @@ fn reflection_rays(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
     // The G-buffer is the same in every scenario; `none` makes it without tracing.
     renderer.render(&camera, &view.name, Scenario::None)?;
     let rays = renderer.reflection_rays()?;
-    let (_, stats) = srrt::reference::trace_rays(&scene.at(args.time), &rays);
+    let (_, stats) = srrt::reference::trace_rays(&scene.at(args.time), &rays)?;
     println!(
         "{} {}×{}: {} reflection rays traced by {} on {} threads in {:.1} ms ({:.2} Mrays/s; BVH built in {:.1} ms), {} hit",
         scene.name,

@@ -45,6 +45,7 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
         "coverage_fit",
         "figure8",
         "peers",
+        "refresh",
     ] {
         let csv = std::fs::read_to_string(out.join(format!("{name}.csv"))).unwrap();
         let rows = json(&out, name);
@@ -88,10 +89,13 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
         "bvh",
         "embree",
     ];
-    assert_eq!(names, [each, each].concat(), "static, then flythrough");
+    let mut moving = each.to_vec();
+    moving.insert(5, "selective (packed), refresh moving");
+    assert_eq!(names, [&each[..], &moving].concat(), "static, then flythrough");
     let motions: Vec<&str> = peers.iter().map(|r| r["motion"].as_str().unwrap()).collect();
-    assert_eq!(motions, [["static"; 6], ["flythrough"; 6]].concat());
-    for rows in peers.chunks(6) {
+    assert_eq!(motions, [vec!["static"; 6], vec!["flythrough"; 7]].concat());
+    let (fixed, flythrough) = peers.split_at(6);
+    for rows in [fixed.to_vec(), [&flythrough[..5], &flythrough[6..]].concat()] {
         let rays: Vec<u64> = rows.iter().map(|r| r["rays"].as_u64().unwrap()).collect();
         assert!(
             rays[0] > 0 && rays[1] > rays[0] && rays[4] == rays[0] && rays[5] == rays[0],
@@ -104,6 +108,21 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
     // A static BVH is built once (in the warm-up); a moving one every frame.
     assert_eq!(peers[4]["construction_ms"], 0.0);
     assert!(peers[10]["construction_ms"].as_f64().unwrap() > 0.0);
+    // --refresh moving in the flythrough traces what --refresh all does.
+    assert_eq!(flythrough[5]["rays"], flythrough[0]["rays"]);
+
+    // Table 2's refresh columns: a static view builds nothing after its first frame; the
+    // flythrough rebuilds the moving ball only.
+    let refresh = json(&out, "refresh");
+    assert_eq!(refresh.len(), 2);
+    assert_eq!(
+        (refresh[0]["motion"].as_str(), refresh[1]["motion"].as_str()),
+        (Some("static"), Some("flythrough"))
+    );
+    assert_eq!(refresh[0]["construction_moving_ms"], 0.0);
+    assert!(refresh[0]["construction_all_ms"].as_f64().unwrap() > 0.0);
+    let ratio = refresh[1]["construction_ratio"].as_f64().unwrap();
+    assert!(ratio > 0.0 && ratio < 1.0, "{}", refresh[1]);
 
     // Table 2: the three scenarios; full traces every covered pixel, selective fewer, none none.
     let t2 = json(&out, "table2");

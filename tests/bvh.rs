@@ -110,7 +110,7 @@ fn check_hits_agree_with_embree(name: &str) {
     frame(&mut r, &scene, Scenario::None, 0.0);
     let rays = r.reflection_rays().unwrap();
     assert!(rays.len() > 1000, "{name}: {} rays", rays.len());
-    let (embree, stats) = srrt::reference::trace_rays(&scene, &rays);
+    let (embree, stats) = srrt::reference::trace_rays(&scene, &rays).unwrap();
     assert_eq!(stats.rays, rays.len() as u64);
     let flat: FlatBvh = BvhGeometry::new(&scene).build(0.0);
     let corners: Vec<[Vec3; 3]> = scene

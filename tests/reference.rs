@@ -301,7 +301,7 @@ fn obvhs_finds_the_hits_embree_finds() {
         let trace = |accel: &dyn srrt::reference::accel::Accel| -> Vec<Option<Hit>> {
             rays.iter().map(|&(o, d)| accel.first_hit(o, d, 0.0)).collect()
         };
-        let (embree, _) = with_accel(&positions, &triangles, trace);
+        let (embree, _) = with_accel(&positions, &triangles, trace).unwrap();
         let (obvhs, _) = with_obvhs(&positions, &triangles, trace);
         let tolerance = b.diagonal() * 1e-5;
         let mut differ = 0;

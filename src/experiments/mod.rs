@@ -96,17 +96,18 @@ impl BenchSettings {
 
     /// Progress units (frames, and one for each reference image) that one scene takes.
     fn units_per_scene(&self) -> u64 {
-        // None, full and selective, full and selective in the other layout, bvh; Embree.
-        let scenarios = 6 * (self.warmup + self.repeat) as u64 + 1;
+        // None, full and selective, full and selective in the other layout, bvh, selective
+        // with --refresh moving; Embree.
+        let scenarios = 7 * (self.warmup + self.repeat) as u64 + 1;
         let sweep = self.warmup as u64 + (self.coverage_steps as u64 + 1) * self.repeat as u64;
         scenarios + sweep + 1
     }
 
-    /// Progress units of the flythrough: five scenarios' frames (and warm-up).
+    /// Progress units of the flythrough: six runs' frames (and warm-up).
     fn units_of_flythrough(&self) -> u64 {
         match self.flythrough_frames {
             0 => 0,
-            n => 5 * (self.warmup + n) as u64,
+            n => FLYTHROUGH_RUNS.len() as u64 * (self.warmup + n) as u64,
         }
     }
 }
@@ -175,6 +176,8 @@ pub struct SceneResults {
     pub none: FrameStats,
     pub full: FrameStats,
     pub selective: FrameStats,
+    /// `selective` with `--refresh moving`: frames after the first keep the representation.
+    pub selective_kept: FrameStats,
     /// Full and selective in the other layout than `settings.layout`.
     pub other_layout: LayoutRun,
     pub coverage: Vec<CoveragePoint>,
@@ -405,6 +408,18 @@ fn run_scene(
     let bvh_image = image::DynamicImage::ImageRgba8(renderer.read_output()?).to_rgb8();
     let selective = measure(&mut renderer, Scenario::Selective)?;
     let selective_image = image::DynamicImage::ImageRgba8(renderer.read_output()?).to_rgb8();
+    // Table 2's refresh columns: the same view with `--refresh moving` (after one frame that
+    // builds), then back to the paper's rebuild of every frame.
+    renderer.set_refresh(Refresh::Moving);
+    bar.set_message(format!("{name}: selective, refresh moving"));
+    let selective_kept = renderer.measure(
+        &camera,
+        &view.name,
+        Scenario::Selective,
+        (settings.warmup.max(1), settings.repeat),
+        || bar.inc(1),
+    )?;
+    renderer.set_refresh(Refresh::All);
     let mask = renderer.read_gbuffer()?.reflective_mask();
     save_png(&image("selective"), &selective_image)?;
     save_png(&image("bvh"), &bvh_image)?;
@@ -413,8 +428,8 @@ fn run_scene(
     bar.set_message(format!("{name}: {}", reference::accel::ENGINE));
     let rays = renderer.reflection_rays()?;
     let mut embree: Vec<reference::RayTraceStats> = (0..settings.repeat.max(1))
-        .map(|_| reference::trace_rays(&scene, &rays).1)
-        .collect();
+        .map(|_| reference::trace_rays(&scene, &rays).map(|(_, stats)| stats))
+        .collect::<Result<_>>()?;
     embree.sort_by(|a, b| a.trace_ms.total_cmp(&b.trace_ms));
     let embree = embree.swap_remove(embree.len() / 2);
     bar.inc(1);
@@ -520,6 +535,7 @@ fn run_scene(
         none,
         full,
         selective,
+        selective_kept,
         other_layout,
         coverage,
         coverage_fit,
@@ -530,9 +546,22 @@ fn run_scene(
     })
 }
 
+/// What the flythrough runs, each with `--refresh all` (the paper: everything rebuilt every
+/// frame) but the last, `selective` rebuilding only what moves: (in `settings.layout`, else
+/// the other one; scenario; refresh).
+const FLYTHROUGH_RUNS: [(bool, Scenario, Refresh); 6] = [
+    (true, Scenario::Selective, Refresh::All),
+    (true, Scenario::Full, Refresh::All),
+    (false, Scenario::Selective, Refresh::All),
+    (false, Scenario::Full, Refresh::All),
+    (true, Scenario::Bvh, Refresh::All),
+    (true, Scenario::Selective, Refresh::Moving),
+];
+
 /// The peers in motion: `settings.flythrough_frames` frames of the scene's flythrough (spread
-/// over [`FLYTHROUGH_SECONDS`]) in every scenario that traces, each layout, and Embree rebuilding
-/// its BVH every frame for the rays `selective` traced; each the mean over the frames.
+/// over [`FLYTHROUGH_SECONDS`]) in every scenario that traces, each layout, `selective` with
+/// `--refresh moving` too, and Embree rebuilding its BVH every frame for the rays `selective`
+/// traced; each the mean over the frames.
 fn run_flythrough(gpu: &Gpu, settings: &BenchSettings, name: &str, bar: &indicatif::ProgressBar) -> Result<Peers> {
     bar.set_message(format!("{name}: loading"));
     let scene = crate::scene::load(name)?;
@@ -548,15 +577,23 @@ fn run_flythrough(gpu: &Gpu, settings: &BenchSettings, name: &str, bar: &indicat
     let other = other_layout(settings.layout);
     let mut runs = Vec::new();
     let mut embree = Vec::new();
-    for (layout, scenario) in [
-        (settings.layout, Scenario::Selective),
-        (settings.layout, Scenario::Full),
-        (other, Scenario::Selective),
-        (other, Scenario::Full),
-        (settings.layout, Scenario::Bvh),
-    ] {
-        bar.set_message(format!("{name}: flythrough, {scenario} ({layout})"));
-        let mut renderer = Renderer::with_settings(gpu, &scene, RenderSettings { layout, ..base })?;
+    for (main_layout, scenario, refresh) in FLYTHROUGH_RUNS {
+        let layout = if main_layout { settings.layout } else { other };
+        let label = match (scenario, refresh) {
+            (Scenario::Bvh, _) => "bvh".to_string(),
+            (_, Refresh::All) => format!("{scenario} ({layout})"),
+            (_, Refresh::Moving) => format!("{scenario} ({layout}), {}", REFRESH_MOVING_LABEL),
+        };
+        bar.set_message(format!("{name}: flythrough, {label}"));
+        let mut renderer = Renderer::with_settings(
+            gpu,
+            &scene,
+            RenderSettings {
+                layout,
+                refresh,
+                ..base
+            },
+        )?;
         let camera_at = |t: f32| Camera::new(&view.at(t), settings.width, settings.height, scene.bounds_at(t));
         // Warm-up at a time that is not measured: every measured frame is one in motion (a
         // BVH kept from the warm-up would make the first one free).
@@ -570,14 +607,10 @@ fn run_flythrough(gpu: &Gpu, settings: &BenchSettings, name: &str, bar: &indicat
             renderer.set_time(t);
             let stats = renderer.render(&camera_at(t), &view.name, scenario)?;
             bar.inc(1);
-            let label = match scenario {
-                Scenario::Bvh => "bvh".to_string(),
-                _ => format!("{scenario} ({layout})"),
-            };
-            frames.push(PeerRun::of_frame(label, &stats));
-            if scenario == Scenario::Selective && layout == settings.layout {
+            frames.push(PeerRun::of_frame(label.clone(), &stats));
+            if scenario == Scenario::Selective && layout == settings.layout && refresh == Refresh::All {
                 let rays = renderer.reflection_rays()?;
-                embree.push(PeerRun::of_embree(&reference::trace_rays(&scene.at(t), &rays).1, true));
+                embree.push(PeerRun::of_embree(&reference::trace_rays(&scene.at(t), &rays)?.1, true));
             }
         }
         runs.push(PeerRun::mean(&frames));
@@ -591,6 +624,9 @@ fn run_flythrough(gpu: &Gpu, settings: &BenchSettings, name: &str, bar: &indicat
         runs,
     })
 }
+
+/// How the peers table names a run with `--refresh moving`.
+pub const REFRESH_MOVING_LABEL: &str = "refresh moving";
 
 fn other_layout(layout: AbufferLayout) -> AbufferLayout {
     match layout {

@@ -262,6 +262,35 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
             opt(row.paper_total_ms, 2)
         );
     }
+    let _ = writeln!(
+        md,
+        "\n## Table 2, refresh columns: construction rebuilt every frame or only what moves\n"
+    );
+    let _ = writeln!(
+        md,
+        "`selective`, construction per frame (ms) with `--refresh all` (the paper, and the rows above) \
+         and `--refresh moving` (the static meshes' part built once; a static view then builds nothing \
+         after its first frame), medians of a static view or means over the flythrough.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scene | motion | frames | construction, all | construction, moving | moving / all | total, all | total, moving |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for row in &t.refresh {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.2} | {:.2} | {:.1}% | {:.2} | {:.2} |",
+            row.scene,
+            row.motion,
+            row.frames,
+            row.construction_all_ms,
+            row.construction_moving_ms,
+            100.0 * row.construction_ratio,
+            row.total_all_ms,
+            row.total_moving_ms
+        );
+    }
     let _ = writeln!(md, "\n## Table 3: speed-ups\n");
     let _ = writeln!(
         md,

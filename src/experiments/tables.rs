@@ -2,7 +2,7 @@
 //! figures beside ours where it published them.
 
 use super::paper::Paper;
-use super::{BenchResults, CoveragePoint, Peers};
+use super::{BenchResults, CoveragePoint, Peers, REFRESH_MOVING_LABEL};
 use crate::metrics::Comparison;
 use crate::output::save_text;
 use crate::render::FrameStats;
@@ -120,6 +120,22 @@ pub struct StageRow {
     pub paper_total_ms: Option<f64>,
 }
 
+/// Table 2's refresh columns: `selective`'s construction per frame when every frame rebuilds
+/// everything (`--refresh all`, the paper's measure) and when frames rebuild only what moves
+/// (`--refresh moving`: nothing in a static view after its first frame).
+#[derive(Clone, Debug, Serialize)]
+pub struct RefreshRow {
+    pub scene: String,
+    pub motion: &'static str,
+    pub frames: u32,
+    pub construction_all_ms: f64,
+    pub construction_moving_ms: f64,
+    /// moving / all.
+    pub construction_ratio: f64,
+    pub total_all_ms: f64,
+    pub total_moving_ms: f64,
+}
+
 /// Table 3: speed-ups.
 #[derive(Clone, Debug, Serialize)]
 pub struct SpeedupRow {
@@ -163,6 +179,7 @@ pub struct Tables {
     pub layouts: Vec<LayoutRow>,
     pub peers: Vec<PeerRow>,
     pub table2: Vec<StageRow>,
+    pub refresh: Vec<RefreshRow>,
     pub table3: Vec<SpeedupRow>,
     pub coverage: Vec<CoveragePoint>,
     pub coverage_fit: Vec<FitRow>,
@@ -177,6 +194,7 @@ impl Tables {
             layouts: Vec::new(),
             peers: Vec::new(),
             table2: Vec::new(),
+            refresh: Vec::new(),
             table3: Vec::new(),
             coverage: Vec::new(),
             coverage_fit: Vec::new(),
@@ -233,6 +251,17 @@ impl Tables {
             for frame in [&s.none, &s.full, &s.selective] {
                 t.table2.push(stage_row(frame, reflective, paper));
             }
+            let (all, kept) = (&s.selective.table2_ms, &s.selective_kept.table2_ms);
+            t.refresh.push(RefreshRow {
+                scene: name.clone(),
+                motion: "static",
+                frames: results.settings.repeat,
+                construction_all_ms: all.construction,
+                construction_moving_ms: kept.construction,
+                construction_ratio: kept.construction / all.construction.max(1e-9),
+                total_all_ms: all.total,
+                total_moving_ms: kept.total,
+            });
             let total = |f: &FrameStats| f.table2_ms.total;
             let p3 = paper.table3.get(name);
             t.table3.push(SpeedupRow {
@@ -262,6 +291,20 @@ impl Tables {
         }
         if let Some(flythrough) = &results.flythrough {
             t.peers.extend(peer_rows(flythrough));
+            // The first run is selective with --refresh all; the one so named, with moving.
+            let moving = flythrough.runs.iter().find(|r| r.peer.ends_with(REFRESH_MOVING_LABEL));
+            if let (Some(all), Some(moving)) = (flythrough.runs.first(), moving) {
+                t.refresh.push(RefreshRow {
+                    scene: flythrough.scene.clone(),
+                    motion: "flythrough",
+                    frames: flythrough.frames,
+                    construction_all_ms: all.construction_ms,
+                    construction_moving_ms: moving.construction_ms,
+                    construction_ratio: moving.construction_ms / all.construction_ms.max(1e-9),
+                    total_all_ms: all.total_ms.unwrap_or(0.0),
+                    total_moving_ms: moving.total_ms.unwrap_or(0.0),
+                });
+            }
         }
         t
     }
@@ -273,6 +316,7 @@ impl Tables {
         write_rows(out, "layouts", &self.layouts)?;
         write_rows(out, "peers", &self.peers)?;
         write_rows(out, "table2", &self.table2)?;
+        write_rows(out, "refresh", &self.refresh)?;
         write_rows(out, "table3", &self.table3)?;
         write_rows(out, "coverage", &self.coverage)?;
         write_rows(out, "coverage_fit", &self.coverage_fit)?;

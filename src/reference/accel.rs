@@ -33,8 +33,13 @@ pub const ENGINE: &str = if cfg!(feature = "embree") {
 };
 
 /// Builds the acceleration structure over `triangles` (indices into `positions`; triangle id =
-/// position in the list) and runs `f` with it; returns what `f` returns and the build's ms.
-pub fn with_accel<R>(positions: &[Vec3], triangles: &[[u32; 3]], f: impl FnOnce(&dyn Accel) -> R) -> (R, f64) {
+/// position in the list) and runs `f` with it; returns what `f` returns and the build's ms, or
+/// the library's error (Embree 4 reports its failures: building, or tracing a ray).
+pub fn with_accel<R>(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    f: impl FnOnce(&dyn Accel) -> R,
+) -> anyhow::Result<(R, f64)> {
     #[cfg(feature = "embree")]
     {
         embree_backend::with_accel(positions, triangles, f)
@@ -45,7 +50,7 @@ pub fn with_accel<R>(positions: &[Vec3], triangles: &[[u32; 3]], f: impl FnOnce(
     }
     #[cfg(not(any(feature = "embree", feature = "embree4")))]
     {
-        with_obvhs(positions, triangles, f)
+        Ok(with_obvhs(positions, triangles, f))
     }
 }
 
@@ -141,7 +146,11 @@ mod embree_backend {
         }
     }
 
-    pub fn with_accel<R>(positions: &[Vec3], triangles: &[[u32; 3]], f: impl FnOnce(&dyn Accel) -> R) -> (R, f64) {
+    pub fn with_accel<R>(
+        positions: &[Vec3],
+        triangles: &[[u32; 3]],
+        f: impl FnOnce(&dyn Accel) -> R,
+    ) -> anyhow::Result<(R, f64)> {
         let device = Device::new();
         let start = Instant::now();
         // One geometry: Embree's primID is the triangle's place in `triangles`.
@@ -162,7 +171,7 @@ mod embree_backend {
         scene.attach_geometry(geometry);
         let committed = scene.commit();
         let build_ms = start.elapsed().as_secs_f64() * 1e3;
-        (f(&EmbreeAccel(&committed)), build_ms)
+        Ok((f(&EmbreeAccel(&committed)), build_ms))
     }
 }
 
@@ -173,9 +182,12 @@ mod embree4_backend {
     use embree4_rs::{CommittedScene, Device, Scene, SceneOptions};
     use embree4_sys::RTCRay;
     use glam::Vec3;
+    use std::sync::Mutex;
     use std::time::Instant;
 
-    struct Embree4Accel(CommittedScene);
+    /// The scene, and the first error Embree reported while tracing (a ray that failed is
+    /// answered as a miss; `with_accel` then returns the error instead of the result).
+    struct Embree4Accel(CommittedScene, Mutex<Option<String>>);
 
     impl Accel for Embree4Accel {
         fn first_hit(&self, o: Vec3, d: Vec3, t_min: f32) -> Option<Hit> {
@@ -193,8 +205,14 @@ mod embree4_backend {
                 id: 0,
                 flags: 0,
             };
-            // An error here is Embree's own failure, not a miss: the reference stops.
-            let hit = self.0.intersect_1(ray, None).expect("Embree 4 failed to trace a ray")?;
+            let hit = match self.0.intersect_1(ray, None) {
+                Ok(hit) => hit?,
+                Err(e) => {
+                    let mut first = self.1.lock().unwrap_or_else(|p| p.into_inner());
+                    first.get_or_insert_with(|| format!("{e:?}"));
+                    return None;
+                }
+            };
             Some(Hit {
                 triangle: hit.hit.primID,
                 t: hit.ray.tfar,
@@ -204,7 +222,11 @@ mod embree4_backend {
         }
     }
 
-    pub fn with_accel<R>(positions: &[Vec3], triangles: &[[u32; 3]], f: impl FnOnce(&dyn Accel) -> R) -> (R, f64) {
+    pub fn with_accel<R>(
+        positions: &[Vec3],
+        triangles: &[[u32; 3]],
+        f: impl FnOnce(&dyn Accel) -> R,
+    ) -> anyhow::Result<(R, f64)> {
         let start = Instant::now();
         let build = || -> anyhow::Result<CommittedScene> {
             let device = Device::try_new(None)?;
@@ -216,8 +238,13 @@ mod embree4_backend {
             scene.attach_geometry(&mesh)?;
             scene.commit()
         };
-        let committed = build().expect("Embree 4 could not build the scene");
+        let committed = build().map_err(|e| anyhow::anyhow!("Embree 4 could not build the scene: {e}"))?;
         let build_ms = start.elapsed().as_secs_f64() * 1e3;
-        (f(&Embree4Accel(committed)), build_ms)
+        let accel = Embree4Accel(committed, Mutex::new(None));
+        let result = f(&accel);
+        match accel.1.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            Some(e) => anyhow::bail!("Embree 4 failed to trace a ray: {e}"),
+            None => Ok((result, build_ms)),
+        }
     }
 }

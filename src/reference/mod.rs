@@ -186,10 +186,13 @@ pub struct RayTraceStats {
     pub threads: usize,
 }
 
+/// A ray's nearest hit: the triangle id and the distance.
+pub type RayHit = (u32, f32);
+
 /// Traces `rays` through `scene` (posed at the time the rays were made) on every core:
 /// closest hits only, no alpha test and no shading, timed apart from building. Returns each
 /// ray's hit (triangle id, distance) and the timings.
-pub fn trace_rays(scene: &Scene, rays: &[ReflectionRay]) -> (Vec<Option<(u32, f32)>>, RayTraceStats) {
+pub fn trace_rays(scene: &Scene, rays: &[ReflectionRay]) -> Result<(Vec<Option<RayHit>>, RayTraceStats)> {
     let flat = Flat::new(scene);
     let ((hits, trace_ms), build_ms) = with_accel(&flat.positions, &flat.indices(), |accel| {
         let start = std::time::Instant::now();
@@ -199,7 +202,7 @@ pub fn trace_rays(scene: &Scene, rays: &[ReflectionRay]) -> (Vec<Option<(u32, f3
             .map(|r| closest_hit(accel, r.origin, r.direction, r.t_min, r.skip).map(|h| (h.triangle, h.t)))
             .collect();
         (hits, start.elapsed().as_secs_f64() * 1e3)
-    });
+    })?;
     let stats = RayTraceStats {
         rays: rays.len() as u64,
         hits: hits.iter().flatten().count() as u64,
@@ -208,7 +211,7 @@ pub fn trace_rays(scene: &Scene, rays: &[ReflectionRay]) -> (Vec<Option<(u32, f3
         mrays_per_s: rays.len() as f64 / (trace_ms * 1e3).max(1e-9),
         threads: rayon::current_num_threads(),
     };
-    (hits, stats)
+    Ok((hits, stats))
 }
 
 /// Renders `view` of `scene` (8-bit sRGB); `progress` shows a bar on the terminal.
@@ -235,7 +238,7 @@ pub fn render_linear(scene: &Scene, view: &View, s: &ReferenceSettings, progress
     let flat = Flat::new(scene);
     let (image, _) = with_accel(&flat.positions, &flat.indices(), |accel| {
         trace_image(&flat, accel, view, s, progress)
-    });
+    })?;
     Ok(image)
 }
 

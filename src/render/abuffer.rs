@@ -15,7 +15,9 @@ use super::stats::{AbufferStats, AxisStats};
 use super::voxels::Voxels;
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
+use crate::scene::{Bounds, SceneBox};
 use anyhow::Result;
+use glam::Vec3;
 use serde::Serialize;
 
 /// Which projections store a fragment.
@@ -319,6 +321,16 @@ impl Abuffers {
             Storage::Packed { lists, .. } => Some(lists),
             Storage::Paged { .. } => None,
         }
+    }
+
+    /// Selective refresh: the moving meshes are inside `bounds` of `scene_box` in this frame;
+    /// the packed layout's trace walks their lists there only (the paged lists hold them with
+    /// the static entries).
+    pub fn set_moving_bounds(&self, gpu: &Gpu, scene_box: SceneBox, bounds: Bounds) {
+        let Some(lists) = self.packed() else { return };
+        // In texels, and one around (a fragment is kept within a texel its triangle touches).
+        let texels = |p: Vec3| (p - scene_box.min) / scene_box.size * self.resolution as f32;
+        lists.set_moving_region(gpu, texels(bounds.min) - 1.0, texels(bounds.max) + 1.0);
     }
 
     /// Bytes beside the entries and offsets that selective refresh keeps (the paged lists'

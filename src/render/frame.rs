@@ -252,6 +252,15 @@ impl<'g> Renderer<'g> {
         self.settings.refresh == Refresh::Moving && self.animate.is_some()
     }
 
+    /// What later frames rebuild. Where something moves the representation is made anew for
+    /// the new mode (`--refresh moving` keeps a static part that `all` has no room for).
+    pub fn set_refresh(&mut self, refresh: Refresh) {
+        if refresh != self.settings.refresh && self.animate.is_some() {
+            self.representation = None;
+        }
+        self.settings.refresh = refresh;
+    }
+
     /// Scenario `bvh`'s tree and trace, made on first use (its tree is built by the frame).
     fn bvh_trace(&mut self) -> &mut BvhTrace {
         if self.bvh.is_none() {
@@ -384,14 +393,17 @@ impl<'g> Renderer<'g> {
             // Tests only: a frame in which the device reports an error.
             gpu.provoke_validation_error();
         }
+        // Where the moving meshes are at this frame's time.
+        let mut moved = None;
         if let Some(animate) = &self.animate {
-            let moved = animate.prepare(gpu, self.time);
+            let now = animate.prepare(gpu, self.time);
+            moved = Some(now);
             if let Some(swept) = self.moving_bounds
-                && !swept.contains(&moved)
+                && !swept.contains(&now)
             {
                 // Outside the bounds computed for the motion (its sampling missed a corner): a
                 // box that holds it, with room to spare, and everything built anew in it.
-                let grown = Bounds::union([swept, moved]);
+                let grown = Bounds::union([swept, now]);
                 let room = (grown.max - grown.min) * 0.05;
                 let grown = Bounds {
                     min: grown.min - room,
@@ -490,6 +502,9 @@ impl<'g> Renderer<'g> {
         if let Some(rep) = representation.as_mut().filter(|_| builds.contains(&Geometry::Static)) {
             let moving = self.moving_bounds.map(|b| (self.scene_box, b));
             rep.voxels.set_moving_bounds(gpu, &self.scene, &rep.grid, moving);
+        }
+        if let (Some(rep), Some(now), true) = (&representation, moved, moving_only) {
+            rep.abuffers.set_moving_bounds(gpu, self.scene_box, now);
         }
         if let Some(rep) = representation.as_mut().filter(|_| !builds.is_empty()) {
             // 2. Coarse layer: conservative voxels with averaged |normals| (§3.2.1).

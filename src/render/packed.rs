@@ -10,6 +10,7 @@ use super::scene_gpu::Geometry;
 use crate::gpu::{Gpu, layout};
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
 
 /// Texels per scan block (`SCAN_BLOCK` in `packed.wgsl`).
 const SCAN_BLOCK: u64 = 1024;
@@ -90,6 +91,9 @@ pub struct PackedLists {
     lists: ListSet,
     /// Selective refresh: the moving meshes' lists, rebuilt each frame.
     moving: Option<Box<ListSet>>,
+    /// The box the moving meshes are in now (A-buffer texels: min, max as `vec4`s), which the
+    /// trace walks apart through their lists.
+    moving_region: wgpu::Buffer,
     /// The sort's indirect arguments.
     sort_args: wgpu::Buffer,
     sort_args_group: wgpu::BindGroup,
@@ -142,7 +146,8 @@ impl PackedLists {
             layout::buffer(2, stages, storage),
         ];
         if read_only {
-            // The moving meshes' offsets (selective refresh; else the scene's again).
+            // The moving meshes' texels per axis and offsets (selective refresh; else unused).
+            entries.push(layout::buffer(1, stages, storage));
             entries.push(layout::buffer(3, stages, storage));
         } else {
             entries.push(layout::buffer(1, stages, storage));
@@ -234,6 +239,7 @@ impl PackedLists {
             long_keys,
             lists: ListSet::new(gpu, texels, "packed"),
             moving: moving.then(|| Box::new(ListSet::new(gpu, texels, "packed moving"))),
+            moving_region: entries::storage_buffer(gpu, "packed moving region", 32),
             sort_args,
             sort_args_group,
             entries,
@@ -288,6 +294,7 @@ impl PackedLists {
         let moving_offsets = &self.moving.as_deref().unwrap_or(&self.lists).offsets;
         let mut read = vec![
             entries::bind(0, &self.lists.params),
+            entries::bind(1, &self.moving_region),
             entries::bind(2, &self.lists.offsets),
             entries::bind(3, moving_offsets),
         ];
@@ -321,6 +328,14 @@ impl PackedLists {
                 entries: &bound,
             }));
         }
+    }
+
+    /// Selective refresh: the box (A-buffer texels) that holds the moving meshes' fragments
+    /// in this frame; the trace walks their lists there only.
+    pub fn set_moving_region(&self, gpu: &Gpu, min: Vec3, max: Vec3) {
+        let words = [min.extend(0.0), max.extend(0.0)];
+        gpu.queue
+            .write_buffer(&self.moving_region, 0, bytemuck::cast_slice(&words));
     }
 
     /// The lists that hold `geometry`'s entries.

@@ -47,9 +47,9 @@ impl std::fmt::Display for Scenario {
 pub enum Refresh {
     /// Everything, every frame: the paper's measurement.
     All,
-    /// Only what moved: a scene in which nothing moves is built on its first frame and kept
-    /// while the scenario's mode stays (the camera moving is not the scene moving). A scene in
-    /// which something moves is still rebuilt whole every frame.
+    /// Only what moves: the static meshes' voxels and entries are built on the first frame and
+    /// kept while the scenario's mode stays (the camera moving is not the scene moving); each
+    /// frame rebuilds the moving meshes' alone.
     #[default]
     Moving,
 }

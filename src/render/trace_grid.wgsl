@@ -142,7 +142,8 @@ fn consider_entry(s: ptr<function, TexelSearch>, e: Entry, w: vec2<f32>, t_here:
 
 // Searches voxel `cell`'s dominant A-buffer along the ray o + t·d (A-buffer texel units) for
 // t in [t0, t1]: a 2D-DDA over the texels the ray crosses in that projection.
-fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> Hit {
+// `moving`: the moving meshes' lists (selective refresh, packed) instead of the scene's.
+fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, moving: bool) -> Hit {
     let s = f32(grid.abuffer / grid.voxels);
     let ou = to_uvw(o, axis);
     let du = to_uvw(d, axis);
@@ -168,7 +169,7 @@ fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32,
         let wa = ou.z + du.z * t;
         let wb = ou.z + du.z * t_exit;
         work_texels += 1u;
-        let h = search_texel(axis, vec2<u32>(texel), vec2<f32>(min(wa, wb) - 0.5, max(wa, wb) + 0.5), t, t_exit);
+        let h = search_texel(axis, vec2<u32>(texel), vec2<f32>(min(wa, wb) - 0.5, max(wa, wb) + 0.5), t, t_exit, moving);
         if h.found {
             return h;
         }
@@ -190,20 +191,37 @@ fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32,
     return miss();
 }
 
-// The first stored surface along o + t·d (texel units, d unit length), t > 0.
+// The first stored surface along o + t·d (texel units, d unit length), t > 0. With selective
+// refresh of the packed layout the moving meshes' lists are walked apart, after the scene's,
+// and only inside the box that holds the moving meshes now and before the scene's hit: the
+// nearer hit wins. (Searching both lists at every texel made llvmpipe's whole trace 1.2–1.5×
+// slower, though the moving lists are almost always empty; the second walk is code after the
+// first, which leaves the first one's loop as it was.)
 fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
     search.o = o;
     search.d = d;
     search.skip = skip;
-    let m = f32(grid.abuffer);
+    let h = walk(o, d, vec3<f32>(0.0), vec3<f32>(f32(grid.abuffer)), 3.4e38, false);
+    if MOVING_LISTS {
+        let b = moving_region;
+        let moved = walk(o, d, b[0].xyz, b[1].xyz, select(3.4e38, h.t, h.found), true);
+        if moved.found && (!h.found || moved.t < h.t) {
+            return moved;
+        }
+    }
+    return h;
+}
+
+// The 3D-DDA over the voxels of the box [lo, hi] (texels) up to t_max, searching each filled
+// voxel's dominant A-buffer (the scene's lists, or the moving meshes').
+fn walk(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, t_max: f32, moving: bool) -> Hit {
     let s = f32(grid.abuffer / grid.voxels);
     let n = grid.voxels;
-    // Clip to the box [0, M]³.
     let inv = 1.0 / select(d, vec3<f32>(1e-30), abs(d) < vec3<f32>(1e-30));
-    let ta = (vec3<f32>(0.0) - o) * inv;
-    let tb = (vec3<f32>(m) - o) * inv;
+    let ta = (lo - o) * inv;
+    let tb = (hi - o) * inv;
     let t_enter = max(max(max(min(ta.x, tb.x), min(ta.y, tb.y)), min(ta.z, tb.z)), 0.0);
-    let t_leave = min(min(max(ta.x, tb.x), max(ta.y, tb.y)), max(ta.z, tb.z));
+    let t_leave = min(min(min(max(ta.x, tb.x), max(ta.y, tb.y)), max(ta.z, tb.z)), t_max);
     if t_enter >= t_leave {
         return miss();
     }
@@ -218,7 +236,7 @@ fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
         let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t_leave);
         let state = voxel_states[voxel_index(vec3<u32>(cell), n)];
         if (state >> 24u) > 0u {
-            let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit);
+            let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit, moving);
             if h.found {
                 return h;
             }

@@ -3,21 +3,15 @@
 // search reads on only while entries stay inside it (the paper's "linear + binary search",
 // §3.1.2). The probes of the binary search count as entries loaded.
 
-fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: f32) -> Hit {
+fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: f32, moving: bool) -> Hit {
     let m = grid.abuffer;
     let t = axis * m * m + texel.y * m + texel.x;
-    var s = texel_search();
-    search_list(&s, offsets[t], offsets[t + 1u], w, t_here, t_exit);
-    if MOVING_LISTS {
-        // Selective refresh: the moving meshes' entries of the texel, sorted apart.
-        search_list(&s, moving_offsets[t], moving_offsets[t + 1u], w, t_here, t_exit);
+    var end = offsets[t + 1u];
+    var lo = offsets[t];
+    if moving {
+        end = moving_offsets[t + 1u];
+        lo = moving_offsets[t];
     }
-    return texel_result(s);
-}
-
-// The entries begin..end (sorted by depth) that lie in the depth window.
-fn search_list(s: ptr<function, TexelSearch>, begin: u32, end: u32, w: vec2<f32>, t_here: f32, t_exit: f32) {
-    var lo = begin;
     var hi = end;
     // The first entry with depth >= w.x (32 halvings cover any u32 range).
     for (var k = 0u; k < 32u && lo < hi; k++) {
@@ -29,12 +23,14 @@ fn search_list(s: ptr<function, TexelSearch>, begin: u32, end: u32, w: vec2<f32>
             hi = mid;
         }
     }
+    var s = texel_search();
     for (var i = lo; i < end && i - lo < MAX_LIST; i++) {
         let e = load_entry(i);
         work_loaded += 1u;
         if entry_depth(e) > w.y {
             break;
         }
-        consider_entry(s, e, w, t_here, t_exit);
+        consider_entry(&s, e, w, t_here, t_exit);
     }
+    return texel_result(s);
 }

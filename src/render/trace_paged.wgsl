@@ -1,7 +1,8 @@
 // The texel search of the paged layout (pool_read.wgsl): the texel's whole list, page by page,
 // every entry filtered by depth (the paper's §3.1.2).
 
-fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: f32) -> Hit {
+// (`moving` is never true: the paged lists hold the moving meshes' entries with the rest.)
+fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: f32, moving: bool) -> Hit {
     let m = grid.abuffer;
     let head = heads[axis * m * m + texel.y * m + texel.x];
     var page = head >> 3u;
