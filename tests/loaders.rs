@@ -82,7 +82,7 @@ fn gltf_with_transform_material_and_camera() {
       ],
       "cameras": [{"type": "perspective", "name": "cam", "perspective": {"yfov": 0.8, "znear": 0.1}}],
       "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}],
-      "materials": [{"name": "chrome", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1.0, 1.0], "metallicFactor": 0.75}}],
+      "materials": [{"name": "chrome", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1.0, 1.0], "metallicFactor": 0.75, "roughnessFactor": 0.0}}],
       "buffers": [{"uri": "tri.bin", "byteLength": 36}],
       "bufferViews": [{"buffer": 0, "byteLength": 36}],
       "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
@@ -98,7 +98,12 @@ fn gltf_with_transform_material_and_camera() {
         "missing normals become the face normal"
     );
     let m = &s.materials[s.material_index("chrome").unwrap()];
-    assert_eq!(m.reflectivity, 0.75, "metallicFactor is the reflectivity");
+    // A smooth surface: its metal share mirrors, the rest reflects as a dielectric (4%).
+    assert!(
+        (m.reflectivity - (0.75 + 0.25 * 0.04)).abs() < 1e-6,
+        "{}",
+        m.reflectivity
+    );
     assert_eq!(m.diffuse, Vec3::new(0.5, 0.25, 1.0));
     let cam = s.view(Some("cam")).unwrap();
     assert_eq!(cam.eye, Vec3::new(0.0, 0.0, 5.0));
@@ -384,4 +389,185 @@ fn bad_motions_are_named() {
         let e = error_of(scene::load(write(dir.path(), name, text).to_str().unwrap()));
         assert!(e.contains(name) && e.contains(wanted), "{name}: {e}");
     }
+}
+
+/// A unit cube (24 vertices: four per face, with normals and UVs) in `box.bin`; returns the
+/// glTF JSON's buffer, views and accessors (POSITION 0, NORMAL 1, TEXCOORD_0 2, indices 3) and
+/// the cube's UVs.
+fn write_cube(dir: &Path) -> (String, Vec<Vec2>) {
+    let (mut positions, mut normals, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::new(), Vec::<u16>::new());
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let n = Vec3::from_array(std::array::from_fn(|k| if k == axis { sign } else { 0.0 }));
+            let (u, v) = (n.any_orthonormal_vector(), n.cross(n.any_orthonormal_vector()));
+            let base = positions.len() as u16;
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                positions.push(0.5 * (n + u * a + v * b));
+                normals.push(n);
+                uvs.push(Vec2::new(0.5 * (a + 1.0), 0.25 * (b + 1.0)));
+            }
+            indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    let mut bytes: Vec<u8> = Vec::new();
+    for p in &positions {
+        bytes.extend(bytemuck::bytes_of(&p.to_array()));
+    }
+    for n in &normals {
+        bytes.extend(bytemuck::bytes_of(&n.to_array()));
+    }
+    for t in &uvs {
+        bytes.extend(bytemuck::bytes_of(&t.to_array()));
+    }
+    bytes.extend(bytemuck::cast_slice(&indices));
+    std::fs::write(dir.join("box.bin"), &bytes).unwrap();
+    let json = format!(
+        r#""buffers": [{{"uri": "box.bin", "byteLength": {len}}}],
+      "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 288}}, {{"buffer": 0, "byteOffset": 288, "byteLength": 288}},
+                      {{"buffer": 0, "byteOffset": 576, "byteLength": 192}}, {{"buffer": 0, "byteOffset": 768, "byteLength": 72}}],
+      "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 24, "type": "VEC3", "min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]}},
+                    {{"bufferView": 1, "componentType": 5126, "count": 24, "type": "VEC3"}},
+                    {{"bufferView": 2, "componentType": 5126, "count": 24, "type": "VEC2"}},
+                    {{"bufferView": 3, "componentType": 5123, "count": 36, "type": "SCALAR"}}]"#,
+        len = bytes.len()
+    );
+    (json, uvs)
+}
+
+/// A glTF file of the cube with material 0 of `materials`, the nodes after the cube's (node 0)
+/// and `extra` top-level members.
+fn write_cube_gltf(dir: &Path, materials: &str, nodes: &[&str], extra: &str) -> std::path::PathBuf {
+    let (buffers, _) = write_cube(dir);
+    let nodes_after: String = nodes.iter().map(|n| format!(", {n}")).collect();
+    let roots: Vec<String> = (0..=nodes.len()).map(|i| i.to_string()).collect();
+    let text = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [{roots}]}}],
+      "nodes": [{{"mesh": 0}}{nodes_after}],
+      "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3, "material": 0}}]}}],
+      "materials": [{materials}],
+      {buffers}{extra}}}"#,
+        roots = roots.join(", ")
+    );
+    write(dir, "box.gltf", &text)
+}
+
+/// glTF's metallic-roughness factors as this renderer's mirror reflection: only smooth
+/// surfaces reflect; glTF's defaults (metallic 1, roughness 1) reflect nothing.
+#[test]
+fn gltf_metallic_roughness_maps_to_a_sharp_reflection_only_when_smooth() {
+    let dir = tempfile::tempdir().unwrap();
+    let materials = r#"{"name": "box", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.0, 0.0, 1.0]}},
+        {"name": "mirror", "pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.0}},
+        {"name": "glass", "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.0}},
+        {"name": "brushed", "pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.225}},
+        {"name": "plastic", "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.5}}"#;
+    let s = scene::load(write_cube_gltf(dir.path(), materials, &[], "").to_str().unwrap()).unwrap();
+    let r = |name: &str| s.materials[s.material_index(name).unwrap()].reflectivity;
+    assert_eq!(r("box"), 0.0, "the defaults: rough, so no mirror");
+    assert_eq!(r("mirror"), 1.0);
+    assert!((r("glass") - 0.04).abs() < 1e-6, "a smooth dielectric: 4%");
+    assert!(
+        (r("brushed") - 0.5).abs() < 1e-6,
+        "half way to no mirror: {}",
+        r("brushed")
+    );
+    assert_eq!(r("plastic"), 0.0);
+}
+
+/// Khronos' `Box` (a red base colour, metallic and roughness at their defaults) renders as a
+/// red, rough box — not an invisible mirror — and under the file's own light.
+#[test]
+fn the_red_box_is_red() {
+    let dir = tempfile::tempdir().unwrap();
+    let materials = r#"{"name": "red", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.0, 0.0, 1.0]}}"#;
+    let nodes = [
+        r#"{"camera": 0, "translation": [0.3, 0.2, 3.0]}"#,
+        r#"{"extensions": {"KHR_lights_punctual": {"light": 0}}, "translation": [1.0, 2.0, 3.0]}"#,
+    ];
+    let extra = r#", "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+      "extensionsUsed": ["KHR_lights_punctual"],
+      "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 20.0}]}}"#;
+    let s = scene::load(write_cube_gltf(dir.path(), materials, &nodes, extra).to_str().unwrap()).unwrap();
+    assert_eq!(s.lights.len(), 1, "the file's light, no default one");
+    let gpu = common::gpu();
+    let mut r = srrt::Renderer::new(&gpu, &s, 96, 64).unwrap();
+    let view = s.view(None).unwrap();
+    let camera = srrt::Camera::new(view, 96, 64, s.bounds());
+    let stats = r.render(&camera, &view.name, srrt::Scenario::Selective).unwrap();
+    assert_eq!(stats.reflective_pixels, 0, "nothing of the box is a mirror");
+    let image = r.read_output().unwrap();
+    let centre = image.get_pixel(48, 32).0;
+    assert!(
+        centre[0] > 60 && centre[0] as u32 > 4 * centre[1] as u32 && centre[0] as u32 > 4 * centre[2] as u32,
+        "the box's centre is red: {centre:?}"
+    );
+}
+
+/// `KHR_texture_transform` on the base colour texture (required by the file): offset,
+/// rotation and scale baked into the UVs, as the extension's matrix T · R · S.
+#[test]
+fn gltf_texture_transform_is_baked_into_the_uvs() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png(dir.path(), "tex.png", 4, 4, [255, 255, 255, 255]);
+    let materials = r#"{"name": "atlas", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0,
+        "extensions": {"KHR_texture_transform": {"offset": [0.5, 0.25], "rotation": 1.5707964, "scale": [2.0, 3.0]}}}}}"#;
+    let extra = r#", "textures": [{"source": 0}], "images": [{"uri": "tex.png"}],
+      "extensionsUsed": ["KHR_texture_transform"], "extensionsRequired": ["KHR_texture_transform"]"#;
+    let path = write_cube_gltf(dir.path(), materials, &[], extra);
+    let (_, raw) = write_cube(dir.path());
+    let s = scene::load(path.to_str().unwrap()).unwrap();
+    let mesh = &s.meshes[0];
+    assert_eq!(mesh.uvs.len(), raw.len());
+    for (got, uv) in mesh.uvs.iter().zip(&raw) {
+        // Scaled (2u, 3v), turned a quarter counter-clockwise (−3v, 2u), moved by the offset.
+        let expected = Vec2::new(0.5 - 3.0 * uv.y, 0.25 + 2.0 * uv.x);
+        assert!((*got - expected).length() < 1e-5, "{uv} → {got}, expected {expected}");
+    }
+}
+
+/// `KHR_lights_punctual`: a point light where its node is, with its colour and intensity (the
+/// inverse-square falloff past a metre); a directional one far away against its direction.
+#[test]
+fn gltf_lights_become_the_scene_lights() {
+    let dir = tempfile::tempdir().unwrap();
+    let materials = r#"{"name": "grey"}"#;
+    let nodes = [
+        r#"{"extensions": {"KHR_lights_punctual": {"light": 0}}, "translation": [1.0, 2.0, 3.0]}"#,
+        r#"{"extensions": {"KHR_lights_punctual": {"light": 1}}}"#,
+    ];
+    let extra = r#", "extensionsUsed": ["KHR_lights_punctual"],
+      "extensions": {"KHR_lights_punctual": {"lights": [
+        {"type": "point", "color": [1.0, 0.5, 0.25], "intensity": 5.0},
+        {"type": "directional", "intensity": 3.0}]}}"#;
+    let s = scene::load(write_cube_gltf(dir.path(), materials, &nodes, extra).to_str().unwrap()).unwrap();
+    assert_eq!(s.lights.len(), 2);
+    let point = &s.lights[0];
+    assert_eq!(point.position, Vec3::new(1.0, 2.0, 3.0));
+    assert_eq!(
+        (point.color, point.intensity, point.range),
+        (Vec3::new(1.0, 0.5, 0.25), 5.0, 1.0)
+    );
+    // Shining down −z (the node's default): placed far along +z, lux × 2 halved at the scene.
+    let sun = &s.lights[1];
+    assert!(
+        sun.position.z > 100.0 && sun.position.x.abs() < 1e-3 && sun.position.y.abs() < 1e-3,
+        "{sun:?}"
+    );
+    assert_eq!(sun.intensity, 6.0);
+    let at_scene = sun.intensity / (1.0 + (sun.position.length() / sun.range).powi(2));
+    assert!((at_scene - 3.0).abs() < 0.01, "{at_scene}");
+}
+
+/// A file that requires an extension this renderer does not read is refused, naming it.
+#[test]
+fn an_unsupported_required_gltf_extension_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let extra =
+        r#", "extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"]"#;
+    let path = write_cube_gltf(dir.path(), r#"{"name": "grey"}"#, &[], extra);
+    let e = error_of(scene::load(path.to_str().unwrap()));
+    assert!(
+        e.contains("box.gltf") && e.contains("KHR_draco_mesh_compression"),
+        "{e}"
+    );
 }

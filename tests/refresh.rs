@@ -187,6 +187,20 @@ fn check_moving_scene(name: &str, layout: AbufferLayout, frames: u32) {
             rebuilt.moving.len(),
             "{what}: the moving meshes' entries"
         );
+        // The voxels the trace walks the moving lists through: every one a moving fragment is in.
+        for e in &kept.moving {
+            let [x, y, z] = e.voxel.map(|c| c as usize);
+            let state = kept_states[(z * 32 + y) * 32 + x];
+            assert!(
+                grid::holds_moving_fragments(state),
+                "{what}: voxel {:?} unmarked",
+                e.voxel
+            );
+        }
+        assert!(
+            !rebuilt_states.iter().any(|&s| grid::holds_moving_fragments(s)),
+            "{what}"
+        );
         // The static geometry's entries: those of the full rebuild but in those voxels, and
         // never changed after the first frame.
         let apart = |s: &Stored| -> Vec<(usize, usize, u32)> {

@@ -72,7 +72,12 @@ pub fn dominant_axis(state: u32) -> usize {
     largest_axis(Vec3::new(x as f32, y as f32, z as f32))
 }
 
-/// The voxel's fragment count (saturating at 255); 0 means empty.
+/// The voxel's fragment count (saturating at 127); 0 means empty.
 pub fn voxel_count(state: u32) -> u32 {
-    state >> 24
+    (state >> 24) & 0x7f
+}
+
+/// Whether the voxel holds moving fragments (selective refresh; bit 31).
+pub fn holds_moving_fragments(state: u32) -> bool {
+    state >> 31 == 1
 }

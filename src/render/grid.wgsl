@@ -3,8 +3,8 @@
 // (u, v, w): u, v across the projection and w, the depth, along the axis:
 //   axis 0 (x): (y, z, x)    axis 1 (y): (z, x, y)    axis 2 (z): (x, y, z)
 // A voxel's packed state has the layout of Crassin & Green's RGBA8 moving average: the average
-// of |normal| in bytes 0–2 and a saturating count in byte 3 (voxels.wgsl resolves it from
-// exact sums).
+// of |normal| in bytes 0–2 and a count saturating at 127 in bits 24–30 (voxels.wgsl resolves
+// it from exact sums); bit 31 (selective refresh) marks a voxel that holds moving fragments.
 
 struct Grid {
     box_min: vec3<f32>,
@@ -40,6 +40,8 @@ fn from_uvw_f32(q: vec3<f32>, axis: u32) -> vec3<f32> {
         default: { return q; }
     }
 }
+
+const MOVING_FRAGMENTS: u32 = 0x80000000u;
 
 fn voxel_index(cell: vec3<u32>, n: u32) -> u32 {
     return (cell.z * n + cell.y) * n + cell.x;

@@ -235,7 +235,8 @@ fn walk(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, t_max: f32, mo
     for (var i = 0u; i < 3u * n + 3u; i++) {
         let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t_leave);
         let state = voxel_states[voxel_index(vec3<u32>(cell), n)];
-        if (state >> 24u) > 0u {
+        // The scene's filled voxels, or those that hold moving fragments now.
+        if select((state >> 24u) > 0u, (state & MOVING_FRAGMENTS) != 0u, moving) {
             let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit, moving);
             if h.found {
                 return h;

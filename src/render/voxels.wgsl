@@ -131,11 +131,13 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
 }
 
 // The sums into each voxel's packed state: the average |normal| in bytes 0–2 and the count,
-// saturating at 255, in byte 3 (grid.wgsl). Also counts the filled voxels for the statistics
+// saturating at 127, in byte 3 (grid.wgsl). Also counts the filled voxels for the statistics
 // (one atomic per workgroup), so that no other pass walks the grid. Over the region: with
 // keep_static (selective refresh), a voxel that holds static fragments keeps the state the
 // static build gave it, so static entries never change axis ("the static axis wins"); every
 // other voxel of the region takes the moving meshes' state, or none (where they have left).
+// Either way MOVING_FRAGMENTS marks the voxels that hold moving fragments now (the trace walks
+// the moving lists through those only).
 var<workgroup> filled_in_group: atomic<u32>;
 
 @compute @workgroup_size(256)
@@ -146,8 +148,11 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
     if index < size.x * size.y * size.z {
         let cell = region.origin + vec3<u32>(index % size.x, (index / size.x) % size.y, index / (size.x * size.y));
         let voxel = voxel_index(cell, grid.voxels);
-        if region.keep_static == 0u || static_fragments[voxel] == 0u {
-            let count = atomicLoad(&fragments[index]);
+        let count = atomicLoad(&fragments[index]);
+        let moving = select(0u, MOVING_FRAGMENTS, region.keep_static != 0u && count > 0u);
+        if region.keep_static != 0u && static_fragments[voxel] > 0u {
+            atomicStore(&voxels[voxel], (atomicLoad(&voxels[voxel]) & ~MOVING_FRAGMENTS) | moving);
+        } else {
             var state = 0u;
             if count > 0u {
                 if count > (1u << 20u) {
@@ -155,10 +160,10 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
                 }
                 let sum = vec3<f32>(f32(atomicLoad(&sum_x[index])), f32(atomicLoad(&sum_y[index])), f32(atomicLoad(&sum_z[index])));
                 let average = sum / (f32(count) * FIXED_ONE);
-                state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 255u) << 24u);
+                state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 127u) << 24u);
                 atomicAdd(&filled_in_group, 1u);
             }
-            atomicStore(&voxels[voxel], state);
+            atomicStore(&voxels[voxel], state | moving);
         }
     }
     workgroupBarrier();

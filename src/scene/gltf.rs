@@ -1,20 +1,82 @@
 //! glTF 2.0 (`.gltf`, `.glb`) through the `gltf` crate: the default scene's node hierarchy with
-//! its transforms, triangle primitives, materials and perspective cameras.
+//! its transforms, triangle primitives, materials, perspective cameras, lights
+//! (`KHR_lights_punctual`) and texture transforms (`KHR_texture_transform`).
 //!
 //! Material mapping from metallic-roughness PBR to this renderer's model:
-//! - diffuse = `baseColorFactor.rgb` × `baseColorTexture` (sRGB);
-//! - **reflectivity = `metallicFactor`** (a metal is a mirror, a dielectric is not);
+//! - diffuse = `baseColorFactor.rgb` × `baseColorTexture` (sRGB), through the base colour
+//!   texture's `KHR_texture_transform` (baked into the primitive's UVs) and its `texCoord` set;
+//! - **reflectivity** — the mirror reflection's share — is that of a smooth surface only:
+//!   `sharpness(roughness) · (metallic + (1 − metallic) · 0.04)`, where sharpness is 1 up to
+//!   roughness [`MIRROR_ROUGHNESS`] and falls linearly to 0 at [`NO_MIRROR_ROUGHNESS`] (a rough
+//!   surface's reflection is a blur this renderer does not trace), and 0.04 is a dielectric's
+//!   reflectance at normal incidence. So glTF's defaults (metallic 1, roughness 1) reflect
+//!   nothing: Khronos' `Box` is a red, rough box, as in any glTF viewer. (Not yet: the metallic-
+//!   roughness texture, Fresnel's rise at grazing angles and a metal's tinted reflection.)
 //! - specular = 0.25·(1 − roughness), shininess = 2/roughness⁴ − 2 (the Blinn-Phong exponent
 //!   with the same highlight width), clamped to [1, 512];
 //! - `alphaMode: MASK` alpha-tests at `alphaCutoff`; `BLEND` is alpha-tested at 0.5 (there is
 //!   no transparency in this renderer).
+//!
+//! Lights: a point light (candela) becomes a point light of that intensity and range 1 m, whose
+//! falloff I / (1 + d²) is the inverse-square law past a metre; a spot light, the same (its cone
+//! is not modelled; a warning says so); a directional light (lux), a point light far away along
+//! the opposite of its direction, as bright as the lux figure at the scene. A file with lights
+//! gets no default light.
 
 use super::texture::Texture;
-use super::{Material, Mesh, SceneBuilder, View};
+use super::{Bounds, Material, Mesh, PointLight, SceneBuilder, View};
 use anyhow::{Result, anyhow};
 use glam::{Mat4, Vec2, Vec3};
 use std::collections::HashMap;
 use std::path::Path;
+
+/// Roughness up to which a glTF surface is a perfect mirror (see the module's mapping).
+pub const MIRROR_ROUGHNESS: f32 = 0.05;
+/// Roughness from which a glTF surface has no mirror reflection.
+pub const NO_MIRROR_ROUGHNESS: f32 = 0.4;
+/// A dielectric's reflectance at normal incidence (index of refraction 1.5).
+const DIELECTRIC_F0: f32 = 0.04;
+
+/// The mirror reflection's share of a metallic-roughness surface (see the module's mapping).
+pub fn reflectivity(metallic: f32, roughness: f32) -> f32 {
+    let span = NO_MIRROR_ROUGHNESS - MIRROR_ROUGHNESS;
+    let sharpness = ((NO_MIRROR_ROUGHNESS - roughness) / span).clamp(0.0, 1.0);
+    let metallic = metallic.clamp(0.0, 1.0);
+    sharpness * (metallic + (1.0 - metallic) * DIELECTRIC_F0)
+}
+
+/// The base colour texture's UV set and `KHR_texture_transform` (u, v) → M · (u, v, 1).
+#[derive(Clone, Copy)]
+struct UvMapping {
+    set: u32,
+    matrix: glam::Mat3,
+}
+
+impl UvMapping {
+    fn of(info: &::gltf::texture::Info) -> UvMapping {
+        let Some(t) = info.texture_transform() else {
+            return UvMapping {
+                set: info.tex_coord(),
+                matrix: glam::Mat3::IDENTITY,
+            };
+        };
+        // KHR_texture_transform: translation · rotation · scale, the rotation's columns
+        // (cos, sin) and (−sin, cos).
+        let (sin, cos) = t.rotation().sin_cos();
+        let rotation = glam::Mat3::from_cols(
+            glam::Vec3::new(cos, sin, 0.0),
+            glam::Vec3::new(-sin, cos, 0.0),
+            glam::Vec3::Z,
+        );
+        let matrix = glam::Mat3::from_translation(Vec2::from(t.offset()))
+            * rotation
+            * glam::Mat3::from_scale(Vec2::from(t.scale()));
+        UvMapping {
+            set: t.tex_coord().unwrap_or(info.tex_coord()),
+            matrix,
+        }
+    }
+}
 
 /// What the `gltf` crate's own validation indexes without a bounds check (it panics on a
 /// primitive whose POSITION names a missing accessor): every accessor a primitive names must
@@ -155,11 +217,13 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
         ::gltf::import(path).map_err(|e| anyhow!("{}: cannot load glTF: {e}", path.display()))?;
     let mut builder = SceneBuilder::default();
     let mut image_textures: HashMap<usize, Option<usize>> = HashMap::new();
+    // Per material: how its primitives' UVs map onto its base colour texture.
+    let mut uv_mappings: Vec<Option<UvMapping>> = Vec::new();
     for m in doc.materials() {
         let pbr = m.pbr_metallic_roughness();
         let base = pbr.base_color_factor();
         let mut mat = Material::new(m.name().unwrap_or("material"), Vec3::new(base[0], base[1], base[2]));
-        mat.reflectivity = pbr.metallic_factor().clamp(0.0, 1.0);
+        mat.reflectivity = reflectivity(pbr.metallic_factor(), pbr.roughness_factor());
         let roughness = pbr.roughness_factor().clamp(0.05, 1.0);
         mat.specular = Vec3::splat(0.25 * (1.0 - roughness));
         mat.shininess = (2.0 / roughness.powi(4) - 2.0).clamp(1.0, 512.0);
@@ -168,6 +232,7 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
             ::gltf::material::AlphaMode::Mask => m.alpha_cutoff().unwrap_or(0.5),
             ::gltf::material::AlphaMode::Blend => 0.5,
         };
+        uv_mappings.push(pbr.base_color_texture().map(|info| UvMapping::of(&info)));
         if let Some(info) = pbr.base_color_texture() {
             let index = info.texture().source().index();
             mat.diffuse_texture = *image_textures.entry(index).or_insert_with(|| {
@@ -193,6 +258,8 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
     // The nodes form trees (glTF 2.0 §3.5.3): a node met twice is a cycle or a shared child,
     // which would be walked forever or twice.
     let mut visited = vec![false; doc.nodes().len()];
+    // Directional lights (direction, colour, lux), placed once the scene's bounds are known.
+    let mut directional: Vec<(Vec3, Vec3, f32)> = Vec::new();
     while let Some((node, parent)) = stack.pop() {
         if std::mem::replace(&mut visited[node.index()], true) {
             anyhow::bail!(
@@ -237,10 +304,16 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
                     .read_normals()
                     .map(|r| r.map(Vec3::from).collect())
                     .unwrap_or_else(|| vec![Vec3::ZERO; n]);
+                let mapping = primitive.material().index().and_then(|i| uv_mappings[i]);
+                let set = mapping.map_or(0, |m| m.set);
                 let uvs: Vec<Vec2> = reader
-                    .read_tex_coords(0)
+                    .read_tex_coords(set)
                     .map(|r| r.into_f32().map(Vec2::from).collect())
                     .unwrap_or_else(|| vec![Vec2::ZERO; n]);
+                let uvs: Vec<Vec2> = match mapping {
+                    Some(m) => uvs.into_iter().map(|uv| m.matrix.transform_point2(uv)).collect(),
+                    None => uvs,
+                };
                 let indices: Vec<u32> = match reader.read_indices() {
                     Some(i) => i.into_u32().collect(),
                     None => (0..n as u32).collect(),
@@ -287,7 +360,46 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
                 path: None,
             });
         }
+        if let Some(light) = node.light() {
+            use ::gltf::khr_lights_punctual::Kind;
+            let color = Vec3::from(light.color());
+            let position = world.transform_point3(Vec3::ZERO);
+            match light.kind() {
+                Kind::Directional => {
+                    let towards = world.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Y);
+                    directional.push((towards, color, light.intensity()));
+                }
+                kind => {
+                    if matches!(kind, Kind::Spot { .. }) {
+                        log::warn!(
+                            "{}: spot light {} is lit as a point light (its cone is not modelled)",
+                            path.display(),
+                            light.index()
+                        );
+                    }
+                    builder.lights.push(PointLight {
+                        position,
+                        color,
+                        intensity: light.intensity(),
+                        range: 1.0,
+                    });
+                }
+            }
+        }
         stack.extend(node.children().map(|c| (c, world)));
+    }
+    if !directional.is_empty() {
+        let bounds = Bounds::union(builder.meshes.iter().map(Mesh::bounds));
+        let far = 1000.0 * bounds.diagonal().max(1.0);
+        for (towards, color, lux) in directional {
+            // At the scene (distance = range) the falloff halves the intensity.
+            builder.lights.push(PointLight {
+                position: bounds.center() - towards * far,
+                color,
+                intensity: 2.0 * lux,
+                range: far,
+            });
+        }
     }
     Ok(builder)
 }
