@@ -460,8 +460,13 @@ fn gltf_metallic_roughness_maps_to_a_sharp_reflection_only_when_smooth() {
         {"name": "mirror", "pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.0}},
         {"name": "glass", "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.0}},
         {"name": "brushed", "pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.225}},
-        {"name": "plastic", "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.5}}"#;
-    let s = scene::load(write_cube_gltf(dir.path(), materials, &[], "").to_str().unwrap()).unwrap();
+        {"name": "plastic", "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.5}},
+        {"name": "diamond", "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.0},
+         "extensions": {"KHR_materials_ior": {"ior": 2.4}}},
+        {"name": "coated", "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.0},
+         "extensions": {"KHR_materials_specular": {"specularFactor": 0.5, "specularColorFactor": [1.0, 2.0, 3.0]}}}"#;
+    let extra = r#", "extensionsUsed": ["KHR_materials_ior", "KHR_materials_specular"]"#;
+    let s = scene::load(write_cube_gltf(dir.path(), materials, &[], extra).to_str().unwrap()).unwrap();
     let r = |name: &str| s.materials[s.material_index(name).unwrap()].reflectivity;
     assert_eq!(r("box"), 0.0, "the defaults: rough, so no mirror");
     assert_eq!(r("mirror"), 1.0);
@@ -472,6 +477,9 @@ fn gltf_metallic_roughness_maps_to_a_sharp_reflection_only_when_smooth() {
         r("brushed")
     );
     assert_eq!(r("plastic"), 0.0);
+    // KHR_materials_ior: ((2.4 − 1)/(2.4 + 1))²; KHR_materials_specular: 0.04 × mean colour 2 × 0.5.
+    assert!((r("diamond") - (1.4f32 / 3.4).powi(2)).abs() < 1e-6, "{}", r("diamond"));
+    assert!((r("coated") - 0.04).abs() < 1e-6, "{}", r("coated"));
 }
 
 /// Khronos' `Box` (a red base colour, metallic and roughness at their defaults) renders as a

@@ -17,12 +17,23 @@ use std::collections::HashSet;
 const SIZE: (u32, u32) = (160, 90);
 
 fn renderer<'g>(gpu: &'g srrt::Gpu, scene: &Scene, refresh: Refresh, layout: AbufferLayout) -> Renderer<'g> {
+    sized_renderer(gpu, scene, refresh, layout, SIZE)
+}
+
+/// N = 32, M = 256 (8 texels to a voxel), at `(width, height)`.
+fn sized_renderer<'g>(
+    gpu: &'g srrt::Gpu,
+    scene: &Scene,
+    refresh: Refresh,
+    layout: AbufferLayout,
+    (width, height): (u32, u32),
+) -> Renderer<'g> {
     let settings = RenderSettings {
         voxels: Some(32),
         abuffer: 256,
         layout,
         refresh,
-        ..RenderSettings::new(SIZE.0, SIZE.1)
+        ..RenderSettings::new(width, height)
     };
     Renderer::with_settings(gpu, scene, settings).unwrap()
 }
@@ -112,16 +123,7 @@ fn check_moving_scene(name: &str, layout: AbufferLayout, frames: u32) {
     let (all_triangles, moving_triangles) = (scene.triangle_count() as u64, moving_ids.len() as u64);
     assert!(moving_triangles > 0 && moving_triangles < all_triangles);
     let size = (320, 180);
-    let make = |refresh| {
-        let settings = RenderSettings {
-            voxels: Some(32),
-            abuffer: 256,
-            layout,
-            refresh,
-            ..RenderSettings::new(size.0, size.1)
-        };
-        Renderer::with_settings(&gpu, &scene, settings).unwrap()
-    };
+    let make = |refresh| sized_renderer(&gpu, &scene, refresh, layout, size);
     let (mut moving, mut all) = (make(Refresh::Moving), make(Refresh::All));
     assert_eq!(moving.scene_box(), all.scene_box(), "one box, which holds every motion");
     let view = scene.view(None).unwrap().at(0.0);

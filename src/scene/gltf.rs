@@ -1,6 +1,7 @@
 //! glTF 2.0 (`.gltf`, `.glb`) through the `gltf` crate: the default scene's node hierarchy with
 //! its transforms, triangle primitives, materials, perspective cameras, lights
-//! (`KHR_lights_punctual`) and texture transforms (`KHR_texture_transform`).
+//! (`KHR_lights_punctual`), texture transforms (`KHR_texture_transform`) and a dielectric's
+//! reflectance (`KHR_materials_ior`, `KHR_materials_specular`).
 //!
 //! Material mapping from metallic-roughness PBR to this renderer's model:
 //! - diffuse = `baseColorFactor.rgb` × `baseColorTexture` (sRGB), through the base colour
@@ -9,9 +10,12 @@
 //!   `sharpness(roughness) · (metallic + (1 − metallic) · 0.04)`, where sharpness is 1 up to
 //!   roughness [`MIRROR_ROUGHNESS`] and falls linearly to 0 at [`NO_MIRROR_ROUGHNESS`] (a rough
 //!   surface's reflection is a blur this renderer does not trace), and 0.04 is a dielectric's
-//!   reflectance at normal incidence. So glTF's defaults (metallic 1, roughness 1) reflect
+//!   reflectance at normal incidence (index of refraction 1.5): with `KHR_materials_ior`,
+//!   ((ior − 1)/(ior + 1))²; with `KHR_materials_specular`, times `specularFactor` and the mean
+//!   of `specularColorFactor` (at most 1). So glTF's defaults (metallic 1, roughness 1) reflect
 //!   nothing: Khronos' `Box` is a red, rough box, as in any glTF viewer. (Not yet: the metallic-
-//!   roughness texture, Fresnel's rise at grazing angles and a metal's tinted reflection.)
+//!   roughness and specular textures, Fresnel's rise at grazing angles and a metal's tinted
+//!   reflection.)
 //! - specular = 0.25·(1 − roughness), shininess = 2/roughness⁴ − 2 (the Blinn-Phong exponent
 //!   with the same highlight width), clamped to [1, 512];
 //! - `alphaMode: MASK` alpha-tests at `alphaCutoff`; `BLEND` is alpha-tested at 0.5 (there is
@@ -34,15 +38,30 @@ use std::path::Path;
 pub const MIRROR_ROUGHNESS: f32 = 0.05;
 /// Roughness from which a glTF surface has no mirror reflection.
 pub const NO_MIRROR_ROUGHNESS: f32 = 0.4;
-/// A dielectric's reflectance at normal incidence (index of refraction 1.5).
-const DIELECTRIC_F0: f32 = 0.04;
+/// A dielectric's index of refraction when the file gives none (glTF's default).
+const DEFAULT_IOR: f32 = 1.5;
 
-/// The mirror reflection's share of a metallic-roughness surface (see the module's mapping).
-pub fn reflectivity(metallic: f32, roughness: f32) -> f32 {
+/// The mirror reflection's share of a metallic-roughness surface whose dielectric part reflects
+/// `dielectric_f0` at normal incidence (see the module's mapping).
+pub fn reflectivity(metallic: f32, roughness: f32, dielectric_f0: f32) -> f32 {
     let span = NO_MIRROR_ROUGHNESS - MIRROR_ROUGHNESS;
     let sharpness = ((NO_MIRROR_ROUGHNESS - roughness) / span).clamp(0.0, 1.0);
     let metallic = metallic.clamp(0.0, 1.0);
-    sharpness * (metallic + (1.0 - metallic) * DIELECTRIC_F0)
+    sharpness * (metallic + (1.0 - metallic) * dielectric_f0.clamp(0.0, 1.0))
+}
+
+/// A dielectric's reflectance at normal incidence: from its index of refraction
+/// (`KHR_materials_ior`, default 1.5: 0.04), scaled by `KHR_materials_specular`.
+fn dielectric_f0(m: &::gltf::Material) -> f32 {
+    let ior = m.ior().unwrap_or(DEFAULT_IOR);
+    let f0 = ((ior - 1.0) / (ior + 1.0)).powi(2);
+    match m.specular() {
+        Some(s) => {
+            let color = s.specular_color_factor();
+            (f0 * (color[0] + color[1] + color[2]) / 3.0).min(1.0) * s.specular_factor()
+        }
+        None => f0,
+    }
 }
 
 /// The base colour texture's UV set and `KHR_texture_transform` (u, v) → M · (u, v, 1).
@@ -223,7 +242,7 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
         let pbr = m.pbr_metallic_roughness();
         let base = pbr.base_color_factor();
         let mut mat = Material::new(m.name().unwrap_or("material"), Vec3::new(base[0], base[1], base[2]));
-        mat.reflectivity = reflectivity(pbr.metallic_factor(), pbr.roughness_factor());
+        mat.reflectivity = reflectivity(pbr.metallic_factor(), pbr.roughness_factor(), dielectric_f0(&m));
         let roughness = pbr.roughness_factor().clamp(0.05, 1.0);
         mat.specular = Vec3::splat(0.25 * (1.0 - roughness));
         mat.shininess = (2.0 / roughness.powi(4) - 2.0).clamp(1.0, 512.0);
