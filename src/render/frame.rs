@@ -394,32 +394,29 @@ impl<'g> Renderer<'g> {
             gpu.provoke_validation_error();
         }
         // Where the moving meshes are at this frame's time.
-        let mut moved = None;
-        if let Some(animate) = &self.animate {
-            let now = animate.prepare(gpu, self.time);
-            moved = Some(now);
-            if let Some(swept) = self.moving_bounds
-                && !swept.contains(&now)
-            {
-                // Outside the bounds computed for the motion (its sampling missed a corner): a
-                // box that holds it, with room to spare, and everything built anew in it.
-                let grown = Bounds::union([swept, now]);
-                let room = (grown.max - grown.min) * 0.05;
-                let grown = Bounds {
-                    min: grown.min - room,
-                    max: grown.max + room,
-                };
-                log::info!(
-                    "a moving mesh left its swept bounds at t = {}: rebuilding in a larger box",
-                    self.time
-                );
-                self.moving_bounds = Some(grown);
-                self.scene_box = scene_box_of(self.static_bounds, self.moving_bounds);
-                if let Some(rep) = &mut self.representation {
-                    rep.kept = None;
-                }
+        let moved = self.animate.as_ref().map(|animate| animate.prepare(gpu, self.time));
+        if let (Some(now), Some(swept)) = (moved, self.moving_bounds)
+            && !swept.contains(&now)
+        {
+            // Outside the bounds computed for the motion (its sampling missed a corner): a
+            // box that holds it, with room to spare, and everything built anew in it.
+            let grown = Bounds::union([swept, now]);
+            let room = (grown.max - grown.min) * 0.05;
+            let grown = Bounds {
+                min: grown.min - room,
+                max: grown.max + room,
+            };
+            log::info!(
+                "a moving mesh left its swept bounds at t = {}: rebuilding in a larger box",
+                self.time
+            );
+            self.moving_bounds = Some(grown);
+            self.scene_box = scene_box_of(self.static_bounds, self.moving_bounds);
+            if let Some(rep) = &mut self.representation {
+                rep.kept = None;
             }
         }
+
         if let Some(mode) = mode {
             let (fragments, box_size) = (self.fragments, self.scene_box.size);
             let rep = self.representation()?;

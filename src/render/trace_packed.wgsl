@@ -1,7 +1,8 @@
 // The texel search of the packed layout (packed_read.wgsl): the texel's entries are sorted by
 // depth, so a binary search finds the first one at or past the ray's depth window and the
 // search reads on only while entries stay inside it (the paper's "linear + binary search",
-// §3.1.2). The probes of the binary search count as entries loaded.
+// §3.1.2). The probes of the binary search count as entries loaded. `moving`: the moving
+// meshes' lists (selective refresh; trace_grid.wgsl's second walk) instead of the scene's.
 
 fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: f32, moving: bool) -> Hit {
     let m = grid.abuffer;
