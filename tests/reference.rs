@@ -2,24 +2,13 @@
 //! method's quality against it.
 
 mod common;
+use common::{gpu_frame, reference};
 use glam::Vec3;
 use image::RgbImage;
 use srrt::color::encode_srgb8;
-use srrt::reference::{ReferenceSettings, render};
 use srrt::render::shading::shade_surface;
-use srrt::scene::Scene;
-use srrt::{Camera, RenderSettings, Renderer, Scenario};
+use srrt::{Camera, Scenario};
 use std::path::Path;
-
-fn reference(scene: &Scene, w: u32, h: u32) -> RgbImage {
-    let s = ReferenceSettings {
-        width: w,
-        height: h,
-        spp: 1,
-        bounces: 1,
-    };
-    render(scene, scene.view(None).unwrap(), &s, false).unwrap()
-}
 
 /// The analytic mirror: every pixel's colour computed on the CPU from the geometry.
 #[test]
@@ -106,28 +95,6 @@ fn interior_mask(g: &srrt::GBufferReadback) -> image::GrayImage {
         });
         image::Luma([if smooth { 255 } else { 0 }])
     })
-}
-
-fn gpu_frame(
-    gpu: &srrt::Gpu,
-    scene: &Scene,
-    scenario: Scenario,
-    (w, h): (u32, u32),
-) -> (RgbImage, srrt::GBufferReadback) {
-    let view = scene.view(None).unwrap();
-    let camera = Camera::new(view, w, h, scene.bounds());
-    let mut r = Renderer::with_settings(
-        gpu,
-        scene,
-        RenderSettings {
-            abuffer: 1024,
-            ..RenderSettings::new(w, h)
-        },
-    )
-    .unwrap();
-    r.render(&camera, &view.name, scenario).unwrap();
-    let rgb = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
-    (rgb, r.read_gbuffer().unwrap())
 }
 
 /// With reflectivity forced to 0 the reference and the GPU's deferred image agree away from

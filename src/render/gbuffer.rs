@@ -209,7 +209,7 @@ impl GBufferPass {
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
+                depth_compare: Some(wgpu::CompareFunction::Greater), // reversed depth: Camera::new
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
@@ -263,7 +263,7 @@ impl GBufferPass {
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &gbuffer.depth,
                 depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
+                    load: wgpu::LoadOp::Clear(0.0), // the far plane (reversed depth)
                     store: wgpu::StoreOp::Store,
                 }),
                 stencil_ops: None,

@@ -19,6 +19,18 @@ struct VertexIn {
 fn material_diffuse(material: Material, uv: vec2<f32>) -> vec3<f32> {
     let texel = textureSample(diffuse_texture, material_sampler, uv);
     let mask = textureSample(alpha_texture, material_sampler, uv);
+    return alpha_tested(material, texel, mask);
+}
+
+// The same at mip level `level` (no derivatives needed).
+fn material_diffuse_level(material: Material, uv: vec2<f32>, level: f32) -> vec3<f32> {
+    let texel = textureSampleLevel(diffuse_texture, material_sampler, uv, level);
+    let mask = textureSampleLevel(alpha_texture, material_sampler, uv, level);
+    return alpha_tested(material, texel, mask);
+}
+
+// The diffuse colour of a texel pair; discards the fragment where the alpha test fails.
+fn alpha_tested(material: Material, texel: vec4<f32>, mask: vec4<f32>) -> vec3<f32> {
     let alpha = select(texel.a, mask.r, material.has_alpha_texture != 0u);
     if alpha < material.alpha_cutoff {
         discard;

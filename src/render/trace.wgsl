@@ -169,6 +169,8 @@ struct Surface {
     diffuse: vec3<f32>,
     t: f32,
     material: u32,
+    // False where the material's alpha test fails at the hit (a cut-out surface's hole).
+    opaque: bool,
 }
 
 // The hit on its triangle: where the ray met the triangle's plane, the interpolated normal
@@ -181,6 +183,7 @@ fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     s.t = h.t / to_texels;
     s.normal = h.normal;
     s.diffuse = h.diffuse;
+    s.opaque = true;
     let first = first_vertex[h.triangle_id];
     let a = vertices[first];
     s.material = a.material;
@@ -196,9 +199,48 @@ fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     }
     let material = materials[s.material];
     if material.texture_layer != NO_LAYER {
-        s.diffuse = material.diffuse * texture_at(a, b, c, material.texture_layer, w, s.t).rgb;
+        // The layer's alpha is the material's mask (scene_gpu.rs).
+        let texel = texture_at(a, b, c, material.texture_layer, w, s.t);
+        s.diffuse = material.diffuse * texel.rgb;
+        s.opaque = material.alpha_cutoff <= 0.0 || texel.a >= material.alpha_cutoff;
     }
     return s;
+}
+
+struct SurfaceHit {
+    hit: Hit,
+    surface: Surface,
+}
+
+// Most surfaces a ray passes through the holes of cut-out surfaces before its hit (the
+// reference re-casts up to 64 times; a ray past 8 leaves here counts as a miss).
+const ALPHA_RECASTS: u32 = 8u;
+
+// The first hit along o + t·d (texels) that passes its alpha test, and its surface. An
+// A-buffer fragment of a cut-out surface (leaves, chains) was kept or dropped by the alpha at
+// one point of its texel; the hit's own alpha decides here, filtered as the reference filters
+// it, and a ray that met a hole goes on from there. The test reuses the hit's texture sample,
+// so opaque hits cost nothing more (testing every candidate in the texel search instead made
+// the trace 1.35× slower on lavapipe for the same result).
+fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32) -> SurfaceHit {
+    var start = 0.0;
+    var past = skip;
+    for (var i = 0u; i < ALPHA_RECASTS; i++) {
+        var h = trace_ray(o + d * start, d, past);
+        if !h.found {
+            break;
+        }
+        h.t += start;
+        let s = surface_at(h, o, d, to_texels);
+        if s.opaque {
+            return SurfaceHit(h, s);
+        }
+        start = h.t;
+        past = h.triangle_id;
+    }
+    var none: SurfaceHit;
+    none.hit = miss();
+    return none;
 }
 
 @compute @workgroup_size(64)
@@ -223,12 +265,13 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
     var weight = 1.0;
     path_length = length(pid.xyz - ray.xyz);
     for (var bounce = 0u; bounce < min(params.bounces, MAX_BOUNCES); bounce++) {
-        let h = trace_ray(o, d, skip);
+        let found = first_opaque_hit(o, d, skip, to_texels);
+        let h = found.hit;
         if !h.found {
             colour += weight * lighting.background;
             break;
         }
-        let s = surface_at(h, o, d, to_texels);
+        let s = found.surface;
         path_length += s.t;
         let p_texels = (s.position - grid.box_min) * to_texels;
         let hn = select(s.normal, -s.normal, dot(s.normal, d) > 0.0);

@@ -29,8 +29,11 @@ impl Camera {
         let far = (far_dist * 1.05).max(1e-2);
         let near = (far * 2e-5).max(1e-4);
         let aspect = width as f32 / height.max(1) as f32;
-        // wgpu NDC: z in [0, 1], y up — glam's "directx" convention.
-        let proj = glam::camera::rh::proj::directx::perspective(view.fov_y_deg.to_radians(), aspect, near, far);
+        // wgpu NDC: z in [0, 1], y up — glam's "directx" convention. Reversed depth (the near
+        // plane at 1, the far at 0; the G-buffer keeps the greater): a float depth buffer then
+        // keeps its precision far away, where standard depth let surfaces a few centimetres in
+        // front of Sponza's far wall fight with it.
+        let proj = glam::camera::rh::proj::directx::perspective(view.fov_y_deg.to_radians(), aspect, far, near);
         Camera {
             eye: view.eye,
             view: view_m,
@@ -90,5 +93,37 @@ mod tests {
         let (top, bottom) = (cam.ray_direction(50.0, -0.5), cam.ray_direction(50.0, 50.5));
         assert!((top.angle_between(bottom).to_degrees() - 60.0).abs() < 1e-3);
         assert!(top.y > bottom.y, "row 0 is the top of the image");
+    }
+
+    /// Reversed depth: the near plane at 1, the far at 0, and two surfaces 2 cm apart 30 m off
+    /// (a far 60 m away) thousands of float steps apart, where standard depth put them less
+    /// than one step apart (they fought in the G-buffer).
+    #[test]
+    fn depth_is_reversed_and_tells_centimetres_apart_far_off() {
+        let view = View {
+            name: "v".into(),
+            eye: Vec3::ZERO,
+            target: Vec3::NEG_Z,
+            up: Vec3::Y,
+            fov_y_deg: 60.0,
+            path: None,
+        };
+        let bounds = Bounds {
+            min: Vec3::new(-1.0, -1.0, -57.0),
+            max: Vec3::new(1.0, 1.0, -1.0),
+        };
+        let cam = Camera::new(&view, 64, 64, bounds);
+        let depth = |d: f32| {
+            let c = cam.view_proj() * glam::Vec4::new(0.0, 0.0, -d, 1.0);
+            c.z / c.w
+        };
+        assert!(
+            depth(0.01) > depth(1.0) && depth(1.0) > depth(50.0),
+            "nearer is greater"
+        );
+        assert!(depth(50.0) > 0.0 && depth(0.01) < 1.0);
+        let (a, b) = (depth(30.0), depth(30.02));
+        let steps = (a - b) / (a * f32::EPSILON);
+        assert!(steps > 1000.0, "{steps} float steps between 30 m and 30.02 m");
     }
 }

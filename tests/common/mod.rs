@@ -275,3 +275,38 @@ pub fn srrt(args: &[&str]) -> std::process::Output {
         .output()
         .expect("srrt runs")
 }
+
+/// The exact reference of the scene's default view at w×h, one sample per pixel, one bounce.
+pub fn reference(scene: &Scene, w: u32, h: u32) -> image::RgbImage {
+    let s = srrt::reference::ReferenceSettings {
+        width: w,
+        height: h,
+        spp: 1,
+        bounces: 1,
+    };
+    srrt::reference::render(scene, scene.view(None).unwrap(), &s, false).unwrap()
+}
+
+/// One frame of the scene's default view at the given size (A-buffers 1024²): the image and
+/// the G-buffer.
+pub fn gpu_frame(
+    gpu: &Gpu,
+    scene: &Scene,
+    scenario: srrt::Scenario,
+    (w, h): (u32, u32),
+) -> (image::RgbImage, srrt::GBufferReadback) {
+    let view = scene.view(None).unwrap();
+    let camera = srrt::Camera::new(view, w, h, scene.bounds());
+    let mut r = srrt::Renderer::with_settings(
+        gpu,
+        scene,
+        srrt::RenderSettings {
+            abuffer: 1024,
+            ..srrt::RenderSettings::new(w, h)
+        },
+    )
+    .unwrap();
+    r.render(&camera, &view.name, scenario).unwrap();
+    let rgb = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
+    (rgb, r.read_gbuffer().unwrap())
+}

@@ -1,0 +1,132 @@
+//! Fidelity against the exact reference where the method used to lose it: primary shading far
+//! off and at grazing angles (depth precision, mip levels), and thin cut-out geometry seen in a
+//! mirror (alpha tests).
+
+mod common;
+use common::{gpu_frame, reference};
+use image::{GrayImage, Luma, Rgba, RgbaImage};
+use srrt::Scenario;
+use std::path::Path;
+
+/// A finely checkered wall at a grazing angle, a far wall 30 m off with a plate 2 cm in front
+/// of it (Sponza's far wall has its shields and lion as close): the G-buffer's primary shading
+/// equals the reference's within 0.05% of the pixels. With standard depth the plate and the
+/// far wall fought over 0.18% of the pixels.
+#[test]
+fn primary_shading_matches_the_reference_far_off_and_at_grazing_angles() {
+    let toml = r#"
+[[object]]
+shape = "quad"
+material = "far"
+scale = [40.0, 1.0, 6.0]
+rotate = [90.0, 0.0, 0.0]
+translate = [0.0, 3.0, -30.0]
+[[object]]
+shape = "quad"
+material = "side"
+scale = [3.0, 1.0, 60.0]
+rotate = [0.0, 0.0, 90.0]
+translate = [-3.0, 3.0, -10.0]
+[[object]]
+shape = "quad"
+material = "plate"
+scale = [4.0, 1.0, 2.0]
+rotate = [90.0, 0.0, 0.0]
+translate = [0.0, 3.0, -29.98]
+[material.far]
+checker = { colors = [[0.9, 0.8, 0.1], [0.1, 0.3, 0.9]], tiles = 64 }
+[material.side]
+checker = { colors = [[0.9, 0.2, 0.1], [0.9, 0.9, 0.9]], tiles = 128 }
+[material.plate]
+diffuse = [0.2, 0.8, 0.2]
+[[view]]
+name = "default"
+eye = [0.0, 2.0, 10.0]
+target = [-1.0, 2.5, -30.0]
+fov = 40.0
+"#;
+    let scene = common::scene_from_toml(toml, Path::new("."));
+    let gpu = common::gpu();
+    let size = (640, 360);
+    let (deferred, g) = gpu_frame(&gpu, &scene, Scenario::None, size);
+    let plate = scene.materials.iter().position(|m| m.name == "plate").unwrap() as f32;
+    let plate_pixels = g.normal_material.iter().filter(|p| p[3] == plate).count();
+    assert!(plate_pixels > 1000, "the plate is in view: {plate_pixels} pixels");
+    let (c, _) = srrt::metrics::compare(&reference(&scene, size.0, size.1), &deferred, None).unwrap();
+    eprintln!("grazing and far-off walls, no reflections: deferred vs reference: {c}");
+    assert!(c.perceptible_percent <= 0.05, "{c}");
+}
+
+/// A cut-out chain (links in a texture's alpha, cutoff ½) hanging over a mirror floor: its
+/// reflection matches the reference within 0.1% of the reflective pixels. The A-buffers keep
+/// a fragment by the alpha at one point of its texel; before the trace tested alpha again at
+/// its hit, the reflected links had gaps and holes filled (0.13%).
+#[test]
+fn a_cut_out_chain_in_a_mirror_has_no_gaps() {
+    let dir = tempfile::tempdir().unwrap();
+    chain_texture().save(dir.path().join("chain.png")).unwrap();
+    let toml = r#"
+[[object]]
+shape = "quad"
+material = "mirror"
+scale = [8.0, 1.0, 8.0]
+[[object]]
+shape = "quad"
+material = "chain"
+scale = [0.3, 1.0, 1.2]
+rotate = [90.0, 0.0, 0.0]
+translate = [-0.6, 1.2, -1.0]
+[[object]]
+shape = "quad"
+material = "chain"
+scale = [0.2, 1.0, 1.2]
+rotate = [90.0, 30.0, 0.0]
+translate = [0.5, 1.2, -1.5]
+[[object]]
+shape = "cube"
+material = "wall"
+scale = [8.0, 3.0, 0.1]
+translate = [0.0, 3.0, -8.0]
+[material.mirror]
+diffuse = [0.2, 0.2, 0.2]
+reflectivity = 0.9
+[material.chain]
+texture = "chain.png"
+alpha_cutoff = 0.5
+[material.wall]
+diffuse = [0.3, 0.4, 0.8]
+[[view]]
+name = "default"
+eye = [0.0, 1.2, 3.5]
+target = [0.0, -0.2, -2.0]
+fov = 50.0
+"#;
+    let scene = common::scene_from_toml(toml, dir.path());
+    let gpu = common::gpu();
+    let size = (640, 360);
+    let (selective, g) = gpu_frame(&gpu, &scene, Scenario::Selective, size);
+    let reference = reference(&scene, size.0, size.1);
+    let mask = GrayImage::from_fn(size.0, size.1, |x, y| {
+        let reflective = g.diffuse_reflectivity[(y * size.0 + x) as usize][3] > 0.0;
+        Luma([if reflective { 255 } else { 0 }])
+    });
+    // The links seen in the mirror: the reference's reflective pixels of the chain's gold.
+    let gold = reference
+        .enumerate_pixels()
+        .filter(|(x, y, p)| mask.get_pixel(*x, *y)[0] > 0 && p[0] > p[2] + 40)
+        .count();
+    assert!(gold > 300, "the chain is seen in the mirror: {gold} pixels");
+    let (c, _) = srrt::metrics::compare(&reference, &selective, Some(&mask)).unwrap();
+    eprintln!("cut-out chain in a mirror: selective vs reference, reflective pixels: {c}");
+    assert!(c.perceptible_percent <= 0.1, "{c}");
+}
+
+/// 128² links: rings (flattened every other one) opaque in alpha, the rest transparent.
+fn chain_texture() -> RgbaImage {
+    RgbaImage::from_fn(128, 128, |x, y| {
+        let (dx, dy) = (x as f32 - 64.0, (y % 32) as f32 - 16.0);
+        let squash = if (y / 32) % 2 == 1 { 2.0 } else { 1.0 };
+        let r = ((dx * squash).powi(2) + dy * dy).sqrt();
+        Rgba([200, 170, 60, if (14.0..=22.0).contains(&r) { 255 } else { 0 }])
+    })
+}
