@@ -212,8 +212,8 @@ struct SurfaceHit {
     surface: Surface,
 }
 
-// Most surfaces a ray passes through the holes of cut-out surfaces before its hit (the
-// reference re-casts up to 64 times; a ray past 8 leaves here counts as a miss).
+// The most holes of cut-out surfaces a ray goes on through before its hit (the reference
+// re-casts up to 64 times; a ray through 8 holes counts as a miss here).
 const ALPHA_RECASTS: u32 = 8u;
 
 // The first hit along o + t·d (texels) that passes its alpha test, and its surface. An
