@@ -99,10 +99,10 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
     // (the centre itself where the triangle covers it).
     let on = nearest_on_triangle(g, c);
     let material = materials[v0.material];
-    // Level 0: the alpha test keeps the fragment where the surface is opaque at this point, as
+    // Alpha at level 0: the test keeps the fragment where the surface is opaque at this point, as
     // a ray's narrow cone sees it (the A-buffer texel's own footprint, a level several steps
     // coarser, averaged leaves away into holes). The trace tests alpha again at its hit.
-    let diffuse = material_diffuse_level(material, on.x * v0.uv + on.y * v1.uv + on.z * v2.uv, 0.0);
+    let diffuse = material_diffuse_sharp_alpha(material, on.x * v0.uv + on.y * v1.uv + on.z * v2.uv);
     let lo = min(min(g[0], g[1]), g[2]);
     let hi = max(max(g[0], g[1]), g[2]);
     if !overlaps_bounds(c, lo.xy, hi.xy) {

@@ -22,16 +22,20 @@ fn material_diffuse(material: Material, uv: vec2<f32>) -> vec3<f32> {
     return alpha_tested(material, texel, mask);
 }
 
-// The same at mip level `level` (no derivatives needed).
-fn material_diffuse_level(material: Material, uv: vec2<f32>, level: f32) -> vec3<f32> {
-    let texel = textureSampleLevel(diffuse_texture, material_sampler, uv, level);
-    let mask = textureSampleLevel(alpha_texture, material_sampler, uv, level);
+// The same with the alpha test at mip level 0 (the A-buffers': see abuffer.wgsl). Only a
+// cut-out material binds a real texture as its mask (scene_gpu.rs), so only it reads level 0
+// of a large texture (every material sampling level 0 made the A-buffer passes 1.1× slower).
+fn material_diffuse_sharp_alpha(material: Material, uv: vec2<f32>) -> vec3<f32> {
+    let texel = textureSample(diffuse_texture, material_sampler, uv);
+    let mask = textureSampleLevel(alpha_texture, material_sampler, uv, 0.0);
     return alpha_tested(material, texel, mask);
 }
 
-// The diffuse colour of a texel pair; discards the fragment where the alpha test fails.
+// The diffuse colour; discards the fragment where the mask's alpha fails the test. The mask is
+// the material's alpha mask (its red channel), else its diffuse texture where it is cut out
+// (alpha), else white.
 fn alpha_tested(material: Material, texel: vec4<f32>, mask: vec4<f32>) -> vec3<f32> {
-    let alpha = select(texel.a, mask.r, material.has_alpha_texture != 0u);
+    let alpha = select(mask.a, mask.r, material.has_alpha_texture != 0u);
     if alpha < material.alpha_cutoff {
         discard;
     }

@@ -423,7 +423,11 @@ impl SceneGpu {
                         },
                         wgpu::BindGroupEntry {
                             binding: 1,
-                            resource: wgpu::BindingResource::TextureView(view_of(m.alpha_texture)),
+                            // The mask: its own, else a cut-out's diffuse texture (its alpha),
+                            // else white (material.wgsl, alpha_tested).
+                            resource: wgpu::BindingResource::TextureView(view_of(
+                                m.alpha_texture.or(m.diffuse_texture.filter(|_| m.alpha_cutoff > 0.0)),
+                            )),
                         },
                         wgpu::BindGroupEntry {
                             binding: 2,
