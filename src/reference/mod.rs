@@ -14,7 +14,7 @@ pub mod accel;
 
 use crate::color::{encode_srgb8, srgb_to_linear};
 use crate::render::shading::shade_surface;
-use crate::render::trace::ReflectionRay;
+use crate::render::trace::{ReflectionRay, origin_offset};
 use crate::scene::{Camera, Scene, Texture, View};
 use accel::{Accel, with_accel};
 use anyhow::{Result, bail};
@@ -245,7 +245,7 @@ pub fn render_linear(scene: &Scene, view: &View, s: &ReferenceSettings, progress
 fn trace_image(flat: &Flat, accel: &dyn Accel, view: &View, s: &ReferenceSettings, progress: bool) -> Vec<Vec3> {
     let scene = flat.scene;
     let camera = Camera::new(view, s.width, s.height, scene.bounds());
-    let epsilon = scene.bounds().diagonal() * 1e-5;
+    let epsilon = origin_offset(&scene.bounds());
     let pixel_angle = camera.pixel_angle();
     let tracer = Tracer {
         flat,

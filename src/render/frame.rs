@@ -24,7 +24,7 @@ use super::packed::LongSort;
 use super::scene_gpu::{Geometry, SceneGpu};
 use super::shade::{Output, ShadePass};
 use super::stats::{AbufferStats, BvhStats, FrameStats, Pass, Refresh, Scenario};
-use super::trace::{TRACE_CHUNK_RAYS, TracePass, TraceSet, Traversal};
+use super::trace::{TRACE_CHUNK_RAYS, TracePass, TraceSet, Traversal, origin_offset};
 use super::voxels::Voxels;
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
@@ -125,6 +125,8 @@ pub struct Renderer<'g> {
     scene_name: String,
     voxel_resolution: u32,
     scene_box: SceneBox,
+    /// How far (world) reflection rays start off their surface ([`origin_offset`]).
+    origin_offset: f32,
     /// The bounds of the meshes that do not move, and those the moving ones stay inside
     /// ([`Scene::swept_moving_bounds`], grown if a motion ever leaves them).
     static_bounds: Option<Bounds>,
@@ -174,6 +176,7 @@ impl<'g> Renderer<'g> {
             scene_name: scene.name.clone(),
             voxel_resolution: settings.voxels.unwrap_or(scene.voxels),
             scene_box: scene_box_of(static_bounds, moving_bounds),
+            origin_offset: origin_offset(&scene.bounds()),
             static_bounds,
             moving_bounds,
             triangles: scene.triangle_count(),
@@ -557,7 +560,8 @@ impl<'g> Renderer<'g> {
             (None, None) => None,
         };
         if let Some((trace, traversal)) = tracer {
-            trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle());
+            let offset = self.origin_offset * self.settings.abuffer as f32 / self.scene_box.size;
+            trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle(), offset);
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,
             //    bvh), compacted into a list that sizes the trace's indirect dispatch.
             self.profiler.scope(gpu, &mut encoder, Pass::Compact.name(), |enc| {

@@ -11,6 +11,7 @@ use super::shading;
 use super::stats::TraceStats;
 use super::voxels::Voxels;
 use crate::gpu::{Gpu, layout};
+use crate::scene::Bounds;
 use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -19,12 +20,18 @@ use wgpu::util::DeviceExt;
 /// Closer than this (A-buffer texels) a plane is the one the ray leaves, not one it meets
 /// (`MIN_T` in the shaders).
 pub const MIN_T: f32 = 0.01;
-/// Rays start this far (texels) off their surface, along its normal (`ORIGIN_OFFSET`).
-pub const ORIGIN_OFFSET: f32 = 0.02;
 
-/// The constants above for the shaders.
+/// How far (world units) a reflection ray starts off its surface, along its normal, in a scene
+/// of these bounds: the reference's ε, 10⁻⁵ of the diagonal, so that both start a reflection at
+/// the same point (0.02 texel before: rays a hair from the reference's flipped hit and miss at
+/// reflected silhouettes; BENCHMARKS.md, "Fidelity").
+pub fn origin_offset(bounds: &Bounds) -> f32 {
+    bounds.diagonal() * 1e-5
+}
+
+/// The constant above for the shaders.
 fn constants_wgsl() -> String {
-    format!("const MIN_T: f32 = {MIN_T:?};\nconst ORIGIN_OFFSET: f32 = {ORIGIN_OFFSET:?};\n")
+    format!("const MIN_T: f32 = {MIN_T:?};\n")
 }
 
 /// One first-bounce reflection ray as `trace.wgsl` casts it (world units).
@@ -42,8 +49,9 @@ pub struct ReflectionRay {
 
 /// The reflection rays of `gbuffer`'s reflective pixels (the ones `selective` and `bvh` trace),
 /// as the trace makes them: the eye ray reflected about the G-buffer normal, from a hair off the
-/// surface; `texel`: the world size of one A-buffer texel (the unit of the offsets).
-pub fn reflection_rays(gbuffer: &GBufferReadback, texel: f32) -> Vec<ReflectionRay> {
+/// surface; `texel`: the world size of one A-buffer texel (the unit of `MIN_T`), `offset`: the
+/// [`origin_offset`] (world).
+pub fn reflection_rays(gbuffer: &GBufferReadback, texel: f32, offset: f32) -> Vec<ReflectionRay> {
     (0..gbuffer.position_id.len())
         .filter(|&i| gbuffer.position_id[i][3] >= 0.0 && gbuffer.diffuse_reflectivity[i][3] > 0.0)
         .map(|i| {
@@ -55,7 +63,7 @@ pub fn reflection_rays(gbuffer: &GBufferReadback, texel: f32) -> Vec<ReflectionR
             let eye_ray = (p - Vec3::new(ex, ey, ez)).normalize();
             ReflectionRay {
                 pixel: i as u32,
-                origin: p + n * ORIGIN_OFFSET * texel,
+                origin: p + n * offset,
                 direction: eye_ray.reflect(n),
                 skip: id as u32,
                 t_min: MIN_T * texel,
@@ -79,6 +87,8 @@ pub(super) struct TraceParams {
     pixel_angle: f32,
     /// Rays per submission (see [`TRACE_CHUNK_RAYS`]).
     chunk_rays: u32,
+    /// How far rays start off their surface (texels; [`origin_offset`]).
+    origin_offset: f32,
 }
 
 /// Rays per submission of the trace, by default. The trace is split into submissions of at most
@@ -361,8 +371,9 @@ impl TracePass {
         }
     }
 
-    /// `pixel_angle`: the camera's ([`crate::Camera::pixel_angle`]), for texture filtering.
-    pub fn prepare(&self, gpu: &Gpu, set: TraceSet, bounces: u32, pixel_angle: f32) {
+    /// `pixel_angle`: the camera's ([`crate::Camera::pixel_angle`]), for texture filtering;
+    /// `origin_offset`: how far rays start off their surface (texels).
+    pub fn prepare(&self, gpu: &Gpu, set: TraceSet, bounces: u32, pixel_angle: f32, origin_offset: f32) {
         let (all_covered, region_rows, region_period) = match set {
             TraceSet::Reflective => (false, 1, 1),
             TraceSet::Covered => (true, 1, 1),
@@ -377,6 +388,7 @@ impl TracePass {
             region_period,
             pixel_angle,
             chunk_rays: self.chunk_rays,
+            origin_offset,
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
     }

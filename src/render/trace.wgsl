@@ -22,6 +22,8 @@ struct TraceParams {
     pixel_angle: f32,
     // Rays per chunk: the trace is dispatched (and submitted) chunk by chunk.
     chunk_rays: u32,
+    // Rays start this far (texels) off their surface: the reference's ε (trace.rs).
+    origin_offset: f32,
 }
 
 // Storage, not uniform: see trace.rs (lavapipe's inline uniforms).
@@ -157,7 +159,7 @@ fn texture_at(a: Vertex, b: Vertex, c: Vertex, layer: u32, w: vec3<f32>, t: f32)
 
 // Closer than this (texels) a plane is the one the ray leaves, not one it meets; rays start
 // this far (texels) off their surface.
-// MIN_T and ORIGIN_OFFSET are prepended by trace.rs (the CPU's rays use the same).
+// MIN_T is prepended by trace.rs (the CPU's rays use the same).
 // How far outside its triangle (in barycentric terms) a hit still counts: rounding on shared
 // edges.
 const INSIDE: f32 = 1e-4;
@@ -259,7 +261,7 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
     var d = reflect(normalize(pid.xyz - ray.xyz), normal);
     var n = normal;
     // A hair off the surface: the planes it leaves are told apart by MIN_T, not by distance.
-    var o = (pid.xyz - grid.box_min) * to_texels + n * ORIGIN_OFFSET;
+    var o = (pid.xyz - grid.box_min) * to_texels + n * params.origin_offset;
     var skip = u32(pid.w);
     var colour = vec3<f32>(0.0);
     var weight = 1.0;
@@ -284,7 +286,7 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
         colour += weight * (1.0 - h.reflectivity) * c;
         weight *= h.reflectivity;
         d = reflect(d, hn);
-        o = p_texels + hn * ORIGIN_OFFSET;
+        o = p_texels + hn * params.origin_offset;
         skip = h.triangle_id;
     }
     reflections[pixel] = vec4<f32>(colour, 1.0);

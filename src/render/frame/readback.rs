@@ -149,7 +149,7 @@ impl<'g> Renderer<'g> {
     /// would have traced, from its G-buffer).
     pub fn reflection_rays(&self) -> Result<Vec<ReflectionRay>> {
         let texel = self.scene_box.size / self.settings.abuffer as f32;
-        Ok(reflection_rays(&self.read_gbuffer()?, texel))
+        Ok(reflection_rays(&self.read_gbuffer()?, texel, self.origin_offset))
     }
 
     /// The last frame's G-buffer.
