@@ -37,25 +37,39 @@ fn frames_after_the_warm_up_add_no_memory() {
             r.render(&camera, &view.name, scenario).unwrap();
             let _ = r.read_output().unwrap();
         }
-        let (maps, rss) = memory().unwrap();
-        for _ in 0..60 {
-            r.render(&camera, &view.name, scenario).unwrap();
-            let _ = r.read_output().unwrap();
-        }
-        let (maps_after, rss_after) = memory().unwrap();
-        let grown_mb = rss_after.saturating_sub(rss) as f64 / 1024.0;
-        eprintln!(
-            "{scenario}: 60 frames: {} new mappings, {grown_mb:.1} MB resident",
-            maps_after as i64 - maps as i64
-        );
+        // Two windows of 60 frames: a leak grows in both (the JIT leak: two to four mappings a
+        // frame), a one-off (the allocator or llvmpipe mapping a new arena once, seen as 2
+        // mappings and 24–31 MB in one window of a loaded machine) in one of them only.
+        let growth = [
+            window(&mut r, &camera, &view.name, scenario),
+            window(&mut r, &camera, &view.name, scenario),
+        ];
+        let (maps, grown_mb) = growth
+            .into_iter()
+            .min_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)))
+            .unwrap();
+        eprintln!("{scenario}: 60 frames, twice: {growth:?} (new mappings, MB resident)");
         assert!(
-            maps_after <= maps + 4,
-            "{scenario}: {} new mappings in 60 frames",
-            maps_after - maps
+            maps <= 4,
+            "{scenario}: {maps} new mappings in 60 frames, in both windows"
         );
         assert!(
             grown_mb < 16.0,
-            "{scenario}: resident memory grew {grown_mb:.1} MB in 60 frames"
+            "{scenario}: resident memory grew {grown_mb:.1} MB in 60 frames, in both windows"
         );
     }
+}
+
+/// New mappings and resident MB over 60 frames.
+fn window(r: &mut Renderer, camera: &Camera, view: &str, scenario: Scenario) -> (i64, f64) {
+    let (maps, rss) = memory().unwrap();
+    for _ in 0..60 {
+        r.render(camera, view, scenario).unwrap();
+        let _ = r.read_output().unwrap();
+    }
+    let (maps_after, rss_after) = memory().unwrap();
+    (
+        maps_after as i64 - maps as i64,
+        rss_after.saturating_sub(rss) as f64 / 1024.0,
+    )
 }
