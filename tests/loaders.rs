@@ -98,12 +98,14 @@ fn gltf_with_transform_material_and_camera() {
         "missing normals become the face normal"
     );
     let m = &s.materials[s.material_index("chrome").unwrap()];
-    // A smooth surface: its metal share mirrors, the rest reflects as a dielectric (4%).
-    assert!(
-        (m.reflectivity - (0.75 + 0.25 * 0.04)).abs() < 1e-6,
-        "{}",
-        m.reflectivity
-    );
+    // A smooth surface, three quarters metal: at normal incidence it mirrors its base colour's
+    // share of the metal and 4% of the rest (a dielectric), rising to all at grazing angles.
+    assert!(m.fresnel && m.metallic == 0.75 && m.smoothness == 1.0);
+    assert!((m.reflectivity - 0.04).abs() < 1e-6, "{}", m.reflectivity);
+    let r = srrt::render::shading::surface_reflectance(m, m.diffuse, Vec3::ONE);
+    let expected = Vec3::splat(0.25 * 0.04) + 0.75 * m.diffuse;
+    assert!((r.truncate() - expected).abs().max_element() < 1e-6, "{r}");
+    assert_eq!(r.w, 1.0, "all of it at grazing angles");
     assert_eq!(m.diffuse, Vec3::new(0.5, 0.25, 1.0));
     let cam = s.view(Some("cam")).unwrap();
     assert_eq!(cam.eye, Vec3::new(0.0, 0.0, 5.0));
@@ -392,65 +394,6 @@ fn bad_motions_are_named() {
 }
 
 /// A unit cube (24 vertices: four per face, with normals and UVs) in `box.bin`; returns the
-/// glTF JSON's buffer, views and accessors (POSITION 0, NORMAL 1, TEXCOORD_0 2, indices 3) and
-/// the cube's UVs.
-fn write_cube(dir: &Path) -> (String, Vec<Vec2>) {
-    let (mut positions, mut normals, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::new(), Vec::<u16>::new());
-    for axis in 0..3 {
-        for sign in [-1.0f32, 1.0] {
-            let n = Vec3::from_array(std::array::from_fn(|k| if k == axis { sign } else { 0.0 }));
-            let (u, v) = (n.any_orthonormal_vector(), n.cross(n.any_orthonormal_vector()));
-            let base = positions.len() as u16;
-            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-                positions.push(0.5 * (n + u * a + v * b));
-                normals.push(n);
-                uvs.push(Vec2::new(0.5 * (a + 1.0), 0.25 * (b + 1.0)));
-            }
-            indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
-        }
-    }
-    let mut bytes: Vec<u8> = Vec::new();
-    for p in &positions {
-        bytes.extend(bytemuck::bytes_of(&p.to_array()));
-    }
-    for n in &normals {
-        bytes.extend(bytemuck::bytes_of(&n.to_array()));
-    }
-    for t in &uvs {
-        bytes.extend(bytemuck::bytes_of(&t.to_array()));
-    }
-    bytes.extend(bytemuck::cast_slice(&indices));
-    std::fs::write(dir.join("box.bin"), &bytes).unwrap();
-    let json = format!(
-        r#""buffers": [{{"uri": "box.bin", "byteLength": {len}}}],
-      "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 288}}, {{"buffer": 0, "byteOffset": 288, "byteLength": 288}},
-                      {{"buffer": 0, "byteOffset": 576, "byteLength": 192}}, {{"buffer": 0, "byteOffset": 768, "byteLength": 72}}],
-      "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 24, "type": "VEC3", "min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]}},
-                    {{"bufferView": 1, "componentType": 5126, "count": 24, "type": "VEC3"}},
-                    {{"bufferView": 2, "componentType": 5126, "count": 24, "type": "VEC2"}},
-                    {{"bufferView": 3, "componentType": 5123, "count": 36, "type": "SCALAR"}}]"#,
-        len = bytes.len()
-    );
-    (json, uvs)
-}
-
-/// A glTF file of the cube with material 0 of `materials`, the nodes after the cube's (node 0)
-/// and `extra` top-level members.
-fn write_cube_gltf(dir: &Path, materials: &str, nodes: &[&str], extra: &str) -> std::path::PathBuf {
-    let (buffers, _) = write_cube(dir);
-    let nodes_after: String = nodes.iter().map(|n| format!(", {n}")).collect();
-    let roots: Vec<String> = (0..=nodes.len()).map(|i| i.to_string()).collect();
-    let text = format!(
-        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [{roots}]}}],
-      "nodes": [{{"mesh": 0}}{nodes_after}],
-      "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3, "material": 0}}]}}],
-      "materials": [{materials}],
-      {buffers}{extra}}}"#,
-        roots = roots.join(", ")
-    );
-    write(dir, "box.gltf", &text)
-}
-
 /// glTF's metallic-roughness factors as this renderer's mirror reflection: only smooth
 /// surfaces reflect; glTF's defaults (metallic 1, roughness 1) reflect nothing.
 #[test]
@@ -466,20 +409,42 @@ fn gltf_metallic_roughness_maps_to_a_sharp_reflection_only_when_smooth() {
         {"name": "coated", "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.0},
          "extensions": {"KHR_materials_specular": {"specularFactor": 0.5, "specularColorFactor": [1.0, 2.0, 3.0]}}}"#;
     let extra = r#", "extensionsUsed": ["KHR_materials_ior", "KHR_materials_specular"]"#;
-    let s = scene::load(write_cube_gltf(dir.path(), materials, &[], extra).to_str().unwrap()).unwrap();
-    let r = |name: &str| s.materials[s.material_index(name).unwrap()].reflectivity;
-    assert_eq!(r("box"), 0.0, "the defaults: rough, so no mirror");
-    assert_eq!(r("mirror"), 1.0);
-    assert!((r("glass") - 0.04).abs() < 1e-6, "a smooth dielectric: 4%");
+    let s = scene::load(
+        common::write_cube_gltf(dir.path(), materials, &[], extra)
+            .to_str()
+            .unwrap(),
+    )
+    .unwrap();
+    let m = |name: &str| &s.materials[s.material_index(name).unwrap()];
+    // What each mirrors at normal incidence (.rgb) and at most (.a).
+    let r = |name: &str| srrt::render::shading::surface_reflectance(m(name), m(name).diffuse, Vec3::ONE);
+    assert!(s.materials.iter().filter(|x| x.name != "default").all(|x| x.fresnel));
+    assert_eq!(r("box"), glam::Vec4::ZERO, "the defaults: rough, so no mirror");
+    assert_eq!(r("mirror"), glam::Vec4::ONE, "a smooth metal of a white base colour");
     assert!(
-        (r("brushed") - 0.5).abs() < 1e-6,
+        (r("glass") - glam::Vec4::new(0.04, 0.04, 0.04, 1.0))
+            .abs()
+            .max_element()
+            < 1e-6,
+        "a smooth dielectric: 4%"
+    );
+    assert!(
+        (r("brushed") - glam::Vec4::splat(0.5)).abs().max_element() < 1e-6,
         "half way to no mirror: {}",
         r("brushed")
     );
-    assert_eq!(r("plastic"), 0.0);
+    assert_eq!(r("plastic"), glam::Vec4::ZERO);
     // KHR_materials_ior: ((2.4 − 1)/(2.4 + 1))²; KHR_materials_specular: 0.04 × mean colour 2 × 0.5.
-    assert!((r("diamond") - (1.4f32 / 3.4).powi(2)).abs() < 1e-6, "{}", r("diamond"));
-    assert!((r("coated") - 0.04).abs() < 1e-6, "{}", r("coated"));
+    assert!(
+        (m("diamond").reflectivity - (1.4f32 / 3.4).powi(2)).abs() < 1e-6,
+        "{}",
+        m("diamond").reflectivity
+    );
+    assert!(
+        (m("coated").reflectivity - 0.04).abs() < 1e-6,
+        "{}",
+        m("coated").reflectivity
+    );
 }
 
 /// Khronos' `Box` (a red base colour, metallic and roughness at their defaults) renders as a
@@ -495,7 +460,12 @@ fn the_red_box_is_red() {
     let extra = r#", "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
       "extensionsUsed": ["KHR_lights_punctual"],
       "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 20.0}]}}"#;
-    let s = scene::load(write_cube_gltf(dir.path(), materials, &nodes, extra).to_str().unwrap()).unwrap();
+    let s = scene::load(
+        common::write_cube_gltf(dir.path(), materials, &nodes, extra)
+            .to_str()
+            .unwrap(),
+    )
+    .unwrap();
     assert_eq!(s.lights.len(), 1, "the file's light, no default one");
     let gpu = common::gpu();
     let mut r = srrt::Renderer::new(&gpu, &s, 96, 64).unwrap();
@@ -521,8 +491,8 @@ fn gltf_texture_transform_is_baked_into_the_uvs() {
         "extensions": {"KHR_texture_transform": {"offset": [0.5, 0.25], "rotation": 1.5707964, "scale": [2.0, 3.0]}}}}}"#;
     let extra = r#", "textures": [{"source": 0}], "images": [{"uri": "tex.png"}],
       "extensionsUsed": ["KHR_texture_transform"], "extensionsRequired": ["KHR_texture_transform"]"#;
-    let path = write_cube_gltf(dir.path(), materials, &[], extra);
-    let (_, raw) = write_cube(dir.path());
+    let path = common::write_cube_gltf(dir.path(), materials, &[], extra);
+    let (_, raw) = common::write_cube(dir.path());
     let s = scene::load(path.to_str().unwrap()).unwrap();
     let mesh = &s.meshes[0];
     assert_eq!(mesh.uvs.len(), raw.len());
@@ -547,7 +517,12 @@ fn gltf_lights_become_the_scene_lights() {
       "extensions": {"KHR_lights_punctual": {"lights": [
         {"type": "point", "color": [1.0, 0.5, 0.25], "intensity": 5.0},
         {"type": "directional", "intensity": 3.0}]}}"#;
-    let s = scene::load(write_cube_gltf(dir.path(), materials, &nodes, extra).to_str().unwrap()).unwrap();
+    let s = scene::load(
+        common::write_cube_gltf(dir.path(), materials, &nodes, extra)
+            .to_str()
+            .unwrap(),
+    )
+    .unwrap();
     assert_eq!(s.lights.len(), 2);
     let point = &s.lights[0];
     assert_eq!(point.position, Vec3::new(1.0, 2.0, 3.0));
@@ -572,7 +547,7 @@ fn an_unsupported_required_gltf_extension_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let extra =
         r#", "extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"]"#;
-    let path = write_cube_gltf(dir.path(), r#"{"name": "grey"}"#, &[], extra);
+    let path = common::write_cube_gltf(dir.path(), r#"{"name": "grey"}"#, &[], extra);
     let e = error_of(scene::load(path.to_str().unwrap()));
     assert!(
         e.contains("box.gltf") && e.contains("KHR_draco_mesh_compression"),

@@ -13,7 +13,7 @@
 pub mod accel;
 
 use crate::color::{encode_srgb8, srgb_to_linear};
-use crate::render::shading::shade_surface;
+use crate::render::shading::{mirror_blend, reflection_weight, shade_surface, surface_reflectance};
 use crate::render::trace::{ReflectionRay, origin_offset};
 use crate::scene::{Camera, Scene, Texture, View};
 use accel::{Accel, with_accel};
@@ -319,11 +319,16 @@ impl Tracer<'_> {
         let m = &scene.materials[hit.material];
         let diffuse = self.diffuse(&hit, &diff);
         let direct = shade_surface(scene, hit.p, hit.n, -d, diffuse, m);
-        if m.reflectivity <= 0.0 || bounces == 0 {
+        let reflectance = self.reflectance(&hit, diffuse, &diff);
+        if reflectance.w <= 0.0 || bounces == 0 {
             return direct;
         }
         let reflected = self.reflection(hit.p, d, &hit, hit.t, bounces);
-        (1.0 - m.reflectivity) * direct + m.reflectivity * reflected
+        mirror_blend(
+            direct,
+            reflected,
+            reflection_weight(reflectance, m.fresnel, hit.n.dot(-d)),
+        )
     }
 
     /// What the mirror at `from` reflects, following up to `bounces` reflections.
@@ -337,7 +342,8 @@ impl Tracer<'_> {
     ) -> Vec3 {
         let scene = self.flat.scene;
         let (mut n, mut ng, mut skip) = (from.n, from.ng, from.triangle);
-        let (mut colour, mut weight) = (Vec3::ZERO, 1.0);
+        // The share of the pixel's reflection that reaches this bounce (the caller weighs the first).
+        let (mut colour, mut weight) = (Vec3::ZERO, Vec3::ONE);
         for bounce in 0..bounces {
             let d = incoming.reflect(n);
             let o = origin + ng * self.epsilon * if ng.dot(d) >= 0.0 { 1.0 } else { -1.0 };
@@ -348,14 +354,17 @@ impl Tracer<'_> {
             };
             travelled += hit.t;
             let m = &scene.materials[hit.material];
-            let diffuse = self.diffuse(&hit, &Footprint::Cone(travelled * self.pixel_angle));
+            let footprint = Footprint::Cone(travelled * self.pixel_angle);
+            let diffuse = self.diffuse(&hit, &footprint);
             let c = shade_surface(scene, hit.p, hit.n, -d, diffuse, m);
-            if bounce + 1 == bounces || m.reflectivity <= 0.0 {
+            let reflectance = self.reflectance(&hit, diffuse, &footprint);
+            if bounce + 1 == bounces || reflectance.w <= 0.0 {
                 colour += weight * c;
                 break;
             }
-            colour += weight * (1.0 - m.reflectivity) * c;
-            weight *= m.reflectivity;
+            let w = reflection_weight(reflectance, m.fresnel, hit.n.dot(-d));
+            colour += weight * (1.0 - w.max_element()) * c;
+            weight *= w;
             (origin, incoming, n, ng, skip) = (hit.p, d, hit.n, hit.ng, hit.triangle);
         }
         colour
@@ -451,6 +460,20 @@ impl Tracer<'_> {
                 m.diffuse * sample_texture(texture, hit.uv, self.lod(hit, texture, footprint)).truncate()
             }
         }
+    }
+
+    /// What the surface mirrors at the hit (`surface_reflectance`), its reflectance texture
+    /// filtered as its diffuse texture is.
+    fn reflectance(&self, hit: &SurfaceHit, diffuse: Vec3, footprint: &Footprint) -> Vec4 {
+        let m = &self.flat.scene.materials[hit.material];
+        let factors = match m.reflectance_texture {
+            None => Vec3::ONE,
+            Some(t) => {
+                let texture = &self.flat.scene.textures[t];
+                sample_texture(texture, hit.uv, self.lod(hit, texture, footprint)).truncate()
+            }
+        };
+        surface_reflectance(m, diffuse, factors)
     }
 
     fn alpha(&self, hit: &SurfaceHit, footprint: &Footprint) -> f32 {

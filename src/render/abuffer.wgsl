@@ -133,7 +133,10 @@ fn fs_main(in: Fragment) -> @location(0) vec4<f32> {
         last_axis = 2u;
     }
     let n = unit_normal(on.x * v0.normal + on.y * v1.normal + on.z * v2.normal);
-    let surface = entry_surface(material.reflectivity, n, v0.triangle_id);
+    // The entry's reflectivity (Figure 2): the most the material mirrors (its reflectance
+    // texture is sampled at the trace's hits, not here).
+    let mirrors = surface_reflectance(material, diffuse, vec3<f32>(1.0)).a;
+    let surface = entry_surface(mirrors, n, v0.triangle_id);
     let m = grid.abuffer;
     for (var axis = first_axis; axis <= last_axis; axis++) {
         // Down `axis` the point falls in texel floor(q.xy) at depth q.z: the texel names two

@@ -1,5 +1,5 @@
 //! The deferred geometry step (paper §3.2.2, Figure 3): rasterizes the scene once from the eye
-//! into four render targets. Every pixel with a surface gets its triangle id (≥ 0); pixels
+//! into five render targets. Every pixel with a surface gets its triangle id (≥ 0); pixels
 //! without one keep the clear value −1.
 
 use super::scene_gpu::MATERIAL_WGSL;
@@ -16,18 +16,22 @@ pub enum Target {
     PositionId,
     /// .xyz shading normal, .w material id.
     NormalMaterial,
-    /// .rgb diffuse colour (linear), .a reflectivity.
+    /// .rgb diffuse colour (linear), .a reflectivity: the most the surface mirrors at any angle
+    /// (> 0: the pixel is reflective).
     DiffuseReflectivity,
     /// .xyz the eye ray's origin, .w its power.
     RayOriginPower,
+    /// .rgb the mirror's share of the pixel at normal incidence, per channel (`shading.rs`).
+    Reflectance,
 }
 
 impl Target {
-    pub const ALL: [Target; 4] = [
+    pub const ALL: [Target; 5] = [
         Target::PositionId,
         Target::NormalMaterial,
         Target::DiffuseReflectivity,
         Target::RayOriginPower,
+        Target::Reflectance,
     ];
 
     pub fn label(self) -> &'static str {
@@ -36,15 +40,16 @@ impl Target {
             Target::NormalMaterial => "normal + material id",
             Target::DiffuseReflectivity => "diffuse + reflectivity",
             Target::RayOriginPower => "ray origin + ray power",
+            Target::Reflectance => "reflectance",
         }
     }
 
     /// Position, normal and ray origin are full floats: the trace starts rays from them, and
     /// 16-bit normals would turn reflected rays by ~10⁻³ rad, about one A-buffer texel across
-    /// Sponza. Diffuse colour and reflectivity are fine in half floats.
+    /// Sponza. Diffuse colour and reflectances are fine in half floats.
     pub fn format(self) -> wgpu::TextureFormat {
         match self {
-            Target::DiffuseReflectivity => wgpu::TextureFormat::Rgba16Float,
+            Target::DiffuseReflectivity | Target::Reflectance => wgpu::TextureFormat::Rgba16Float,
             _ => wgpu::TextureFormat::Rgba32Float,
         }
     }
@@ -127,6 +132,7 @@ impl GBuffer {
             normal_material: read(Target::NormalMaterial)?,
             diffuse_reflectivity: read(Target::DiffuseReflectivity)?,
             ray_origin_power: read(Target::RayOriginPower)?,
+            reflectance: read(Target::Reflectance)?,
         })
     }
 }
@@ -291,6 +297,7 @@ pub struct GBufferReadback {
     pub normal_material: Vec<[f32; 4]>,
     pub diffuse_reflectivity: Vec<[f32; 4]>,
     pub ray_origin_power: Vec<[f32; 4]>,
+    pub reflectance: Vec<[f32; 4]>,
 }
 
 impl GBufferReadback {

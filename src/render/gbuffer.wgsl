@@ -1,6 +1,7 @@
 // The deferred geometry step (the paper's §3.2.2, Figure 3): per pixel the closest surface's
 // position + triangle id, normal (+ material id in the unused channel), diffuse + reflectivity,
-// and ray origin + ray power (the eye and 1 for the first bounce; the recursion's state later).
+// ray origin + ray power (the eye and 1 for the first bounce; the recursion's state later), and
+// the reflectance at normal incidence (a metal's tint; the rise by Fresnel is the shade pass's).
 // Prepended by shading.wgsl (group 0: materials) and material.wgsl (group 2).
 
 struct Camera {
@@ -36,12 +37,15 @@ struct GBufferOut {
     @location(1) normal_material: vec4<f32>,
     @location(2) diffuse_reflectivity: vec4<f32>,
     @location(3) ray_origin_power: vec4<f32>,
+    @location(4) reflectance: vec4<f32>,
 }
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> GBufferOut {
     let m = materials[in.material];
+    let factors = material_reflectance_factors(in.uv);
     let diffuse = material_diffuse(m, in.uv);
+    let reflectance = surface_reflectance(m, diffuse, factors);
     // Two-sided: the back of a surface shades with the normal turned towards the viewer.
     var n = unit_normal(in.normal);
     if !front {
@@ -50,7 +54,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> GBufferOut {
     var out: GBufferOut;
     out.position_id = vec4<f32>(in.world, f32(in.triangle_id));
     out.normal_material = vec4<f32>(n, f32(in.material));
-    out.diffuse_reflectivity = vec4<f32>(diffuse, m.reflectivity);
+    out.diffuse_reflectivity = vec4<f32>(diffuse, reflectance.a);
     out.ray_origin_power = vec4<f32>(camera.eye.xyz, 1.0);
+    out.reflectance = vec4<f32>(reflectance.rgb, 0.0);
     return out;
 }

@@ -5,6 +5,8 @@
 @group(2) @binding(0) var diffuse_texture: texture_2d<f32>;
 @group(2) @binding(1) var alpha_texture: texture_2d<f32>;
 @group(2) @binding(2) var material_sampler: sampler;
+// (metallic, smoothness, reflectivity) factors per texel; 1×1 white without one.
+@group(2) @binding(3) var reflectance_texture: texture_2d<f32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -40,6 +42,11 @@ fn alpha_tested(material: Material, texel: vec4<f32>, mask: vec4<f32>) -> vec3<f
         discard;
     }
     return material.diffuse * texel.rgb;
+}
+
+// The reflectance texture at `uv` (call it in uniform control flow, before any discard).
+fn material_reflectance_factors(uv: vec2<f32>) -> vec3<f32> {
+    return textureSample(reflectance_texture, material_sampler, uv).rgb;
 }
 
 // An interpolated vertex normal, renormalised (interpolation shortens it).

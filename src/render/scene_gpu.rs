@@ -78,7 +78,8 @@ pub struct SceneGpu {
     /// Bind group 0 of `shading.wgsl`.
     pub scene_layout: wgpu::BindGroupLayout,
     pub scene_group: wgpu::BindGroup,
-    /// Per material: its diffuse texture, alpha mask and sampler (white where absent).
+    /// Per material: its diffuse texture, alpha mask, sampler and reflectance texture (white
+    /// where absent).
     pub material_layout: wgpu::BindGroupLayout,
     pub material_groups: Vec<wgpu::BindGroup>,
     pub texture_bytes: u64,
@@ -90,8 +91,8 @@ pub struct SceneGpu {
 /// The largest side of a layer of [`HitTextures`].
 pub const HIT_TEXTURE_SIZE: u32 = 1024;
 
-/// The scene's diffuse textures as the layers of one square array, for the trace: it samples
-/// the texture of whatever triangle a ray hits, and a compute pass cannot bind one texture per
+/// The scene's diffuse and reflectance textures as the layers of one square array, for the
+/// trace: it samples the textures of whatever triangle a ray hits, and a compute pass cannot bind one texture per
 /// material (binding arrays are an optional feature that lavapipe lacks). Each layer is its
 /// texture's mip chain at S×S, S the largest side halved to at most [`HIT_TEXTURE_SIZE`]: the
 /// texture's own levels from the one of that size on, else its level 0 resampled. A material
@@ -104,27 +105,32 @@ pub struct HitTextures {
 }
 
 impl HitTextures {
-    /// Uploads the layers; returns them and each material's layer (or [`NO_LAYER`]).
-    fn new(gpu: &Gpu, scene: &Scene, sampler: wgpu::Sampler) -> (HitTextures, Vec<u32>) {
+    /// Uploads the layers; returns them and each material's (diffuse, reflectance) layers (or
+    /// [`NO_LAYER`]).
+    fn new(gpu: &Gpu, scene: &Scene, sampler: wgpu::Sampler) -> (HitTextures, Vec<(u32, u32)>) {
         let max_layers = gpu.limits.max_texture_array_layers as usize;
-        // (diffuse texture, alpha mask) of each layer.
+        // (texture, alpha mask) of each layer.
         let mut layers: Vec<(usize, Option<usize>)> = Vec::new();
+        let mut layer_of = |texture: Option<usize>, mask: Option<usize>| match texture {
+            Some(t) if scene.textures[t].srgb => {
+                let key = (t, mask);
+                match layers.iter().position(|&l| l == key) {
+                    Some(layer) => layer as u32,
+                    None if layers.len() < max_layers => {
+                        layers.push(key);
+                        layers.len() as u32 - 1
+                    }
+                    None => NO_LAYER,
+                }
+            }
+            _ => NO_LAYER,
+        };
         let material_layers = scene
             .materials
             .iter()
-            .map(|m| match m.diffuse_texture {
-                Some(t) if scene.textures[t].srgb => {
-                    let key = (t, m.alpha_texture);
-                    match layers.iter().position(|&l| l == key) {
-                        Some(layer) => layer as u32,
-                        None if layers.len() < max_layers => {
-                            layers.push(key);
-                            layers.len() as u32 - 1
-                        }
-                        None => NO_LAYER,
-                    }
-                }
-                _ => NO_LAYER,
+            .map(|m| {
+                let diffuse = layer_of(m.diffuse_texture, m.alpha_texture);
+                (diffuse, layer_of(m.reflectance_texture, None))
             })
             .collect();
         let largest = layers
@@ -346,8 +352,9 @@ impl SceneGpu {
             .materials
             .iter()
             .zip(layers)
-            .map(|(m, texture_layer)| GpuMaterial {
+            .map(|(m, (texture_layer, reflectance_layer))| GpuMaterial {
                 texture_layer,
+                reflectance_layer,
                 ..GpuMaterial::from(m)
             })
             .collect();
@@ -396,6 +403,7 @@ impl SceneGpu {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                layout::texture(3, sampled, true),
             ],
         });
         let white = upload_texture(gpu, &Texture::from_rgba("white", 1, 1, vec![255; 4], false));
@@ -432,6 +440,10 @@ impl SceneGpu {
                         wgpu::BindGroupEntry {
                             binding: 2,
                             resource: wgpu::BindingResource::Sampler(&sampler),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 3,
+                            resource: wgpu::BindingResource::TextureView(view_of(m.reflectance_texture)),
                         },
                     ],
                 })

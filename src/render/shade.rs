@@ -107,6 +107,7 @@ impl ShadePass {
                 buffer(5, wgpu::BufferBindingType::Storage { read_only: false }),
                 buffer(6, wgpu::BufferBindingType::Storage { read_only: true }),
                 storage_texture(7, LINEAR_FORMAT),
+                texture(8),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -201,6 +202,10 @@ impl ShadePass {
                     wgpu::BindGroupEntry {
                         binding: 7,
                         resource: wgpu::BindingResource::TextureView(&output.linear_view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 8,
+                        resource: wgpu::BindingResource::TextureView(gbuffer.view(Target::Reflectance)),
                     },
                 ],
             });

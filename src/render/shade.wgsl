@@ -1,9 +1,10 @@
 // Deferred shading (the paper's §3.2.3): every pixel is lit with the shared model; pixels
-// without a surface get the background. A reflective pixel (reflectivity r > 0) of a traced
+// without a surface get the background. A reflective pixel (reflectivity > 0) of a traced
 // frame blends in its traced reflection: out = (1 − r)·direct + r·reflection, the paper's alpha
-// blend that gives diffuse reflections. Output is sRGB-encoded 8-bit, and linear in half floats
-// (for OpenEXR). Also counts the
-// reflective pixels, the ones the selective scenario ray-traces.
+// blend that gives diffuse reflections, with r per channel (a metal's tint) and, for a Fresnel
+// surface, rising towards grazing angles (`reflection_weight`). Output is sRGB-encoded 8-bit,
+// and linear in half floats (for OpenEXR). Also counts the reflective pixels, the ones the
+// selective scenario ray-traces.
 // Prepended by shading.wgsl (group 0).
 
 struct ShadeParams {
@@ -22,6 +23,7 @@ struct ShadeParams {
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
 @group(1) @binding(6) var<storage, read> reflections: array<vec4<f32>>;
 @group(1) @binding(7) var output_linear: texture_storage_2d<rgba16float, write>;
+@group(1) @binding(8) var g_reflectance: texture_2d<f32>;
 
 var<workgroup> reflective_in_group: atomic<u32>;
 
@@ -36,11 +38,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_
             let nm = textureLoad(g_normal_material, id.xy, 0);
             let dr = textureLoad(g_diffuse_reflectivity, id.xy, 0);
             let to_eye = normalize(params.eye - pid.xyz);
-            color = shade_surface(pid.xyz, nm.xyz, to_eye, dr.rgb, u32(nm.w));
+            let material = u32(nm.w);
+            color = shade_surface(pid.xyz, nm.xyz, to_eye, dr.rgb, material);
             reflective = dr.a > 0.0;
             if reflective && params.traced != 0u {
                 let reflection = reflections[id.y * params.size.x + id.x].rgb;
-                color = (1.0 - dr.a) * color + dr.a * reflection;
+                let reflectance = vec4<f32>(textureLoad(g_reflectance, id.xy, 0).rgb, dr.a);
+                let w = reflection_weight(reflectance, materials[material].fresnel, dot(nm.xyz, to_eye));
+                color = mirror_blend(color, reflection, w);
             }
         }
         textureStore(output, id.xy, vec4<f32>(linear_to_srgb(color), 1.0));

@@ -17,6 +17,11 @@ struct Material {
     reflectivity: f32,
     specular: vec3<f32>,
     shininess: f32,
+    metallic: f32,
+    smoothness: f32,
+    fresnel: u32,
+    // The reflectance texture's layer in the hit textures; NO_LAYER without one.
+    reflectance_layer: u32,
     alpha_cutoff: f32,
     // 1 when the separate alpha mask is bound; otherwise the diffuse texture's alpha is used.
     has_alpha_texture: u32,
@@ -65,6 +70,33 @@ fn shade_surface(p: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, diffuse: vec3<f3
         c += radiance * (diffuse * n_dot_s + specular);
     }
     return c;
+}
+
+// What a surface of material `m` with diffuse colour `base` mirrors (shading.rs has the model):
+// .rgb its share of the reflection at normal incidence, .a the most at any angle (> 0: it is
+// reflective). `factors`: its reflectance texture there (metallic, smoothness, reflectivity).
+fn surface_reflectance(m: Material, base: vec3<f32>, factors: vec3<f32>) -> vec4<f32> {
+    let metallic = m.metallic * factors.x;
+    let smoothness = m.smoothness * factors.y;
+    let f0 = mix(vec3<f32>(m.reflectivity * factors.z), base, metallic) * smoothness;
+    let most = select(max(f0.r, max(f0.g, f0.b)), smoothness, m.fresnel != 0u);
+    return vec4<f32>(f0, most);
+}
+
+// The reflection's share per channel at `cos_theta` from the normal: Schlick's rise from .rgb to
+// .a for a Fresnel surface, else .rgb (the paper's blend).
+fn reflection_weight(reflectance: vec4<f32>, fresnel: u32, cos_theta: f32) -> vec3<f32> {
+    let f0 = reflectance.rgb;
+    if fresnel == 0u {
+        return f0;
+    }
+    let x = 1.0 - clamp(cos_theta, 0.0, 1.0);
+    return f0 + (vec3<f32>(reflectance.a) - f0) * (x * x * x * x * x);
+}
+
+// The paper's blend (§3.2.3) with a share per channel: (1 − max w)·direct + w·reflection.
+fn mirror_blend(direct: vec3<f32>, reflection: vec3<f32>, weight: vec3<f32>) -> vec3<f32> {
+    return (1.0 - max(weight.r, max(weight.g, weight.b))) * direct + weight * reflection;
 }
 
 fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {

@@ -124,7 +124,6 @@ struct Hit {
     // Along the ray, in A-buffer texels.
     t: f32,
     diffuse: vec3<f32>,
-    reflectivity: f32,
     normal: vec3<f32>,
     triangle_id: u32,
     // t is where the ray meets the entry's triangle's plane (else: where it passes the
@@ -142,7 +141,7 @@ fn miss() -> Hit {
 // The path's length up to the ray's origin (world units): the pixel's cone has spread over it.
 var<private> path_length: f32;
 
-// The diffuse texture layer of triangle (a, b, c) sampled at barycentrics `w` of a hit `t`
+// A texture layer of triangle (a, b, c) sampled at barycentrics `w` of a hit `t`
 // (world) along the ray, with the mip level of the pixel's cone there, as the reference filters.
 fn texture_at(a: Vertex, b: Vertex, c: Vertex, layer: u32, w: vec3<f32>, t: f32) -> vec4<f32> {
     let uv = a.uv * w.x + b.uv * w.y + c.uv * w.z;
@@ -164,21 +163,24 @@ fn texture_at(a: Vertex, b: Vertex, c: Vertex, layer: u32, w: vec3<f32>, t: f32)
 // edges.
 const INSIDE: f32 = 1e-4;
 
-// A hit as shaded: position (world), shading normal, diffuse colour, distance (world), material.
+// A hit as shaded: position (world), shading normal, diffuse colour, distance (world), material,
+// and what it mirrors (`surface_reflectance`).
 struct Surface {
     position: vec3<f32>,
     normal: vec3<f32>,
     diffuse: vec3<f32>,
     t: f32,
     material: u32,
+    reflectance: vec4<f32>,
     // False where the material's alpha test fails at the hit (a cut-out surface's hole).
     opaque: bool,
 }
 
 // The hit on its triangle: where the ray met the triangle's plane, the interpolated normal
-// and uv there, and the diffuse texture sampled at that uv with the mip level of the pixel's
-// cone, as the reference samples it. A hit that is not exact keeps its entry's values (the
-// fragment's sample). `o`, `d`: the ray (texels).
+// and uv there, and the diffuse and reflectance textures sampled at that uv with the mip level
+// of the pixel's cone, as the reference samples them. A hit that is not exact keeps its entry's
+// values (the fragment's sample) and the material's reflectance without its texture. `o`, `d`:
+// the ray (texels).
 fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     var s: Surface;
     s.position = (o + d * h.t) / to_texels + grid.box_min;
@@ -189,7 +191,9 @@ fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     let first = first_vertex[h.triangle_id];
     let a = vertices[first];
     s.material = a.material;
+    let material = materials[s.material];
     if !h.exact {
+        s.reflectance = surface_reflectance(material, s.diffuse, vec3<f32>(1.0));
         return s;
     }
     let b = vertices[first + 1u];
@@ -199,13 +203,17 @@ fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     if length(n) > 1e-20 {
         s.normal = normalize(n);
     }
-    let material = materials[s.material];
     if material.texture_layer != NO_LAYER {
         // The layer's alpha is the material's mask (scene_gpu.rs).
         let texel = texture_at(a, b, c, material.texture_layer, w, s.t);
         s.diffuse = material.diffuse * texel.rgb;
         s.opaque = material.alpha_cutoff <= 0.0 || texel.a >= material.alpha_cutoff;
     }
+    var factors = vec3<f32>(1.0);
+    if material.reflectance_layer != NO_LAYER {
+        factors = texture_at(a, b, c, material.reflectance_layer, w, s.t).rgb;
+    }
+    s.reflectance = surface_reflectance(material, s.diffuse, factors);
     return s;
 }
 
@@ -264,7 +272,9 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
     var o = (pid.xyz - grid.box_min) * to_texels + n * params.origin_offset;
     var skip = u32(pid.w);
     var colour = vec3<f32>(0.0);
-    var weight = 1.0;
+    // The share of the pixel's reflection that reaches this bounce, per channel (the shade pass
+    // weighs the first).
+    var weight = vec3<f32>(1.0);
     path_length = length(pid.xyz - ray.xyz);
     for (var bounce = 0u; bounce < min(params.bounces, MAX_BOUNCES); bounce++) {
         let found = first_opaque_hit(o, d, skip, to_texels);
@@ -278,13 +288,15 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
         let p_texels = (s.position - grid.box_min) * to_texels;
         let hn = select(s.normal, -s.normal, dot(s.normal, d) > 0.0);
         let c = shade_surface(s.position, hn, -d, s.diffuse, s.material);
-        if bounce + 1u == min(params.bounces, MAX_BOUNCES) || h.reflectivity <= 0.0 {
+        if bounce + 1u == min(params.bounces, MAX_BOUNCES) || s.reflectance.a <= 0.0 {
             colour += weight * c;
             break;
         }
-        // Recursion: what this hit reflects, blended by its reflectivity (the ray power).
-        colour += weight * (1.0 - h.reflectivity) * c;
-        weight *= h.reflectivity;
+        // Recursion: what this hit reflects, blended by its share seen along the ray (the ray
+        // power), as the shade pass blends the first.
+        let w = reflection_weight(s.reflectance, materials[s.material].fresnel, dot(hn, -d));
+        colour += weight * (1.0 - max(w.r, max(w.g, w.b))) * c;
+        weight *= w;
         d = reflect(d, hn);
         o = p_texels + hn * params.origin_offset;
         skip = h.triangle_id;

@@ -143,7 +143,6 @@ fn trace_ray(o_texels: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
     h.barycentric = best.barycentric;
     let material = materials[a.material];
     h.diffuse = material.diffuse;
-    h.reflectivity = material.reflectivity;
     h.normal = normalize(cross(vertices[first + 1u].position - a.position, vertices[first + 2u].position - a.position));
     return h;
 }

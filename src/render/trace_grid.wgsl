@@ -19,7 +19,6 @@ fn decode(e: Entry, t: f32) -> Hit {
     h.found = true;
     h.t = t;
     h.diffuse = entry_diffuse(e);
-    h.reflectivity = entry_reflectivity(e);
     h.normal = entry_normal(e);
     h.triangle_id = entry_triangle(e);
     return h;

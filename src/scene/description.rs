@@ -508,7 +508,13 @@ fn apply_material(
         m.diffuse = c.into();
     }
     if let Some(r) = d.reflectivity {
+        // The paper's plain blend, whatever the loaded material's model (a glTF metal's tint,
+        // Fresnel, its reflectance texture).
         m.reflectivity = r.clamp(0.0, 1.0);
+        m.metallic = 0.0;
+        m.smoothness = 1.0;
+        m.fresnel = false;
+        m.reflectance_texture = None;
     }
     if let Some(s) = d.specular {
         m.specular = s.into();

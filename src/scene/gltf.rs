@@ -6,16 +6,21 @@
 //! Material mapping from metallic-roughness PBR to this renderer's model:
 //! - diffuse = `baseColorFactor.rgb` × `baseColorTexture` (sRGB), through the base colour
 //!   texture's `KHR_texture_transform` (baked into the primitive's UVs) and its `texCoord` set;
-//! - **reflectivity** — the mirror reflection's share — is that of a smooth surface only:
-//!   `sharpness(roughness) · (metallic + (1 − metallic) · 0.04)`, where sharpness is 1 up to
-//!   roughness [`MIRROR_ROUGHNESS`] and falls linearly to 0 at [`NO_MIRROR_ROUGHNESS`] (a rough
-//!   surface's reflection is a blur this renderer does not trace), and 0.04 is a dielectric's
-//!   reflectance at normal incidence (index of refraction 1.5): with `KHR_materials_ior`,
-//!   ((ior − 1)/(ior + 1))²; with `KHR_materials_specular`, times `specularFactor` and the mean
-//!   of `specularColorFactor` (at most 1). So glTF's defaults (metallic 1, roughness 1) reflect
-//!   nothing: Khronos' `Box` is a red, rough box, as in any glTF viewer. (Not yet: the metallic-
-//!   roughness and specular textures, Fresnel's rise at grazing angles and a metal's tinted
-//!   reflection.)
+//! - the mirror reflection (`shading::surface_reflectance`) is a smooth surface's only, and by
+//!   Fresnel (`fresnel`): reflectivity = a dielectric's reflectance at normal incidence F0, 0.04
+//!   for glTF's index of refraction 1.5 (with `KHR_materials_ior`, ((ior − 1)/(ior + 1))²; with
+//!   `KHR_materials_specular`, times `specularFactor` and the mean of `specularColorFactor`, at
+//!   most 1); metallic = `metallicFactor` (a metal's F0 is its base colour: its reflection is
+//!   tinted); smoothness = [`smoothness`]`(roughnessFactor)`, 1 up to roughness
+//!   [`MIRROR_ROUGHNESS`] falling linearly to 0 at [`NO_MIRROR_ROUGHNESS`] (a rough surface's
+//!   reflection is a blur this renderer does not trace). The share rises by Schlick from F0 at
+//!   normal incidence to the smoothness at grazing angles. So glTF's defaults (metallic 1,
+//!   roughness 1) reflect nothing: Khronos' `Box` is a red, rough box, as in any glTF viewer.
+//!   The metallic-roughness texture (B metallic, G roughness), the specular texture (A) and the
+//!   specular colour texture (RGB, sRGB) are baked into one reflectance texture, per texel
+//!   (metallic, smoothness, reflectance scale), on the first present one's texels (the others
+//!   sampled nearest) and read with the base colour texture's UVs (a warning says when they map
+//!   differently);
 //! - specular = 0.25·(1 − roughness), shininess = 2/roughness⁴ − 2 (the Blinn-Phong exponent
 //!   with the same highlight width), clamped to [1, 512];
 //! - `alphaMode: MASK` alpha-tests at `alphaCutoff`; `BLEND` is alpha-tested at 0.5 (there is
@@ -41,13 +46,11 @@ pub const NO_MIRROR_ROUGHNESS: f32 = 0.4;
 /// A dielectric's index of refraction when the file gives none (glTF's default).
 const DEFAULT_IOR: f32 = 1.5;
 
-/// The mirror reflection's share of a metallic-roughness surface whose dielectric part reflects
-/// `dielectric_f0` at normal incidence (see the module's mapping).
-pub fn reflectivity(metallic: f32, roughness: f32, dielectric_f0: f32) -> f32 {
+/// How much of the mirror reflection a surface of this glTF roughness keeps (see the module's
+/// mapping).
+pub fn smoothness(roughness: f32) -> f32 {
     let span = NO_MIRROR_ROUGHNESS - MIRROR_ROUGHNESS;
-    let sharpness = ((NO_MIRROR_ROUGHNESS - roughness) / span).clamp(0.0, 1.0);
-    let metallic = metallic.clamp(0.0, 1.0);
-    sharpness * (metallic + (1.0 - metallic) * dielectric_f0.clamp(0.0, 1.0))
+    ((NO_MIRROR_ROUGHNESS - roughness) / span).clamp(0.0, 1.0)
 }
 
 /// A dielectric's reflectance at normal incidence: from its index of refraction
@@ -65,7 +68,7 @@ fn dielectric_f0(m: &::gltf::Material) -> f32 {
 }
 
 /// The base colour texture's UV set and `KHR_texture_transform` (u, v) → M · (u, v, 1).
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 struct UvMapping {
     set: u32,
     matrix: glam::Mat3,
@@ -242,7 +245,10 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
         let pbr = m.pbr_metallic_roughness();
         let base = pbr.base_color_factor();
         let mut mat = Material::new(m.name().unwrap_or("material"), Vec3::new(base[0], base[1], base[2]));
-        mat.reflectivity = reflectivity(pbr.metallic_factor(), pbr.roughness_factor(), dielectric_f0(&m));
+        mat.fresnel = true;
+        mat.reflectivity = dielectric_f0(&m);
+        mat.metallic = pbr.metallic_factor().clamp(0.0, 1.0);
+        mat.smoothness = smoothness(pbr.roughness_factor());
         let roughness = pbr.roughness_factor().clamp(0.05, 1.0);
         mat.specular = Vec3::splat(0.25 * (1.0 - roughness));
         mat.shininess = (2.0 / roughness.powi(4) - 2.0).clamp(1.0, 512.0);
@@ -251,7 +257,46 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
             ::gltf::material::AlphaMode::Mask => m.alpha_cutoff().unwrap_or(0.5),
             ::gltf::material::AlphaMode::Blend => 0.5,
         };
-        uv_mappings.push(pbr.base_color_texture().map(|info| UvMapping::of(&info)));
+        let metal_rough = pbr.metallic_roughness_texture();
+        let specular = m.specular();
+        let specular_texture = specular.as_ref().and_then(|s| s.specular_texture());
+        let specular_color = specular.as_ref().and_then(|s| s.specular_color_texture());
+        let reflectance_infos: Vec<&::gltf::texture::Info> = [&metal_rough, &specular_texture, &specular_color]
+            .into_iter()
+            .flatten()
+            .collect();
+        let uv_mapping = pbr
+            .base_color_texture()
+            .or_else(|| reflectance_infos.first().map(|&i| i.clone()))
+            .map(|info| UvMapping::of(&info));
+        if reflectance_infos.iter().any(|i| Some(UvMapping::of(i)) != uv_mapping) {
+            log::warn!(
+                "{}: material '{}': its metallic-roughness or specular textures map UVs unlike its \
+                 base colour texture; they are read with the base colour's",
+                path.display(),
+                m.name().unwrap_or("?")
+            );
+        }
+        uv_mappings.push(uv_mapping);
+        if !reflectance_infos.is_empty() {
+            let data =
+                |info: &Option<::gltf::texture::Info>| info.as_ref().map(|i| &images[i.texture().source().index()]);
+            let name = format!("{} material {} reflectance", path.display(), m.index().unwrap_or(0));
+            match bake_reflectance(
+                &name,
+                data(&metal_rough),
+                data(&specular_texture),
+                data(&specular_color),
+                pbr.roughness_factor(),
+            ) {
+                Some(texture) => {
+                    // The texture holds the smoothness itself (a function of the roughness).
+                    mat.smoothness = 1.0;
+                    mat.reflectance_texture = Some(builder.add_texture(texture));
+                }
+                None => builder.report.missing_textures.push(name),
+            }
+        }
         if let Some(info) = pbr.base_color_texture() {
             let index = info.texture().source().index();
             mat.diffuse_texture = *image_textures.entry(index).or_insert_with(|| {
@@ -424,9 +469,15 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
 }
 
 fn convert_image(data: &::gltf::image::Data, name: &str) -> Option<Texture> {
+    let rgba = rgba8(data, name)?;
+    Some(Texture::from_rgba(name, data.width, data.height, rgba, true))
+}
+
+/// An image's texels as RGBA8 (grey and grey-alpha spread to RGB).
+fn rgba8(data: &::gltf::image::Data, name: &str) -> Option<Vec<u8>> {
     use ::gltf::image::Format;
     let px = &data.pixels;
-    let rgba: Vec<u8> = match data.format {
+    Some(match data.format {
         Format::R8G8B8A8 => px.clone(),
         Format::R8G8B8 => px.chunks_exact(3).flat_map(|c| [c[0], c[1], c[2], 255]).collect(),
         Format::R8G8 => px.chunks_exact(2).flat_map(|c| [c[0], c[0], c[0], c[1]]).collect(),
@@ -435,6 +486,51 @@ fn convert_image(data: &::gltf::image::Data, name: &str) -> Option<Texture> {
             log::warn!("{name}: unsupported image format {other:?}; using the material's plain colour");
             return None;
         }
+    })
+}
+
+/// A material's reflectance texture (`Material::reflectance_texture`) from its metallic-roughness
+/// texture (B metallic, G roughness × `roughness_factor`), specular texture (A) and specular
+/// colour texture (RGB, sRGB; its mean): per texel (metallic, [`smoothness`], reflectance scale),
+/// sRGB-encoded, on the texels of the first of them present (the others sampled nearest). None
+/// when one of them cannot be read.
+fn bake_reflectance(
+    name: &str,
+    metal_rough: Option<&::gltf::image::Data>,
+    specular: Option<&::gltf::image::Data>,
+    specular_color: Option<&::gltf::image::Data>,
+    roughness_factor: f32,
+) -> Option<Texture> {
+    let mut images: Vec<Option<(u32, u32, Vec<u8>)>> = Vec::new();
+    for data in [metal_rough, specular, specular_color] {
+        images.push(match data {
+            Some(d) => Some((d.width, d.height, rgba8(d, name)?)),
+            None => None,
+        });
+    }
+    let (width, height) = images.iter().flatten().map(|&(w, h, _)| (w, h)).next()?;
+    // Image `k`'s texel (RGBA, 0‥1) nearest the centre of output texel (x, y); None if absent.
+    let texel = |k: usize, x: u32, y: u32| {
+        images[k].as_ref().map(|(w, h, px)| {
+            let sx = ((x as u64 * *w as u64) / width as u64) as usize;
+            let sy = ((y as u64 * *h as u64) / height as u64) as usize;
+            let i = (sy * *w as usize + sx) * 4;
+            glam::Vec4::from_array(std::array::from_fn(|c| px[i + c] as f32 / 255.0))
+        })
     };
-    Some(Texture::from_rgba(name, data.width, data.height, rgba, true))
+    let mut rgba = Vec::with_capacity((width * height * 4) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (metallic, roughness) = texel(0, x, y).map_or((1.0, 1.0), |t| (t.z, t.y));
+            let scale = texel(1, x, y).map_or(1.0, |t| t.w)
+                * texel(2, x, y).map_or(1.0, |t| {
+                    let linear = Vec3::new(t.x, t.y, t.z).to_array().map(crate::color::srgb_to_linear);
+                    (linear[0] + linear[1] + linear[2]) / 3.0
+                });
+            let factors = Vec3::new(metallic, smoothness(roughness * roughness_factor), scale);
+            rgba.extend(crate::color::encode_srgb8(factors));
+            rgba.push(255);
+        }
+    }
+    Some(Texture::from_rgba(name, width, height, rgba, true))
 }

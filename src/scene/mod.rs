@@ -38,8 +38,20 @@ pub struct Material {
     /// Fragments with alpha below this are discarded; 0 disables the alpha test.
     pub alpha_cutoff: f32,
     /// Fraction of the reflected colour in the final pixel, in [0, 1]; > 0 marks a pixel for
-    /// ray tracing (the paper's §3.2.3).
+    /// ray tracing (the paper's §3.2.3). With `fresnel`, the non-metal part's reflectance at
+    /// normal incidence (F0), which rises towards grazing angles.
     pub reflectivity: f32,
+    /// How much of the surface is metal, in [0, 1]: a metal's reflection is tinted by its diffuse
+    /// colour (its F0), a non-metal's is `reflectivity` in every channel.
+    pub metallic: f32,
+    /// Scales the whole mirror reflection, in [0, 1] (glTF: from the roughness; 1 is a mirror).
+    pub smoothness: f32,
+    /// The reflection's share rises by Fresnel (Schlick) from its value at normal incidence to
+    /// `smoothness` at grazing angles; false: the paper's plain blend, the same at every angle.
+    pub fresnel: bool,
+    /// Per-texel factors of (metallic, smoothness, reflectivity) in its (r, g, b), linear values
+    /// stored sRGB-encoded like a colour texture (so every sampler filters them alike).
+    pub reflectance_texture: Option<usize>,
     pub specular: Vec3,
     pub shininess: f32,
 }
@@ -53,6 +65,10 @@ impl Material {
             alpha_texture: None,
             alpha_cutoff: 0.0,
             reflectivity: 0.0,
+            metallic: 0.0,
+            smoothness: 1.0,
+            fresnel: false,
+            reflectance_texture: None,
             specular: Vec3::splat(0.2),
             shininess: 32.0,
         }

@@ -310,3 +310,64 @@ pub fn gpu_frame(
     let rgb = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
     (rgb, r.read_gbuffer().unwrap())
 }
+
+/// glTF JSON's buffer, views and accessors (POSITION 0, NORMAL 1, TEXCOORD_0 2, indices 3) and
+/// the cube's UVs.
+pub fn write_cube(dir: &Path) -> (String, Vec<glam::Vec2>) {
+    let (mut positions, mut normals, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::new(), Vec::<u16>::new());
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let n = Vec3::from_array(std::array::from_fn(|k| if k == axis { sign } else { 0.0 }));
+            let (u, v) = (n.any_orthonormal_vector(), n.cross(n.any_orthonormal_vector()));
+            let base = positions.len() as u16;
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                positions.push(0.5 * (n + u * a + v * b));
+                normals.push(n);
+                uvs.push(glam::Vec2::new(0.5 * (a + 1.0), 0.25 * (b + 1.0)));
+            }
+            indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    let mut bytes: Vec<u8> = Vec::new();
+    for p in &positions {
+        bytes.extend(bytemuck::bytes_of(&p.to_array()));
+    }
+    for n in &normals {
+        bytes.extend(bytemuck::bytes_of(&n.to_array()));
+    }
+    for t in &uvs {
+        bytes.extend(bytemuck::bytes_of(&t.to_array()));
+    }
+    bytes.extend(bytemuck::cast_slice(&indices));
+    std::fs::write(dir.join("box.bin"), &bytes).unwrap();
+    let json = format!(
+        r#""buffers": [{{"uri": "box.bin", "byteLength": {len}}}],
+      "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 288}}, {{"buffer": 0, "byteOffset": 288, "byteLength": 288}},
+                      {{"buffer": 0, "byteOffset": 576, "byteLength": 192}}, {{"buffer": 0, "byteOffset": 768, "byteLength": 72}}],
+      "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 24, "type": "VEC3", "min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]}},
+                    {{"bufferView": 1, "componentType": 5126, "count": 24, "type": "VEC3"}},
+                    {{"bufferView": 2, "componentType": 5126, "count": 24, "type": "VEC2"}},
+                    {{"bufferView": 3, "componentType": 5123, "count": 36, "type": "SCALAR"}}]"#,
+        len = bytes.len()
+    );
+    (json, uvs)
+}
+
+/// A glTF file of the cube with material 0 of `materials`, the nodes after the cube's (node 0)
+/// and `extra` top-level members.
+pub fn write_cube_gltf(dir: &Path, materials: &str, nodes: &[&str], extra: &str) -> std::path::PathBuf {
+    let (buffers, _) = write_cube(dir);
+    let nodes_after: String = nodes.iter().map(|n| format!(", {n}")).collect();
+    let roots: Vec<String> = (0..=nodes.len()).map(|i| i.to_string()).collect();
+    let text = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [{roots}]}}],
+      "nodes": [{{"mesh": 0}}{nodes_after}],
+      "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3, "material": 0}}]}}],
+      "materials": [{materials}],
+      {buffers}{extra}}}"#,
+        roots = roots.join(", ")
+    );
+    let path = dir.join("box.gltf");
+    std::fs::write(&path, text).unwrap();
+    path
+}

@@ -1,0 +1,261 @@
+//! glTF's metallic-roughness materials as the renderer shows them: a metal's reflection tinted by
+//! its base colour, a dielectric's rising by Fresnel towards grazing angles, both from the
+//! metallic-roughness texture texel by texel — on the GPU as in the exact reference.
+
+mod common;
+use glam::{Vec3, Vec4};
+use srrt::color::{encode_srgb8, srgb_to_linear};
+use srrt::render::shading::{mirror_blend, reflection_weight, surface_reflectance};
+use srrt::{Scenario, Scene};
+use std::path::Path;
+
+const GOLD: [f32; 3] = [1.0, 0.766, 0.336];
+
+/// A 64×64 metallic-roughness texture (B metallic, G roughness): 4×4 squares, alternately metal
+/// and not; smooth (roughness 0) everywhere.
+fn write_metal_rough(dir: &Path) {
+    let img = image::RgbaImage::from_fn(64, 64, |x, y| {
+        image::Rgba([0, 0, if (x / 16 + y / 16) % 2 == 0 { 255 } else { 0 }, 255])
+    });
+    img.save(dir.join("metal_rough.png")).unwrap();
+}
+
+/// A scene file: a glTF slab (the floor, top at y = 0) of a smooth gold material whose texture
+/// makes squares of it metal and the others a dielectric, a low checkered wall behind it (so that most
+/// reflected rays pass over it), a plain half-mirror ball on the floor, a light and a view.
+fn floor_scene(dir: &Path) -> Scene {
+    write_metal_rough(dir);
+    let materials = format!(
+        r#"{{"name": "floor", "pbrMetallicRoughness": {{"baseColorFactor": [{}, {}, {}, 1.0],
+             "metallicFactor": 1.0, "roughnessFactor": 1.0, "metallicRoughnessTexture": {{"index": 0}}}}}}"#,
+        GOLD[0], GOLD[1], GOLD[2]
+    );
+    let extra = r#", "textures": [{"source": 0}], "images": [{"uri": "metal_rough.png"}]"#;
+    common::write_cube_gltf(dir, &materials, &[], extra);
+    let toml = r#"
+background = [0.55, 0.7, 0.95]
+[[object]]
+mesh = "box.gltf"
+scale = [10.0, 0.2, 10.0]
+translate = [0.0, -0.1, 0.0]
+[[object]]
+shape = "quad"
+material = "wall"
+scale = [5.0, 1.0, 0.6]
+rotate = [90.0, 0.0, 0.0]
+translate = [0.0, 0.6, -4.0]
+[[object]]
+shape = "sphere"
+material = "ball"
+scale = 0.6
+translate = [0.0, 0.6, -1.5]
+[material.wall]
+checker = { colors = [[0.9, 0.2, 0.1], [0.9, 0.9, 0.9]], tiles = 8 }
+[material.ball]
+diffuse = [0.2, 0.3, 0.8]
+reflectivity = 0.5
+[[light]]
+position = [2.0, 5.0, 4.0]
+range = 8.0
+intensity = 1.5
+[[view]]
+name = "default"
+eye = [0.0, 1.6, 5.0]
+target = [0.0, 0.2, -2.0]
+fov = 55.0
+"#;
+    common::scene_from_toml(toml, dir)
+}
+
+/// The baked reflectance texture holds (metallic, smoothness, reflectance scale) per texel, and
+/// the material's factors multiply it.
+#[test]
+fn the_metallic_roughness_texture_becomes_a_reflectance_texture() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = floor_scene(dir.path());
+    let m = &scene.materials[scene.material_index("floor").unwrap()];
+    assert!(m.fresnel && m.metallic == 1.0 && m.smoothness == 1.0);
+    let t = &scene.textures[m.reflectance_texture.expect("a reflectance texture")];
+    assert!(t.srgb && t.width() == 64 && t.height() == 64);
+    let level = &t.levels[0];
+    let texel = |x: usize| -> Vec3 {
+        let p = &level.rgba[x * 4..x * 4 + 3];
+        Vec3::from_array(std::array::from_fn(|c| srgb_to_linear(p[c] as f32 / 255.0)))
+    };
+    // Metal and smooth in the first square, a smooth dielectric in the next, the scale 1.
+    assert_eq!(texel(0), Vec3::ONE);
+    assert_eq!(texel(16), Vec3::new(0.0, 1.0, 1.0));
+    // A rougher file: roughness factor 0.225 × texel 1 → half way to no mirror.
+    let rough = r#"{"name": "floor", "pbrMetallicRoughness": {"roughnessFactor": 0.225,
+        "metallicRoughnessTexture": {"index": 0}}}"#;
+    let extra = r#", "textures": [{"source": 0}], "images": [{"uri": "mr.png"}]"#;
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([0, 255, 128, 255]))
+        .save(dir.path().join("mr.png"))
+        .unwrap();
+    let path = common::write_cube_gltf(dir.path(), rough, &[], extra);
+    let s = srrt::scene::load(path.to_str().unwrap()).unwrap();
+    let m = &s.materials[s.material_index("floor").unwrap()];
+    let t = &s.textures[m.reflectance_texture.unwrap()].levels[0];
+    let [metal, smooth, scale] = [0, 1, 2].map(|c| srgb_to_linear(t.rgba[c] as f32 / 255.0));
+    assert!((metal - 128.0 / 255.0).abs() < 0.01, "{metal}");
+    assert!((smooth - 0.5).abs() < 0.01, "{smooth}");
+    assert_eq!(scale, 1.0);
+}
+
+/// A scene file's `reflectivity` on a loaded glTF material keeps the paper's plain blend: no
+/// tint, no Fresnel, no reflectance texture.
+#[test]
+fn a_scene_files_reflectivity_replaces_the_gltf_model_by_the_plain_blend() {
+    let dir = tempfile::tempdir().unwrap();
+    floor_scene(dir.path());
+    let toml = "[[object]]\nmesh = \"box.gltf\"\n[material.floor]\nreflectivity = 0.3\n";
+    let scene = common::scene_from_toml(toml, dir.path());
+    let m = &scene.materials[scene.material_index("floor").unwrap()];
+    assert!(
+        !m.fresnel && m.metallic == 0.0 && m.reflectance_texture.is_none(),
+        "{m:?}"
+    );
+    let r = surface_reflectance(m, Vec3::from(GOLD), Vec3::ONE);
+    assert_eq!(r, Vec4::splat(0.3));
+    assert_eq!(reflection_weight(r, m.fresnel, 0.1), Vec3::splat(0.3));
+}
+
+/// Whether the ray from `p` (on the floor) along `d` passes the ball and the wall of
+/// [`floor_scene`] by a margin (rays a hair from a silhouette may go either way on the GPU).
+fn clearly_misses(p: Vec3, d: Vec3) -> bool {
+    let (centre, radius) = (Vec3::new(0.0, 0.6, -1.5), 0.6);
+    let along = (centre - p).dot(d).max(0.0);
+    let ball = (p + d * along - centre).length() > radius + 0.1;
+    // The wall: z = −4, |x| ≤ 5, 0 ≤ y ≤ 1.2.
+    let wall = d.z >= 0.0 || {
+        let at = p + d * ((-4.0 - p.z) / d.z);
+        at.y > 1.3 || at.x.abs() > 5.1 || p.z < -4.0
+    };
+    ball && wall
+}
+
+/// The shade pass's blend on the pixels whose reflection leaves the scene (it sees the
+/// background): each is `(1 − max w)·direct + w·background`, w the Fresnel share of its
+/// reflectance per channel at its view angle — the gold squares' reflection tinted by its base
+/// colour, the dielectric squares' rising from 4% towards grazing angles — and the G-buffer's
+/// reflectance is the model's, texel by texel.
+#[test]
+fn a_metal_tints_its_reflection_and_a_dielectric_follows_fresnel() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = floor_scene(dir.path());
+    let gpu = common::gpu();
+    let size = (320, 180);
+    let (direct, _) = common::gpu_frame(&gpu, &scene, Scenario::None, size);
+    let (blended, g) = common::gpu_frame(&gpu, &scene, Scenario::Selective, size);
+    let floor = scene.material_index("floor").unwrap();
+    let m = &scene.materials[floor];
+    let eye = scene.view(None).unwrap().eye;
+    let decode = |p: &image::Rgb<u8>| Vec3::from_array(p.0.map(|v| srgb_to_linear(v as f32 / 255.0)));
+    let (mut metal, mut dielectric, mut worst) = (0, 0, 0u8);
+    let (mut grazing, mut steep) = (Vec::new(), Vec::new());
+    for i in 0..g.position_id.len() {
+        let [px, py, pz, _] = g.position_id[i];
+        let [nx, ny, nz, mat] = g.normal_material[i];
+        let (p, n) = (Vec3::new(px, py, pz), Vec3::new(nx, ny, nz));
+        // The floor's top.
+        if mat as usize != floor || ny < 0.99 {
+            continue;
+        }
+        let to_eye = (eye - p).normalize();
+        let d = (-to_eye).reflect(n);
+        if !clearly_misses(p, d) {
+            continue;
+        }
+        let [dr, dg, db, most] = g.diffuse_reflectivity[i];
+        let base = Vec3::new(dr, dg, db);
+        let [r0, g0, b0, _] = g.reflectance[i];
+        let reflectance = Vec3::new(r0, g0, b0).extend(most);
+        // Which square: the model's reflectance of a metal texel or of a dielectric one.
+        let as_metal = surface_reflectance(m, base, Vec3::ONE);
+        let as_dielectric = surface_reflectance(m, base, Vec3::new(0.0, 1.0, 1.0));
+        let near = |a: Vec4, b: Vec4| (a - b).abs().max_element() < 2e-3;
+        if near(reflectance, as_metal) {
+            metal += 1;
+        } else if near(reflectance, as_dielectric) {
+            dielectric += 1;
+        } else {
+            // At the squares' edges and far off (coarse mip levels) the two blend: between them.
+            let (lo, hi) = (as_metal.min(as_dielectric), as_metal.max(as_dielectric));
+            assert!(
+                reflectance.cmpge(lo - 2e-3).all() && reflectance.cmple(hi + 2e-3).all(),
+                "pixel {i}: reflectance {reflectance} is not between the metal's {as_metal} and the dielectric's {as_dielectric}"
+            );
+        }
+        let (x, y) = (i as u32 % size.0, i as u32 / size.0);
+        let w = reflection_weight(reflectance, true, n.dot(to_eye));
+        if near(reflectance, as_dielectric) {
+            if n.dot(to_eye) < 0.3 {
+                grazing.push(w.x);
+            } else if n.dot(to_eye) > 0.4 {
+                steep.push(w.x);
+            }
+        }
+        let expected = encode_srgb8(mirror_blend(decode(direct.get_pixel(x, y)), scene.background, w));
+        let got = blended.get_pixel(x, y).0;
+        // (Where the direct light saturates the 8-bit image, its value is not known here.)
+        if direct.get_pixel(x, y).0.contains(&255) {
+            continue;
+        }
+        for c in 0..3 {
+            worst = worst.max(expected[c].abs_diff(got[c]));
+        }
+    }
+    eprintln!(
+        "reflections of the sky: {metal} metal, {dielectric} dielectric pixels; worst channel error {worst}/255; \
+         dielectric share {:.3}‥{:.3} steep, {:.3}‥{:.3} grazing",
+        steep.iter().cloned().fold(f32::MAX, f32::min),
+        steep.iter().cloned().fold(0.0, f32::max),
+        grazing.iter().cloned().fold(f32::MAX, f32::min),
+        grazing.iter().cloned().fold(0.0, f32::max),
+    );
+    assert!(
+        metal > 1000 && dielectric > 1000,
+        "{metal} metal, {dielectric} dielectric"
+    );
+    assert!(worst <= 2, "the shade pass's blend is off by {worst}/255");
+    // Fresnel: steeper views (cos > 0.4) see little more than F0 = 4%, grazing ones (cos < 0.3)
+    // more than 20%.
+    assert!(steep.len() > 100 && steep.iter().all(|&w| w < 0.12), "steep: {steep:?}");
+    assert!(grazing.len() > 100 && grazing.iter().all(|&w| w > 0.2), "grazing");
+}
+
+/// The whole frame against the exact reference, with two bounces (the ball's reflection of the
+/// textured floor samples its reflectance texture at the trace's hits): selective and full.
+#[test]
+fn metallic_roughness_materials_match_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = floor_scene(dir.path());
+    let gpu = common::gpu();
+    let (w, h) = (320, 180);
+    let view = scene.view(None).unwrap();
+    let settings = srrt::reference::ReferenceSettings {
+        width: w,
+        height: h,
+        spp: 1,
+        bounces: 2,
+    };
+    let reference = srrt::reference::render(&scene, view, &settings, false).unwrap();
+    let camera = srrt::Camera::new(view, w, h, scene.bounds());
+    for scenario in [Scenario::Selective, Scenario::Full] {
+        let mut r = srrt::Renderer::with_settings(
+            &gpu,
+            &scene,
+            srrt::RenderSettings {
+                abuffer: 1024,
+                bounces: 2,
+                ..srrt::RenderSettings::new(w, h)
+            },
+        )
+        .unwrap();
+        r.render(&camera, &view.name, scenario).unwrap();
+        let image = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
+        let (c, _) = srrt::metrics::compare(&reference, &image, None).unwrap();
+        eprintln!("{scenario:?} vs reference: {c}");
+        assert!(c.perceptible_percent <= 0.1, "{scenario:?}: {c}");
+    }
+}
