@@ -285,12 +285,26 @@ impl Gpu {
         module: &wgpu::ShaderModule,
         entry: &str,
     ) -> wgpu::ComputePipeline {
+        self.compute_pipeline_with(layout, module, entry, &[])
+    }
+
+    /// [`Gpu::compute_pipeline`] with values for pipeline-overridable constants.
+    pub fn compute_pipeline_with(
+        &self,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        entry: &str,
+        constants: &[(&str, f64)],
+    ) -> wgpu::ComputePipeline {
         self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(entry),
             layout: Some(layout),
             module,
             entry_point: Some(entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
             cache: None,
         })
     }

@@ -259,3 +259,38 @@ fn metallic_roughness_materials_match_the_reference() {
         assert!(c.perceptible_percent <= 0.1, "{scenario:?}: {c}");
     }
 }
+
+/// A scene whose materials are all plain blends renders without the G-buffer's reflectance
+/// target (nor its texture samples): the same frame, pixel for pixel, as with the target (the
+/// same scene with one Fresnel material more, used by nothing), 8 bytes a pixel less.
+#[test]
+fn plain_blends_need_no_reflectance_target() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut plain = floor_scene(dir.path());
+    let floor = plain.material_index("floor").unwrap();
+    let m = &mut plain.materials[floor];
+    (m.reflectivity, m.metallic, m.fresnel, m.reflectance_texture) = (0.3, 0.0, false, None);
+    assert!(plain.materials.iter().all(|m| m.plain_blend()));
+    let mut with_target = plain.clone();
+    let mut unused = srrt::scene::Material::new("unused", Vec3::ONE);
+    unused.fresnel = true;
+    with_target.materials.push(unused);
+    let gpu = common::gpu();
+    let (w, h) = (320, 180);
+    let frame = |scene: &Scene| {
+        let view = scene.view(None).unwrap();
+        let camera = srrt::Camera::new(view, w, h, scene.bounds());
+        let mut r = srrt::Renderer::with_settings(&gpu, scene, srrt::RenderSettings::new(w, h)).unwrap();
+        let stats = r.render(&camera, &view.name, Scenario::Selective).unwrap();
+        (r.read_output().unwrap(), r.read_gbuffer().unwrap(), stats.gbuffer_bytes)
+    };
+    let (image, g, bytes) = frame(&plain);
+    let (image_t, g_t, bytes_t) = frame(&with_target);
+    assert!(
+        g.diffuse_reflectivity.iter().filter(|p| p[3] > 0.0).count() > 1000,
+        "reflective pixels"
+    );
+    assert!(image == image_t, "the same frame with and without the target");
+    assert!(g.reflectance == g_t.reflectance, "the F0 read back");
+    assert_eq!(bytes_t - bytes, 8 * (w * h) as u64);
+}

@@ -182,7 +182,7 @@ impl<'g> Renderer<'g> {
             triangles: scene.triangle_count(),
             degenerate_triangles: scene.report.degenerate_triangles,
             fragments: FragmentEstimate::of(scene),
-            gbuffer: GBuffer::new(gpu, width, height),
+            gbuffer: GBuffer::new(gpu, width, height, !scene_gpu.plain_blend),
             output: Output::new(gpu, width, height),
             gbuffer_pass: GBufferPass::new(gpu, &scene_gpu),
             shade_pass: ShadePass::new(gpu, &scene_gpu),

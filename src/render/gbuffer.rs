@@ -64,16 +64,20 @@ pub struct GBuffer {
     targets: Vec<wgpu::Texture>,
     views: Vec<wgpu::TextureView>,
     pub depth: wgpu::TextureView,
+    /// Whether [`Target::Reflectance`] is attached; without it (a scene of plain blends only,
+    /// [`SceneGpu::plain_blend`]) it is a 1×1 texture the shade pass binds and ignores.
+    reflectance: bool,
 }
 
 impl GBuffer {
-    pub fn new(gpu: &Gpu, width: u32, height: u32) -> GBuffer {
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let make = |label: &str, format, usage| {
+    /// The targets at `width`×`height`; [`Target::Reflectance`] only with `reflectance`.
+    pub fn new(gpu: &Gpu, width: u32, height: u32, reflectance: bool) -> GBuffer {
+        let make = |label: &str, format, usage, (width, height)| {
+            let size = wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            };
             gpu.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size,
@@ -88,17 +92,39 @@ impl GBuffer {
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC;
-        let targets: Vec<wgpu::Texture> = Target::ALL.iter().map(|t| make(t.label(), t.format(), usage)).collect();
+        let targets: Vec<wgpu::Texture> = Target::ALL
+            .iter()
+            .map(|&t| {
+                let attached = t != Target::Reflectance || reflectance;
+                make(
+                    t.label(),
+                    t.format(),
+                    usage,
+                    if attached { (width, height) } else { (1, 1) },
+                )
+            })
+            .collect();
         let views = targets.iter().map(|t| t.create_view(&Default::default())).collect();
-        let depth =
-            make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+        let depth = make(
+            "depth",
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+            (width, height),
+        )
+        .create_view(&Default::default());
         GBuffer {
             width,
             height,
             targets,
             views,
             depth,
+            reflectance,
         }
+    }
+
+    /// Whether `target` is a colour attachment of the G-buffer pass.
+    pub fn attached(&self, target: Target) -> bool {
+        target != Target::Reflectance || self.reflectance
     }
 
     /// Bytes of all targets and the depth buffer.
@@ -106,6 +132,7 @@ impl GBuffer {
         let px = self.width as u64 * self.height as u64;
         let per_px: u64 = Target::ALL
             .iter()
+            .filter(|&&t| self.attached(t))
             .map(|t| t.format())
             .chain([DEPTH_FORMAT])
             .map(|f| f.block_copy_size(None).unwrap_or(4) as u64)
@@ -117,22 +144,31 @@ impl GBuffer {
         &self.views[target as usize]
     }
 
-    /// The targets, in the order of [`Target::ALL`] (the colour attachments).
-    pub fn views(&self) -> &[wgpu::TextureView] {
-        &self.views
+    /// The colour attachments, in the order of [`Target::ALL`] (`None`: not attached).
+    pub fn attachments(&self) -> impl Iterator<Item = Option<&wgpu::TextureView>> {
+        Target::ALL.iter().map(|&t| self.attached(t).then(|| self.view(t)))
     }
 
     /// The targets read back to the CPU.
     pub fn read(&self, gpu: &Gpu) -> anyhow::Result<GBufferReadback> {
         let read = |t: Target| gpu.read_rgba_f32(&self.targets[t as usize]);
+        let diffuse_reflectivity = read(Target::DiffuseReflectivity)?;
+        let reflectance = if self.reflectance {
+            read(Target::Reflectance)?
+        } else {
+            // A plain blend's F0: its reflectivity in every channel (the clear value where
+            // there is no surface: `GBufferPass::record`).
+            let f0 = |a: f32| if a < 0.0 { [0.0, 0.0, 0.0, -1.0] } else { [a, a, a, 0.0] };
+            diffuse_reflectivity.iter().map(|&[.., a]| f0(a)).collect()
+        };
         Ok(GBufferReadback {
             width: self.width,
             height: self.height,
             position_id: read(Target::PositionId)?,
             normal_material: read(Target::NormalMaterial)?,
-            diffuse_reflectivity: read(Target::DiffuseReflectivity)?,
+            diffuse_reflectivity,
             ray_origin_power: read(Target::RayOriginPower)?,
-            reflectance: read(Target::Reflectance)?,
+            reflectance,
         })
     }
 }
@@ -187,10 +223,13 @@ impl GBufferPass {
             ],
             immediate_size: 0,
         });
+        // A scene of plain blends writes no reflectance and samples no reflectance texture (on
+        // lavapipe the target and the sample made Sponza's G-buffer 1.3× slower).
+        let reflectance = !scene.plain_blend;
         let targets: Vec<Option<wgpu::ColorTargetState>> = Target::ALL
             .iter()
-            .map(|t| {
-                Some(wgpu::ColorTargetState {
+            .map(|&t| {
+                (t != Target::Reflectance || reflectance).then(|| wgpu::ColorTargetState {
                     format: t.format(),
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
@@ -223,7 +262,10 @@ impl GBufferPass {
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("REFLECTANCE", reflectance as u8 as f64)],
+                    ..Default::default()
+                },
                 targets: &targets,
             }),
             multiview_mask: None,
@@ -262,7 +304,7 @@ impl GBufferPass {
                 },
             })
         };
-        let attachments: Vec<_> = gbuffer.views().iter().map(clear).collect();
+        let attachments: Vec<_> = gbuffer.attachments().map(|v| v.and_then(clear)).collect();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("gbuffer"),
             color_attachments: &attachments,

@@ -32,6 +32,10 @@ fn vs_main(v: VertexIn) -> VertexOut {
     return out;
 }
 
+// False when every material is a plain blend (`SceneGpu::plain_blend`): the reflectance target
+// is not attached and the reflectance texture not sampled.
+override REFLECTANCE: bool = true;
+
 struct GBufferOut {
     @location(0) position_id: vec4<f32>,
     @location(1) normal_material: vec4<f32>,
@@ -43,9 +47,17 @@ struct GBufferOut {
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> GBufferOut {
     let m = materials[in.material];
-    let factors = material_reflectance_factors(in.uv);
+    var factors = vec3<f32>(1.0);
+    if REFLECTANCE {
+        factors = material_reflectance_factors(in.uv);
+    }
     let diffuse = material_diffuse(m, in.uv);
-    let reflectance = surface_reflectance(m, diffuse, factors);
+    // A plain blend's reflectance is its reflectivity (`Material::plain_blend`); reading no more
+    // of the material saves lavapipe's gathers (Sponza's G-buffer 1.2× faster).
+    var reflectance = vec4<f32>(m.reflectivity);
+    if REFLECTANCE {
+        reflectance = surface_reflectance(m, diffuse, factors);
+    }
     // Two-sided: the back of a surface shades with the normal turned towards the viewer.
     var n = unit_normal(in.normal);
     if !front {

@@ -252,23 +252,18 @@ impl PackedLists {
             prepare_sort: gpu.compute_pipeline(&prepare_layout, &module, "prepare_sort"),
             sort: pipeline("sort_texels"),
             // On CPUs one invocation sorts what it can (up to 256 entries), a workgroup the rest.
-            sort_long: device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("sort_long"),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some("sort_long"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[(
-                        "WORKGROUP_FROM",
-                        match long_sort {
-                            LongSort::Workgroup => 65.0,
-                            LongSort::Invocation => 257.0,
-                        },
-                    )],
-                    ..Default::default()
-                },
-                cache: None,
-            }),
+            sort_long: gpu.compute_pipeline_with(
+                &pipeline_layout,
+                &module,
+                "sort_long",
+                &[(
+                    "WORKGROUP_FROM",
+                    match long_sort {
+                        LongSort::Workgroup => 65.0,
+                        LongSort::Invocation => 257.0,
+                    },
+                )],
+            ),
             sort_long_serial: pipeline("sort_long_serial"),
             long_sort,
         };

@@ -4,7 +4,7 @@
 
 use super::shading::{GpuLight, GpuLighting, GpuMaterial, NO_LAYER};
 use crate::gpu::{Gpu, layout};
-use crate::scene::{Scene, Texture};
+use crate::scene::{Material, Scene, Texture};
 use bytemuck::{Pod, Zeroable};
 use std::ops::Range;
 use wgpu::util::DeviceExt;
@@ -86,6 +86,9 @@ pub struct SceneGpu {
     /// By triangle id: the index of its first vertex in `vertices` (for the trace's hits).
     pub first_vertex: wgpu::Buffer,
     pub hit_textures: HitTextures,
+    /// Every material blends its reflection the paper's way ([`Material::plain_blend`]): the
+    /// G-buffer then needs no reflectance target (its F0 is the reflectivity in every channel).
+    pub plain_blend: bool,
 }
 
 /// The largest side of a layer of [`HitTextures`].
@@ -474,6 +477,7 @@ impl SceneGpu {
             texture_bytes: texture_bytes + hit_textures.bytes,
             first_vertex,
             hit_textures,
+            plain_blend: scene.materials.iter().all(Material::plain_blend),
         })
     }
 }

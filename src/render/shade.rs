@@ -115,7 +115,8 @@ impl ShadePass {
             bind_group_layouts: &[Some(&scene.scene_layout), Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = gpu.compute_pipeline(&pipeline_layout, &module, "main");
+        let reflectance = !scene.plain_blend as u8 as f64;
+        let pipeline = gpu.compute_pipeline_with(&pipeline_layout, &module, "main", &[("REFLECTANCE", reflectance)]);
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shade params"),
             size: std::mem::size_of::<ShadeParams>() as u64,

@@ -25,6 +25,10 @@ struct ShadeParams {
 @group(1) @binding(7) var output_linear: texture_storage_2d<rgba16float, write>;
 @group(1) @binding(8) var g_reflectance: texture_2d<f32>;
 
+// False when the G-buffer has no reflectance target (`SceneGpu::plain_blend`): the share is then
+// the reflectivity in every channel at every angle.
+override REFLECTANCE: bool = true;
+
 var<workgroup> reflective_in_group: atomic<u32>;
 
 @compute @workgroup_size(8, 8)
@@ -43,8 +47,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_
             reflective = dr.a > 0.0;
             if reflective && params.traced != 0u {
                 let reflection = reflections[id.y * params.size.x + id.x].rgb;
-                let reflectance = vec4<f32>(textureLoad(g_reflectance, id.xy, 0).rgb, dr.a);
-                let w = reflection_weight(reflectance, materials[material].fresnel, dot(nm.xyz, to_eye));
+                var w = vec3<f32>(dr.a);
+                if REFLECTANCE {
+                    let reflectance = vec4<f32>(textureLoad(g_reflectance, id.xy, 0).rgb, dr.a);
+                    w = reflection_weight(reflectance, materials[material].fresnel, dot(nm.xyz, to_eye));
+                }
                 color = mirror_blend(color, reflection, w);
             }
         }

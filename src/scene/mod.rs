@@ -57,6 +57,12 @@ pub struct Material {
 }
 
 impl Material {
+    /// Whether its reflection is the paper's plain blend: one share, `reflectivity`, in every
+    /// channel at every angle (no metal's tint, no Fresnel, no reflectance texture or scale).
+    pub fn plain_blend(&self) -> bool {
+        !self.fresnel && self.metallic == 0.0 && self.smoothness == 1.0 && self.reflectance_texture.is_none()
+    }
+
     pub fn new(name: impl Into<String>, diffuse: Vec3) -> Self {
         Material {
             name: name.into(),
