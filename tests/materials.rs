@@ -294,3 +294,65 @@ fn plain_blends_need_no_reflectance_target() {
     assert!(g.reflectance == g_t.reflectance, "the F0 read back");
     assert_eq!(bytes_t - bytes, 8 * (w * h) as u64);
 }
+
+/// Cubes like Khronos' `Box` (a red base colour, metallic and roughness at glTF's defaults) and
+/// `BoxTextured` (a base colour texture), under the file's camera and light: each renders as the
+/// exact reference does (and the red box is red: tests/loaders.rs).
+#[test]
+fn box_and_box_textured_match_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    image::RgbaImage::from_fn(8, 8, |x, y| {
+        image::Rgba(if (x + y) % 2 == 0 {
+            [230, 180, 40, 255]
+        } else {
+            [40, 90, 200, 255]
+        })
+    })
+    .save(dir.path().join("checker.png"))
+    .unwrap();
+    let nodes = [
+        r#"{"camera": 0, "translation": [0.6, 0.5, 3.0]}"#,
+        r#"{"extensions": {"KHR_lights_punctual": {"light": 0}}, "translation": [1.0, 2.0, 3.0]}"#,
+    ];
+    let common_extra = r#", "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+      "extensionsUsed": ["KHR_lights_punctual"],
+      "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 20.0}]}}"#;
+    let textured_extra =
+        format!(r#"{common_extra}, "textures": [{{"source": 0}}], "images": [{{"uri": "checker.png"}}]"#);
+    let boxes = [
+        (
+            "Box",
+            r#"{"name": "red", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.0, 0.0, 1.0]}}"#,
+            common_extra.to_string(),
+        ),
+        (
+            "BoxTextured",
+            r#"{"name": "textured", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}"#,
+            textured_extra,
+        ),
+    ];
+    let gpu = common::gpu();
+    let (w, h) = (160, 120);
+    for (name, materials, extra) in boxes {
+        let path = common::write_cube_gltf(dir.path(), materials, &nodes, &extra);
+        let scene = srrt::scene::load(path.to_str().unwrap()).unwrap();
+        let view = scene.view(None).unwrap();
+        let settings = srrt::reference::ReferenceSettings {
+            width: w,
+            height: h,
+            spp: 1,
+            bounces: 1,
+        };
+        let reference = srrt::reference::render(&scene, view, &settings, false).unwrap();
+        let (image, _) = common::gpu_frame(&gpu, &scene, Scenario::Selective, (w, h));
+        let (c, _) = srrt::metrics::compare(&reference, &image, None).unwrap();
+        eprintln!(
+            "{name} vs reference: {} perceptible pixels ({:.4}%)",
+            c.perceptible, c.perceptible_percent
+        );
+        assert!(c.perceptible_percent <= 0.1, "{name}: {c}");
+        // The box fills a good part of the frame, in its own colours.
+        let lit = image.pixels().filter(|p| p.0 != image.get_pixel(0, 0).0).count();
+        assert!(lit > (w * h / 10) as usize, "{name}: {lit} pixels of the box");
+    }
+}
