@@ -224,6 +224,17 @@ fn a_metal_tints_its_reflection_and_a_dielectric_follows_fresnel() {
     assert!(grazing.len() > 100 && grazing.iter().all(|&w| w > 0.2), "grazing");
 }
 
+/// The exact reference of the scene's default view, one sample per pixel.
+fn reference_image(scene: &Scene, (width, height): (u32, u32), bounces: u32) -> image::RgbImage {
+    let settings = srrt::reference::ReferenceSettings {
+        width,
+        height,
+        spp: 1,
+        bounces,
+    };
+    srrt::reference::render(scene, scene.view(None).unwrap(), &settings, false).unwrap()
+}
+
 /// The whole frame against the exact reference, with two bounces (the ball's reflection of the
 /// textured floor samples its reflectance texture at the trace's hits): selective and full.
 #[test]
@@ -233,13 +244,7 @@ fn metallic_roughness_materials_match_the_reference() {
     let gpu = common::gpu();
     let (w, h) = (320, 180);
     let view = scene.view(None).unwrap();
-    let settings = srrt::reference::ReferenceSettings {
-        width: w,
-        height: h,
-        spp: 1,
-        bounces: 2,
-    };
-    let reference = srrt::reference::render(&scene, view, &settings, false).unwrap();
+    let reference = reference_image(&scene, (w, h), 2);
     let camera = srrt::Camera::new(view, w, h, scene.bounds());
     for scenario in [Scenario::Selective, Scenario::Full] {
         let mut r = srrt::Renderer::with_settings(
@@ -336,14 +341,7 @@ fn box_and_box_textured_match_the_reference() {
     for (name, materials, extra) in boxes {
         let path = common::write_cube_gltf(dir.path(), materials, &nodes, &extra);
         let scene = srrt::scene::load(path.to_str().unwrap()).unwrap();
-        let view = scene.view(None).unwrap();
-        let settings = srrt::reference::ReferenceSettings {
-            width: w,
-            height: h,
-            spp: 1,
-            bounces: 1,
-        };
-        let reference = srrt::reference::render(&scene, view, &settings, false).unwrap();
+        let reference = reference_image(&scene, (w, h), 1);
         let (image, _) = common::gpu_frame(&gpu, &scene, Scenario::Selective, (w, h));
         let (c, _) = srrt::metrics::compare(&reference, &image, None).unwrap();
         eprintln!(
