@@ -1,6 +1,6 @@
 //! The deferred geometry step (paper §3.2.2, Figure 3): rasterizes the scene once from the eye
-//! into five render targets. Every pixel with a surface gets its triangle id (≥ 0); pixels
-//! without one keep the clear value −1.
+//! into four render targets, five where a material is not a plain blend. Every pixel with a
+//! surface gets its triangle id (≥ 0); pixels without one keep the clear value −1.
 
 use super::scene_gpu::MATERIAL_WGSL;
 use super::scene_gpu::{GpuVertex, SceneGpu};
@@ -223,8 +223,9 @@ impl GBufferPass {
             ],
             immediate_size: 0,
         });
-        // A scene of plain blends writes no reflectance and samples no reflectance texture (on
-        // lavapipe the target and the sample made Sponza's G-buffer 1.3× slower).
+        // A scene of plain blends writes no reflectance, samples no reflectance texture and reads
+        // no more of the material than its reflectivity (on lavapipe the three made Sponza's
+        // G-buffer 1.24× slower: BENCHMARKS.md).
         let reflectance = !scene.plain_blend;
         let targets: Vec<Option<wgpu::ColorTargetState>> = Target::ALL
             .iter()

@@ -53,7 +53,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> GBufferOut {
     }
     let diffuse = material_diffuse(m, in.uv);
     // A plain blend's reflectance is its reflectivity (`Material::plain_blend`); reading no more
-    // of the material saves lavapipe's gathers (Sponza's G-buffer 1.2× faster).
+    // of the material saves lavapipe's gathers (BENCHMARKS.md: 1.24× on Sponza's G-buffer).
     var reflectance = vec4<f32>(m.reflectivity);
     if REFLECTANCE {
         reflectance = surface_reflectance(m, diffuse, factors);
