@@ -13,7 +13,8 @@ pub enum Aov {
     Normal,
     /// Camera-space depth, world units along the view direction: depth.Z (f32); +inf off surfaces.
     Depth,
-    /// The surface's reflectivity: reflectivity.Y.
+    /// The surface's reflectivity, the most it mirrors at any angle (a plain blend's ray power;
+    /// for glTF materials the grazing-angle share): reflectivity.Y.
     Reflectivity,
     /// The traced reflection (linear) on the reflective pixels of a frame that traced, 0
     /// elsewhere: reflection.R, .G, .B.
