@@ -1,6 +1,6 @@
 //! Fidelity against the exact reference where the method used to lose it: primary shading far
-//! off and at grazing angles (depth precision, mip levels), and thin cut-out geometry seen in a
-//! mirror (alpha tests).
+//! off and at grazing angles (depth precision, mip levels), thin cut-out geometry seen in a
+//! mirror (alpha tests), and thin solid columns of tiny facets (conservative rasterization).
 
 mod common;
 use common::{gpu_frame, reference};
@@ -118,6 +118,90 @@ fov = 50.0
     assert!(gold > 300, "the chain is seen in the mirror: {gold} pixels");
     let (c, _) = srrt::metrics::compare(&reference, &selective, Some(&mask)).unwrap();
     eprintln!("cut-out chain in a mirror: selective vs reference, reflective pixels: {c}");
+    assert!(c.perceptible_percent <= 0.1, "{c}");
+}
+
+/// Three thin ellipsoids of tiny facets (1 mm wide, an A-buffer texel 7.8 mm) on a mirror: their
+/// reflections have no gaps against the reference, and every facet has A-buffer entries. Before
+/// conservative rasterization computed its corners relative to the corner and let acute ones
+/// reach 64 texels, 13% of the facets had none and 0.11% of the reflective pixels differed.
+#[test]
+fn thin_solid_columns_in_a_mirror_have_no_gaps() {
+    let dir = tempfile::tempdir().unwrap();
+    let column = |radius: f32, x: f32, z: f32| {
+        format!(
+            "[[object]]\nshape = \"sphere\"\nmaterial = \"column\"\nsubdivisions = 128\n\
+             scale = [{radius}, 1.2, {radius}]\ntranslate = [{x}, 1.2, {z}]\n"
+        )
+    };
+    let toml = format!(
+        r#"
+[[object]]
+shape = "quad"
+material = "mirror"
+scale = [8.0, 1.0, 8.0]
+{}{}{}
+[[object]]
+shape = "cube"
+material = "wall"
+scale = [8.0, 3.0, 0.1]
+translate = [0.0, 3.0, -8.0]
+[material.mirror]
+diffuse = [0.2, 0.2, 0.2]
+reflectivity = 0.9
+[material.column]
+diffuse = [0.9, 0.6, 0.2]
+[material.wall]
+diffuse = [0.3, 0.4, 0.8]
+[[view]]
+name = "default"
+eye = [0.0, 1.2, 3.5]
+target = [0.0, -0.2, -2.0]
+fov = 50.0
+"#,
+        column(0.04, -0.8, -1.0),
+        column(0.025, 0.0, -1.5),
+        column(0.06, 0.7, -0.8)
+    );
+    let scene = common::scene_from_toml(&toml, dir.path());
+    let gpu = common::gpu();
+    let size = (640, 360);
+    let settings = srrt::RenderSettings {
+        abuffer: 1024,
+        ..srrt::RenderSettings::new(size.0, size.1)
+    };
+    let mut r = srrt::Renderer::with_settings(&gpu, &scene, settings).unwrap();
+    let view = scene.view(None).unwrap();
+    let camera = srrt::Camera::new(view, size.0, size.1, scene.bounds());
+    r.render(&camera, &view.name, Scenario::Selective).unwrap();
+    // Every facet is stored: conservative rasterization gives each triangle at least the texel
+    // its projection lies in, whatever its shape.
+    let lists = r.last_representation().unwrap().abuffers.read_back(&gpu).unwrap();
+    let mut stored = vec![false; scene.triangle_count()];
+    for texel in 0..lists.offsets.len() - 1 {
+        for e in lists.list(texel) {
+            stored[e.triangle_id as usize] = true;
+        }
+    }
+    let unstored = stored.iter().filter(|&&s| !s).count();
+    assert_eq!(
+        unstored,
+        0,
+        "{unstored} of {} triangles have no A-buffer entry",
+        stored.len()
+    );
+    let selective = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
+    let g = r.read_gbuffer().unwrap();
+    let mask = GrayImage::from_fn(size.0, size.1, |x, y| {
+        Luma([if g.diffuse_reflectivity[(y * size.0 + x) as usize][3] > 0.0 {
+            255
+        } else {
+            0
+        }])
+    });
+    let reference = reference(&scene, size.0, size.1);
+    let (c, _) = srrt::metrics::compare(&reference, &selective, Some(&mask)).unwrap();
+    eprintln!("thin columns in a mirror: selective vs reference, reflective pixels: {c}");
     assert!(c.perceptible_percent <= 0.1, "{c}");
 }
 

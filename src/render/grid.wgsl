@@ -72,9 +72,12 @@ fn conservative_corner(g: array<vec3<f32>, 3>, k: u32) -> vec2<f32> {
     // Orient the edges so the interior is on their positive side.
     let ng = cross(h[1] - h[0], h[2] - h[0]);
     let orient = select(-1.0, 1.0, ng.z > 0.0);
-    let prev = h[(k + 2u) % 3u].xy;
-    let cur = h[k].xy;
-    let next = h[(k + 1u) % 3u].xy;
+    // Relative to the corner: the lines' constant terms are products of coordinates, which at
+    // hundreds of pixels from the origin would lose a tiny triangle's edges to rounding.
+    let origin = h[k].xy;
+    let prev = h[(k + 2u) % 3u].xy - origin;
+    let cur = vec2<f32>(0.0);
+    let next = h[(k + 1u) % 3u].xy - origin;
     // Shift both edges at this corner outwards by the half-pixel extent along their normal
     // (the pixel square's support), then meet them: the corner of the enlarged triangle.
     var e_in = edge_line(prev, cur) * orient;
@@ -85,10 +88,12 @@ fn conservative_corner(g: array<vec3<f32>, 3>, k: u32) -> vec2<f32> {
     let lo = min(min(h[0], h[1]), h[2]);
     let hi = max(max(h[0], h[1]), h[2]);
     // Nearly parallel edges put the corner far away; the fragment stage clips to the bounds.
+    // Clamping the corner turns its edges in, so it reaches far: at 4 pixels out, slivers lost
+    // the pixels they lie in (13% of a thin column's 1 mm facets had no A-buffer fragment).
     if abs(m.z) > 1e-20 {
-        return clamp(m.xy / m.z, lo.xy - 4.0, hi.xy + 4.0);
+        return clamp(origin + m.xy / m.z, lo.xy - 64.0, hi.xy + 64.0);
     }
-    return cur;
+    return origin;
 }
 
 // The line through a and b as (a, b, c) with a·u + b·v + c = 0, positive to the left.
