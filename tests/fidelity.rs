@@ -65,11 +65,7 @@ fov = 40.0
 fn a_cut_out_chain_in_a_mirror_has_no_gaps() {
     let dir = tempfile::tempdir().unwrap();
     chain_texture().save(dir.path().join("chain.png")).unwrap();
-    let toml = r#"
-[[object]]
-shape = "quad"
-material = "mirror"
-scale = [8.0, 1.0, 8.0]
+    let chains = r#"
 [[object]]
 shape = "quad"
 material = "chain"
@@ -82,34 +78,17 @@ material = "chain"
 scale = [0.2, 1.0, 1.2]
 rotate = [90.0, 30.0, 0.0]
 translate = [0.5, 1.2, -1.5]
-[[object]]
-shape = "cube"
-material = "wall"
-scale = [8.0, 3.0, 0.1]
-translate = [0.0, 3.0, -8.0]
-[material.mirror]
-diffuse = [0.2, 0.2, 0.2]
-reflectivity = 0.9
 [material.chain]
 texture = "chain.png"
 alpha_cutoff = 0.5
-[material.wall]
-diffuse = [0.3, 0.4, 0.8]
-[[view]]
-name = "default"
-eye = [0.0, 1.2, 3.5]
-target = [0.0, -0.2, -2.0]
-fov = 50.0
 "#;
-    let scene = common::scene_from_toml(toml, dir.path());
+    let toml = on_a_mirror(chains);
+    let scene = common::scene_from_toml(&toml, dir.path());
     let gpu = common::gpu();
     let size = (640, 360);
     let (selective, g) = gpu_frame(&gpu, &scene, Scenario::Selective, size);
     let reference = reference(&scene, size.0, size.1);
-    let mask = GrayImage::from_fn(size.0, size.1, |x, y| {
-        let reflective = g.diffuse_reflectivity[(y * size.0 + x) as usize][3] > 0.0;
-        Luma([if reflective { 255 } else { 0 }])
-    });
+    let mask = reflective_mask(&g);
     // The links seen in the mirror: the reference's reflective pixels of the chain's gold.
     let gold = reference
         .enumerate_pixels()
@@ -134,35 +113,15 @@ fn thin_solid_columns_in_a_mirror_have_no_gaps() {
              scale = [{radius}, 1.2, {radius}]\ntranslate = [{x}, 1.2, {z}]\n"
         )
     };
-    let toml = format!(
-        r#"
-[[object]]
-shape = "quad"
-material = "mirror"
-scale = [8.0, 1.0, 8.0]
-{}{}{}
-[[object]]
-shape = "cube"
-material = "wall"
-scale = [8.0, 3.0, 0.1]
-translate = [0.0, 3.0, -8.0]
-[material.mirror]
-diffuse = [0.2, 0.2, 0.2]
-reflectivity = 0.9
-[material.column]
-diffuse = [0.9, 0.6, 0.2]
-[material.wall]
-diffuse = [0.3, 0.4, 0.8]
-[[view]]
-name = "default"
-eye = [0.0, 1.2, 3.5]
-target = [0.0, -0.2, -2.0]
-fov = 50.0
-"#,
+    let columns = [
         column(0.04, -0.8, -1.0),
         column(0.025, 0.0, -1.5),
-        column(0.06, 0.7, -0.8)
-    );
+        column(0.06, 0.7, -0.8),
+    ];
+    let toml = on_a_mirror(&format!(
+        "{}\n[material.column]\ndiffuse = [0.9, 0.6, 0.2]\n",
+        columns.concat()
+    ));
     let scene = common::scene_from_toml(&toml, dir.path());
     let gpu = common::gpu();
     let size = (640, 360);
@@ -192,17 +151,47 @@ fov = 50.0
     );
     let selective = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
     let g = r.read_gbuffer().unwrap();
-    let mask = GrayImage::from_fn(size.0, size.1, |x, y| {
-        Luma([if g.diffuse_reflectivity[(y * size.0 + x) as usize][3] > 0.0 {
-            255
-        } else {
-            0
-        }])
-    });
+    let mask = reflective_mask(&g);
     let reference = reference(&scene, size.0, size.1);
     let (c, _) = srrt::metrics::compare(&reference, &selective, Some(&mask)).unwrap();
     eprintln!("thin columns in a mirror: selective vs reference, reflective pixels: {c}");
     assert!(c.perceptible_percent <= 0.1, "{c}");
+}
+
+/// A scene file: `objects` (and their materials) standing on a 0.9 mirror, a blue wall far
+/// behind, seen from above the mirror at a slant.
+fn on_a_mirror(objects: &str) -> String {
+    format!(
+        r#"
+[[object]]
+shape = "quad"
+material = "mirror"
+scale = [8.0, 1.0, 8.0]
+[[object]]
+shape = "cube"
+material = "wall"
+scale = [8.0, 3.0, 0.1]
+translate = [0.0, 3.0, -8.0]
+[material.mirror]
+diffuse = [0.2, 0.2, 0.2]
+reflectivity = 0.9
+[material.wall]
+diffuse = [0.3, 0.4, 0.8]
+[[view]]
+name = "default"
+eye = [0.0, 1.2, 3.5]
+target = [0.0, -0.2, -2.0]
+fov = 50.0
+{objects}"#
+    )
+}
+
+/// White where the G-buffer's pixel is reflective (the ones `selective` traces).
+fn reflective_mask(g: &srrt::GBufferReadback) -> GrayImage {
+    GrayImage::from_fn(g.width, g.height, |x, y| {
+        let reflective = g.diffuse_reflectivity[(y * g.width + x) as usize][3] > 0.0;
+        Luma([if reflective { 255 } else { 0 }])
+    })
 }
 
 /// 128² links: rings (flattened every other one) opaque in alpha, the rest transparent.
