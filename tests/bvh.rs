@@ -7,7 +7,7 @@ mod common;
 use glam::{DVec3, Vec3};
 use image::RgbImage;
 use srrt::reference::{ReferenceSettings, render};
-use srrt::render::bvh::{BvhGeometry, FlatBvh};
+use srrt::render::trace::bvh::{BvhGeometry, FlatBvh};
 use srrt::scene::Scene;
 use srrt::{Camera, RenderSettings, Renderer, Scenario};
 
@@ -79,7 +79,11 @@ fn the_flattened_tree_holds_every_triangle_once_inside_its_boxes() {
             }
         }
     }
-    assert!(flat.depth <= srrt::render::bvh::MAX_DEPTH, "depth {}", flat.depth);
+    assert!(
+        flat.depth <= srrt::render::trace::bvh::MAX_DEPTH,
+        "depth {}",
+        flat.depth
+    );
 }
 
 /// The ray o + t·d met with triangle `id` exactly (f64), if it is.

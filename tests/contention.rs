@@ -2,7 +2,7 @@
 //! inside a fragment shader), and overflow of a full pool.
 
 mod common;
-use srrt::render::pool::{self, GUARD_WORD, Pool};
+use srrt::render::representation::pool::{self, GUARD_WORD, Pool};
 use wgpu::util::DeviceExt;
 
 const KERNEL: &str = r#"
@@ -175,7 +175,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 
 #[test]
 fn packed_fill_places_every_entry_once_under_contention() {
-    use srrt::render::packed::{LongSort, PackedLists};
+    use srrt::render::representation::packed::{LongSort, PackedLists};
     use srrt::render::scene_gpu::Geometry;
     let gpu = common::gpu();
     let appends = 1u32 << 18;

@@ -4,7 +4,7 @@
 
 mod common;
 use srrt::color::encode_srgb8;
-use srrt::render::aov::{Aov, exr_channels};
+use srrt::render::frame::aov::{Aov, exr_channels};
 use srrt::{Camera, Renderer, Scenario};
 use std::collections::HashMap;
 

@@ -5,8 +5,8 @@
 mod common;
 use glam::{Vec2, Vec3};
 use srrt::Scenario;
-use srrt::render::abuffer::AbufferLayout;
-use srrt::render::packed::{AbufferReadback, LongSort};
+use srrt::render::representation::abuffer::AbufferLayout;
+use srrt::render::representation::packed::{AbufferReadback, LongSort};
 use srrt::scene::{Mesh, Scene};
 
 /// A soup of `count` random triangles (fixed seed) with the sphere scene's materials and view.

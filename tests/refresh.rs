@@ -7,9 +7,9 @@
 mod common;
 use glam::Vec3;
 use image::RgbaImage;
-use srrt::render::abuffer::AbufferLayout;
-use srrt::render::grid;
-use srrt::render::stats::Refresh;
+use srrt::render::Refresh;
+use srrt::render::representation::abuffer::AbufferLayout;
+use srrt::render::representation::grid;
 use srrt::scene::{Bounds, Scene, View};
 use srrt::{Camera, FrameStats, RenderSettings, Renderer, Scenario};
 use std::collections::HashSet;

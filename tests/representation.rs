@@ -4,8 +4,8 @@
 mod common;
 use glam::{DVec2, DVec3, UVec3, Vec3};
 use srrt::Scenario;
-use srrt::render::grid::{dominant_axis, from_uvw, largest_axis, to_uvw, voxel_count, voxel_index};
-use srrt::render::pool::PoolReadback;
+use srrt::render::representation::grid::{dominant_axis, from_uvw, largest_axis, to_uvw, voxel_count, voxel_index};
+use srrt::render::representation::pool::PoolReadback;
 use srrt::scene::Scene;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -13,7 +13,7 @@ use std::path::Path;
 /// (axis, texel index) of an A-buffer list.
 type Texel = (usize, usize);
 /// A stored fragment with where it is: (axis, texel, entry).
-type Placed = (usize, usize, srrt::render::entries::Entry);
+type Placed = (usize, usize, srrt::render::representation::entries::Entry);
 /// What the CPU rasterizer expects at a texel: (triangle id, depth, normal).
 type Expected = BTreeMap<Texel, Vec<(u32, f64, DVec3)>>;
 
@@ -382,7 +382,7 @@ fn overflowing_frame_is_rerun_with_a_grown_pool() {
         let settings = srrt::RenderSettings {
             voxels: Some(32),
             abuffer: 128,
-            layout: srrt::render::abuffer::AbufferLayout::Paged,
+            layout: srrt::render::representation::abuffer::AbufferLayout::Paged,
             initial_pool_pages: Some(pages),
             ..srrt::RenderSettings::new(16, 16)
         };
@@ -415,7 +415,7 @@ fn packed_offsets_are_the_prefix_sum_of_cpu_counts() {
     let gpu = common::gpu();
     let scene = common::scene_from_toml(BOXES, Path::new("."));
     let m = 128;
-    let layout = srrt::render::abuffer::AbufferLayout::Packed;
+    let layout = srrt::render::representation::abuffer::AbufferLayout::Packed;
     let (stats, _, lists) = common::build_layout(&gpu, &scene, Scenario::Full, (16, m), layout);
     let expected = cpu_abuffers(&scene, m);
     let texels = (m * m) as usize;

@@ -13,14 +13,16 @@ pub mod paper;
 mod plot;
 mod report;
 pub mod summary;
+mod table;
 mod tables;
 
 use crate::gpu::Gpu;
 use crate::metrics::Comparison;
 use crate::output::{save_png, save_text};
 use crate::reference::{self, ReferenceSettings};
-use crate::render::abuffer::AbufferLayout;
-use crate::render::stats::{Pass, Refresh};
+use crate::render::Refresh;
+use crate::render::frame::stats::Pass;
+use crate::render::representation::abuffer::AbufferLayout;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::Camera;
 use anyhow::{Context, Result};

@@ -2,6 +2,7 @@
 //! figures beside ours and each target checked.
 
 use super::paper::Paper;
+use super::table::{fixed, markdown as table, opt};
 use super::tables::Tables;
 use super::{BenchResults, coverage_chart, peers_chart};
 use std::fmt::Write;
@@ -13,10 +14,6 @@ const INTERCEPT_TARGET: f64 = 5.0;
 
 fn verdict(met: bool) -> &'static str {
     if met { "met" } else { "**not met**" }
-}
-
-fn opt(v: Option<f64>, digits: usize) -> String {
-    v.map(|v| format!("{v:.digits$}")).unwrap_or_else(|| "–".into())
 }
 
 /// The method beside the GPU BVH and Embree.
@@ -34,32 +31,27 @@ fn peers_section(md: &mut String, r: &BenchResults, t: &Tables) {
          row of each scene (`selective`, main layout).\n",
         r.settings.flythrough_frames
     );
-    let _ = writeln!(
+    table(
         md,
-        "| scene | motion | peer | device | construction (ms) | trace (ms) | total (ms) | rays | Mrays/s | MB | build (ms) | construction × | trace × | total × | memory × |"
+        &t.peers,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("motion", |r| r.motion.to_string()),
+            ("peer", |r| r.peer.clone()),
+            ("device", |r| r.device.clone()),
+            ("construction (ms)", |r| fixed(r.construction_ms, 1)),
+            ("trace (ms)", |r| fixed(r.trace_ms, 1)),
+            ("total (ms)", |r| opt(r.total_ms, 1)),
+            ("rays", |r| r.rays.to_string()),
+            ("Mrays/s", |r| fixed(r.mrays_per_s, 3)),
+            ("MB", |r| opt(r.memory_mb, 2)),
+            ("build (ms)", |r| opt(r.build_ms, 1)),
+            ("construction ×", |r| fixed(r.construction_over_selective, 3)),
+            ("trace ×", |r| fixed(r.trace_over_selective, 3)),
+            ("total ×", |r| opt(r.total_over_selective, 3)),
+            ("memory ×", |r| opt(r.memory_over_selective, 3)),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for row in &t.peers {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {:.1} | {:.1} | {} | {} | {:.3} | {} | {} | {:.3} | {:.3} | {} | {} |",
-            row.scene,
-            row.motion,
-            row.peer,
-            row.device,
-            row.construction_ms,
-            row.trace_ms,
-            opt(row.total_ms, 1),
-            row.rays,
-            row.mrays_per_s,
-            opt(row.memory_mb, 2),
-            opt(row.build_ms, 1),
-            row.construction_over_selective,
-            row.trace_over_selective,
-            opt(row.total_over_selective, 3),
-            opt(row.memory_over_selective, 3)
-        );
-    }
     let _ = writeln!(md);
     for peers in r.scenes.iter().map(|s| &s.peers).chain(&r.flythrough) {
         let _ = writeln!(
@@ -128,31 +120,29 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
          taken × 4 entries × 32 bytes over the three axes, as the paper counts it (paging \
          included); used = entries × 32 bytes (what it would be without paging).\n"
     );
-    let _ = writeln!(
-        md,
-        "| scene | voxels | Hu et al. (MB) | ours (MB) | saving | paper: Hu / ours (MB) | paper gain | used: Hu / ours (MB) | used saving | Hu: lost to races (MB) | entries Hu / ours |"
+    table(
+        &mut md,
+        &t.table1,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("voxels", |r| format!("{}³", r.voxels)),
+            ("Hu et al. (MB)", |r| fixed(r.all_axes_mb, 2)),
+            ("ours (MB)", |r| fixed(r.dominant_mb, 2)),
+            ("saving", |r| format!("{:.1}%", r.saving_percent)),
+            ("paper: Hu / ours (MB)", |r| {
+                format!("{} / {}", opt(r.paper_hu_mb, 2), opt(r.paper_ours_mb, 2))
+            }),
+            ("paper gain", |r| format!("{}%", opt(r.paper_gain_percent, 2))),
+            ("used: Hu / ours (MB)", |r| {
+                format!("{:.2} / {:.2}", r.all_axes_used_mb, r.dominant_used_mb)
+            }),
+            ("used saving", |r| format!("{:.1}%", r.used_saving_percent)),
+            ("Hu: lost to races (MB)", |r| fixed(r.all_axes_lost_mb, 2)),
+            ("entries Hu / ours", |r| {
+                format!("{} / {}", r.all_axes_entries, r.dominant_entries)
+            }),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
-    for row in &t.table1 {
-        let _ = writeln!(
-            md,
-            "| {} | {}³ | {:.2} | {:.2} | {:.1}% | {} / {} | {}% | {:.2} / {:.2} | {:.1}% | {:.2} | {} / {} |",
-            row.scene,
-            row.voxels,
-            row.all_axes_mb,
-            row.dominant_mb,
-            row.saving_percent,
-            opt(row.paper_hu_mb, 2),
-            opt(row.paper_ours_mb, 2),
-            opt(row.paper_gain_percent, 2),
-            row.all_axes_used_mb,
-            row.dominant_used_mb,
-            row.used_saving_percent,
-            row.all_axes_lost_mb,
-            row.all_axes_entries,
-            row.dominant_entries
-        );
-    }
     let met = t.table1.iter().all(|row| row.saving_percent >= SAVING_TARGET);
     let _ = writeln!(
         md,
@@ -170,15 +160,17 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
          a slot of the sort queue), \
          nothing lost to races or paging.\n"
     );
-    let _ = writeln!(md, "| scene | packed: Hu / ours (MB) | packed saving |");
-    let _ = writeln!(md, "|---|---|---|");
-    for row in &t.table1 {
-        let _ = writeln!(
-            md,
-            "| {} | {:.2} / {:.2} | {:.1}% |",
-            row.scene, row.packed_all_axes_mb, row.packed_dominant_mb, row.packed_saving_percent
-        );
-    }
+    table(
+        &mut md,
+        &t.table1,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("packed: Hu / ours (MB)", |r| {
+                format!("{:.2} / {:.2}", r.packed_all_axes_mb, r.packed_dominant_mb)
+            }),
+            ("packed saving", |r| format!("{:.1}%", r.packed_saving_percent)),
+        ],
+    );
 
     // The layouts side by side.
     let _ = writeln!(md, "\n## A-buffer layouts: paged (the paper) and packed (ours)\n");
@@ -189,30 +181,25 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
          texels visited. Speed-up: paged ray-tracing ms over this layout's; construction: this \
          layout's construction ms over paged's.\n"
     );
-    let _ = writeln!(
-        md,
-        "| scene | scenario | layout | construction (ms) | ray tracing (ms) | total (ms) | MB | loaded / ray | in window / ray | tests / ray | texels / ray | trace speed-up | construction ratio |"
+    table(
+        &mut md,
+        &t.layouts,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("scenario", |r| r.scenario.clone()),
+            ("layout", |r| r.layout.clone()),
+            ("construction (ms)", |r| fixed(r.construction_ms, 1)),
+            ("ray tracing (ms)", |r| fixed(r.ray_tracing_ms, 1)),
+            ("total (ms)", |r| fixed(r.total_ms, 1)),
+            ("MB", |r| fixed(r.allocated_mb, 2)),
+            ("loaded / ray", |r| fixed(r.loaded_per_ray, 1)),
+            ("in window / ray", |r| fixed(r.in_window_per_ray, 2)),
+            ("tests / ray", |r| fixed(r.exact_tests_per_ray, 2)),
+            ("texels / ray", |r| fixed(r.texels_per_ray, 1)),
+            ("trace speed-up", |r| format!("{:.2}×", r.ray_tracing_speedup)),
+            ("construction ratio", |r| fixed(r.construction_ratio, 2)),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for row in &t.layouts {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.2} | {:.2} | {:.1} | {:.2}× | {:.2} |",
-            row.scene,
-            row.scenario,
-            row.layout,
-            row.construction_ms,
-            row.ray_tracing_ms,
-            row.total_ms,
-            row.allocated_mb,
-            row.loaded_per_ray,
-            row.in_window_per_ray,
-            row.exact_tests_per_ray,
-            row.texels_per_ray,
-            row.ray_tracing_speedup,
-            row.construction_ratio
-        );
-    }
     let _ = writeln!(md);
 
     peers_section(&mut md, r, t);
@@ -220,18 +207,19 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
     // Figure 5.
     let _ = writeln!(md, "## Figure 5: used and wasted memory per axis\n");
     let _ = writeln!(md, "![Figure 5](figure5.png)\n");
-    let _ = writeln!(
-        md,
-        "| scene | mode | axis | entries | used (MB) | waste (MB) | allocated (MB) |"
+    table(
+        &mut md,
+        &t.figure5,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("mode", |r| r.mode.to_string()),
+            ("axis", |r| r.axis.to_string()),
+            ("entries", |r| r.entries.to_string()),
+            ("used (MB)", |r| fixed(r.used_mb, 2)),
+            ("waste (MB)", |r| fixed(r.waste_mb, 2)),
+            ("allocated (MB)", |r| fixed(r.allocated_mb, 2)),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
-    for row in &t.figure5 {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |",
-            row.scene, row.mode, row.axis, row.entries, row.used_mb, row.waste_mb, row.allocated_mb
-        );
-    }
 
     // Tables 2 and 3.
     let _ = writeln!(md, "\n## Table 2: milliseconds per stage\n");
@@ -241,27 +229,22 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
          ray tracing = the trace, others = the compaction of the pixels to trace and the deferred \
          shading. Reflective = the selective view's reflective pixels, % of the screen.\n"
     );
-    let _ = writeln!(
-        md,
-        "| scene | scenario | reflective | traced pixels | construction | deferred | ray tracing | others | total | paper total |"
+    table(
+        &mut md,
+        &t.table2,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("scenario", |r| r.scenario.clone()),
+            ("reflective", |r| format!("{:.1}%", r.reflective_percent)),
+            ("traced pixels", |r| r.traced_pixels.to_string()),
+            ("construction", |r| fixed(r.construction_ms, 2)),
+            ("deferred", |r| fixed(r.deferred_ms, 2)),
+            ("ray tracing", |r| fixed(r.ray_tracing_ms, 2)),
+            ("others", |r| fixed(r.others_ms, 2)),
+            ("total", |r| fixed(r.total_ms, 2)),
+            ("paper total", |r| opt(r.paper_total_ms, 2)),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
-    for row in &t.table2 {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.1}% | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
-            row.scene,
-            row.scenario,
-            row.reflective_percent,
-            row.traced_pixels,
-            row.construction_ms,
-            row.deferred_ms,
-            row.ray_tracing_ms,
-            row.others_ms,
-            row.total_ms,
-            opt(row.paper_total_ms, 2)
-        );
-    }
     let _ = writeln!(
         md,
         "\n## Table 2, refresh columns: construction rebuilt every frame or only what moves\n"
@@ -272,48 +255,40 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
          and `--refresh moving` (the static meshes' part built once; a static view then builds nothing \
          after its first frame), medians of a static view or means over the flythrough.\n"
     );
-    let _ = writeln!(
-        md,
-        "| scene | motion | frames | construction, all | construction, moving | moving / all | total, all | total, moving |"
+    table(
+        &mut md,
+        &t.refresh,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("motion", |r| r.motion.to_string()),
+            ("frames", |r| r.frames.to_string()),
+            ("construction, all", |r| fixed(r.construction_all_ms, 2)),
+            ("construction, moving", |r| fixed(r.construction_moving_ms, 2)),
+            ("moving / all", |r| format!("{:.1}%", 100.0 * r.construction_ratio)),
+            ("total, all", |r| fixed(r.total_all_ms, 2)),
+            ("total, moving", |r| fixed(r.total_moving_ms, 2)),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-    for row in &t.refresh {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {:.2} | {:.2} | {:.1}% | {:.2} | {:.2} |",
-            row.scene,
-            row.motion,
-            row.frames,
-            row.construction_all_ms,
-            row.construction_moving_ms,
-            100.0 * row.construction_ratio,
-            row.total_all_ms,
-            row.total_moving_ms
-        );
-    }
     let _ = writeln!(md, "\n## Table 3: speed-ups\n");
-    let _ = writeln!(
-        md,
-        "| scene | reflective | selective/full | paper | selective/full, ray tracing | none/selective | paper | target |"
+    table(
+        &mut md,
+        &t.table3,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("reflective", |r| format!("{:.1}%", r.reflective_percent)),
+            ("selective/full", |r| format!("{:.2}×", r.selective_over_full)),
+            ("paper", |r| format!("{}×", opt(r.paper_selective_over_full, 2))),
+            ("selective/full, ray tracing", |r| {
+                format!("{:.2}×", r.selective_over_full_ray_tracing)
+            }),
+            ("none/selective", |r| format!("{:.1}×", r.none_over_selective)),
+            ("paper", |r| format!("{}×", opt(r.paper_none_over_selective, 2))),
+            ("target", |r| {
+                let met = r.paper_selective_over_full.map(|p| r.selective_over_full >= p);
+                met.map_or("–", verdict).to_string()
+            }),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-    for row in &t.table3 {
-        let target = row
-            .paper_selective_over_full
-            .map_or("–", |p| verdict(row.selective_over_full >= p));
-        let _ = writeln!(
-            md,
-            "| {} | {:.1}% | {:.2}× | {}× | {:.2}× | {:.1}× | {}× | {} |",
-            row.scene,
-            row.reflective_percent,
-            row.selective_over_full,
-            opt(row.paper_selective_over_full, 2),
-            row.selective_over_full_ray_tracing,
-            row.none_over_selective,
-            opt(row.paper_none_over_selective, 2),
-            target
-        );
-    }
     let _ = writeln!(
         md,
         "\nTarget: selective/full at least the paper's, at the coverage stated. The paper does not \
@@ -330,25 +305,25 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
          trace pass alone, as in the paper. The line is the least-squares fit over all steps.\n",
         s.coverage_steps
     );
-    let _ = writeln!(
-        md,
-        "| scene | slope (ms per %) | intercept (ms) | R² | whole screen (ms) | intercept / whole screen | R² ≥ {R2_TARGET} | intercept < {INTERCEPT_TARGET}% |"
+    let (r2_met, intercept_met) = (format!("R² ≥ {R2_TARGET}"), format!("intercept < {INTERCEPT_TARGET}%"));
+    table(
+        &mut md,
+        &t.coverage_fit,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("slope (ms per %)", |r| fixed(r.slope_ms_per_percent, 3)),
+            ("intercept (ms)", |r| fixed(r.intercept_ms, 2)),
+            ("R²", |r| fixed(r.r2, 4)),
+            ("whole screen (ms)", |r| fixed(r.full_screen_ms, 2)),
+            ("intercept / whole screen", |r| {
+                format!("{:.2}%", r.intercept_percent_of_full_screen)
+            }),
+            (&r2_met, |r| verdict(r.r2 >= R2_TARGET).to_string()),
+            (&intercept_met, |r| {
+                verdict(r.intercept_percent_of_full_screen.abs() < INTERCEPT_TARGET).to_string()
+            }),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-    for row in &t.coverage_fit {
-        let _ = writeln!(
-            md,
-            "| {} | {:.3} | {:.2} | {:.4} | {:.2} | {:.2}% | {} | {} |",
-            row.scene,
-            row.slope_ms_per_percent,
-            row.intercept_ms,
-            row.r2,
-            row.full_screen_ms,
-            row.intercept_percent_of_full_screen,
-            verdict(row.r2 >= R2_TARGET),
-            verdict(row.intercept_percent_of_full_screen.abs() < INTERCEPT_TARGET)
-        );
-    }
     let _ = writeln!(md);
     for scene in &r.scenes {
         let chart = coverage_chart(&scene.scene);
@@ -367,26 +342,23 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
         "Reference: `srrt reference` (Embree on the CPU; same camera, pixel centres, shading and \
          textures, one bounce). Perceptible = Yee's metric (45°, γ 2.2, 100 cd/m²).\n"
     );
-    let _ = writeln!(
-        md,
-        "| scene | pixels | compared | perceptible | perceptible % | FLIP mean | PSNR (dB) | paper |"
+    table(
+        &mut md,
+        &t.figure8,
+        &[
+            ("scene", |r| r.scene.clone()),
+            ("pixels", |r| r.pixels.to_string()),
+            ("compared", |r| r.compared.to_string()),
+            ("perceptible", |r| r.perceptible.to_string()),
+            ("perceptible %", |r| format!("{:.3}%", r.perceptible_percent)),
+            ("FLIP mean", |r| fixed(r.flip_mean, 4)),
+            ("PSNR (dB)", |r| opt(r.psnr_db, 2)),
+            ("paper", |r| {
+                r.paper_perceptible_percent
+                    .map_or("–".into(), |p| format!("{p}% (vs Maya)"))
+            }),
+        ],
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-    for row in &t.figure8 {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {:.3}% | {:.4} | {} | {} |",
-            row.scene,
-            row.pixels,
-            row.compared,
-            row.perceptible,
-            row.perceptible_percent,
-            row.flip_mean,
-            opt(row.psnr_db, 2),
-            row.paper_perceptible_percent
-                .map_or("–".into(), |p| format!("{p}% (vs Maya)"))
-        );
-    }
     let _ = writeln!(md);
     for scene in &r.scenes {
         let n = &scene.scene;

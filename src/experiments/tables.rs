@@ -2,13 +2,13 @@
 //! figures beside ours where it published them.
 
 use super::paper::Paper;
+use super::table::write_rows;
 use super::{BenchResults, CoveragePoint, Peers, REFRESH_MOVING_LABEL};
 use crate::metrics::Comparison;
-use crate::output::save_text;
 use crate::render::FrameStats;
-use crate::render::abuffer::AbufferLayout;
-use crate::render::pool;
-use crate::render::stats::{AbufferStats, AxisStats};
+use crate::render::representation::abuffer::AbufferLayout;
+use crate::render::representation::abuffer::{AbufferStats, AxisStats};
+use crate::render::representation::pool;
 use anyhow::Result;
 use serde::Serialize;
 use std::path::Path;
@@ -412,16 +412,4 @@ fn quality_row(scene: &str, pixels: &'static str, c: &Comparison, paper: Option<
         psnr_db: c.psnr_db,
         paper_perceptible_percent: paper,
     }
-}
-
-fn write_rows<T: Serialize>(out: &Path, name: &str, rows: &[T]) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(Vec::new());
-    for row in rows {
-        csv.serialize(row)?;
-    }
-    let bytes = csv
-        .into_inner()
-        .map_err(|e| anyhow::anyhow!("writing {name}.csv: {e}"))?;
-    save_text(&out.join(format!("{name}.csv")), &String::from_utf8(bytes)?)?;
-    save_text(&out.join(format!("{name}.json")), &serde_json::to_string_pretty(rows)?)
 }

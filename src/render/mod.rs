@@ -1,25 +1,27 @@
-//! The renderer: one pass per file, each with its shader beside it; `frame.rs` orders them.
+//! The renderer, by the stages of the paper's Figure 1:
+//!
+//! - `scene_gpu/`: the mesh data on the GPU (vertices, materials, textures, lights), and the
+//!   pass that moves the moving meshes' vertices;
+//! - `deferred/`: the G-buffer (the deferred geometry step) and the deferred shading;
+//! - `representation/`: the two-level scene representation the rasterizer builds — the coarse
+//!   voxel grid and the three per-axis A-buffers, paged (the paper) or packed (ours);
+//! - `trace/`: the reflection rays, compacted to the pixels that need them, through the
+//!   representation, or through the BVH of the peer scenario;
+//! - `frame/`: the frame top to bottom (`Renderer::render_once`), what it is asked to do and
+//!   what it hands back (statistics, images, pictures of the representation).
+//!
+//! `shading.rs` with `shading.wgsl` is the shading model every stage that shades shares.
 
-pub mod abuffer;
-pub mod animate;
-pub mod aov;
-pub mod bvh;
-pub mod debug;
-pub mod entries;
+pub mod deferred;
 pub mod frame;
-pub mod gbuffer;
-pub mod grid;
-pub mod packed;
-pub mod pool;
+pub mod representation;
 pub mod scene_gpu;
-pub mod shade;
 pub mod shading;
-pub mod stats;
 pub mod trace;
-pub mod voxels;
 #[cfg(test)]
 mod wgsl_twins;
 
-pub use frame::{DEFAULT_ABUFFER, RenderSettings, Renderer};
-pub use gbuffer::GBufferReadback;
-pub use stats::{FrameStats, Scenario};
+pub use deferred::gbuffer::GBufferReadback;
+pub use frame::Renderer;
+pub use frame::settings::{DEFAULT_ABUFFER, Refresh, RenderSettings, Scenario};
+pub use frame::stats::FrameStats;

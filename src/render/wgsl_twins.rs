@@ -31,43 +31,47 @@ fn wgsl_struct_sizes(source: &str) -> Vec<(String, usize)> {
 fn rust_structs_have_the_sizes_of_their_wgsl_twins() {
     let twins: [(&str, &str, usize); 13] = [
         (
-            include_str!("trace.wgsl"),
+            include_str!("trace/trace.wgsl"),
             "TraceParams",
             size_of::<super::trace::TraceParams>(),
         ),
         (
-            include_str!("packed.wgsl"),
+            include_str!("representation/packed.wgsl"),
             "PackedParams",
-            size_of::<super::packed::PackedParams>(),
+            size_of::<crate::render::representation::packed::PackedParams>(),
         ),
         (
-            include_str!("pool_params.wgsl"),
+            include_str!("representation/pool_params.wgsl"),
             "PoolParams",
-            size_of::<super::pool::PoolParams>(),
+            size_of::<crate::render::representation::pool::PoolParams>(),
         ),
         (
-            include_str!("gbuffer.wgsl"),
+            include_str!("deferred/gbuffer.wgsl"),
             "Camera",
-            size_of::<super::gbuffer::CameraUniform>(),
+            size_of::<crate::render::deferred::gbuffer::CameraUniform>(),
         ),
         (
-            include_str!("shade.wgsl"),
+            include_str!("deferred/shade.wgsl"),
             "ShadeParams",
-            size_of::<super::shade::ShadeParams>(),
+            size_of::<crate::render::deferred::shade::ShadeParams>(),
         ),
         (
-            include_str!("animate.wgsl"),
+            include_str!("scene_gpu/animate.wgsl"),
             "MeshTransform",
-            size_of::<super::animate::MeshTransform>(),
+            size_of::<crate::render::scene_gpu::animate::MeshTransform>(),
         ),
-        (include_str!("grid.wgsl"), "Grid", size_of::<super::grid::GridUniform>()),
         (
-            include_str!("voxels.wgsl"),
+            include_str!("representation/grid.wgsl"),
+            "Grid",
+            size_of::<crate::render::representation::grid::GridUniform>(),
+        ),
+        (
+            include_str!("representation/voxels.wgsl"),
             "VoxelRegion",
-            size_of::<super::voxels::VoxelRegion>(),
+            size_of::<crate::render::representation::voxels::VoxelRegion>(),
         ),
         (
-            include_str!("vertex.wgsl"),
+            include_str!("scene_gpu/vertex.wgsl"),
             "Vertex",
             size_of::<super::scene_gpu::GpuVertex>(),
         ),
@@ -87,9 +91,9 @@ fn rust_structs_have_the_sizes_of_their_wgsl_twins() {
             size_of::<super::shading::GpuLighting>(),
         ),
         (
-            include_str!("trace_bvh.wgsl"),
+            include_str!("trace/trace_bvh.wgsl"),
             "BvhNode",
-            size_of::<super::bvh::GpuBvhNode>(),
+            size_of::<crate::render::trace::bvh::GpuBvhNode>(),
         ),
     ];
     for (source, name, rust) in twins {

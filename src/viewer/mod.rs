@@ -6,8 +6,8 @@
 mod camera;
 
 use crate::gpu::{AdapterChoice, Gpu};
-use crate::render::abuffer::AbufferLayout;
-use crate::render::debug::DebugPicture;
+use crate::render::frame::debug::DebugPicture;
+use crate::render::representation::abuffer::AbufferLayout;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::{Camera, Scene};
 use anyhow::{Context, Result, anyhow};

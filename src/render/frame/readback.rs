@@ -1,18 +1,19 @@
 //! What the renderer hands out after a frame, read back from the GPU: the frame's statistics
 //! (the counters of the passes that ran), the image (sRGB and linear), the G-buffer, the traced
-//! reflections and rays, the representation and its pictures. Apart from `frame.rs`, which is
-//! the pipeline.
+//! reflections and rays, the representation and its pictures. Apart from `mod.rs`, which is the
+//! pipeline.
 
-use super::Renderer;
+use super::debug::DebugPicture;
+use super::settings::Scenario;
+use super::stats::{FrameStats, RefreshStats, Table2};
+use super::{Renderer, Representation};
 use crate::gpu::Gpu;
 use crate::profiler::PassTimings;
-use crate::render::debug::DebugPicture;
-use crate::render::frame::Representation;
-use crate::render::gbuffer::GBufferReadback;
-use crate::render::stats::{
-    AbufferStats, BvhStats, FrameStats, RefreshStats, Scenario, Table2, TraceStats, VoxelStats,
-};
-use crate::render::trace::{ReflectionRay, reflection_rays};
+use crate::render::deferred::gbuffer::GBufferReadback;
+use crate::render::representation::abuffer::AbufferStats;
+use crate::render::representation::voxels::VoxelStats;
+use crate::render::trace::bvh::BvhStats;
+use crate::render::trace::{ReflectionRay, TraceStats, reflection_rays};
 use anyhow::Result;
 
 impl<'g> Renderer<'g> {

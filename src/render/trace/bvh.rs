@@ -10,7 +10,6 @@
 //! with the fastest preset (a refit keeps the tree of the rest pose, whose boxes grow as far as
 //! the objects travel: a rolling ball across Sponza would make every ray cross its subtree).
 
-use super::stats::BvhStats;
 use crate::gpu::{Gpu, layout};
 use crate::scene::{Motion, Scene};
 use anyhow::{Result, bail};
@@ -21,6 +20,7 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
+use serde::Serialize;
 use std::time::{Duration, Instant};
 
 /// Deepest tree the traversal's stack holds (`BVH_STACK` in `trace_bvh.wgsl`).
@@ -292,7 +292,10 @@ impl Bvh {
         gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("bvh"),
             layout,
-            entries: &[super::entries::bind(0, nodes), super::entries::bind(1, triangles)],
+            entries: &[
+                crate::render::representation::entries::bind(0, nodes),
+                crate::render::representation::entries::bind(1, triangles),
+            ],
         })
     }
 
@@ -337,5 +340,35 @@ impl Bvh {
             depth: flat.depth,
         };
         Ok(self.stats.clone())
+    }
+}
+
+/// The BVH that scenario `bvh` traced.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct BvhStats {
+    /// CPU milliseconds to build the tree this frame traced and write it to the GPU (whenever
+    /// it was built: a static scene's tree is built once).
+    pub build_ms: f64,
+    /// Whether this frame built it (then `timings_ms.bvh_build` holds the same time).
+    pub rebuilt: bool,
+    /// Inner nodes (64 bytes each, two child boxes).
+    pub nodes: u64,
+    /// Bytes on the GPU: nodes and the leaves' triangle ids.
+    pub bytes: u64,
+    /// Levels of inner nodes on the longest path.
+    pub depth: u32,
+}
+
+impl BvhStats {
+    /// One line for people: the tree, its memory and what it took to build.
+    pub fn summary(&self) -> String {
+        format!(
+            "BVH: {} nodes, depth {}, {:.2} MB, built in {:.1} ms{}",
+            self.nodes,
+            self.depth,
+            self.bytes as f64 / 1e6,
+            self.build_ms,
+            if self.rebuilt { " this frame" } else { " (kept)" }
+        )
     }
 }

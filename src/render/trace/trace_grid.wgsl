@@ -5,8 +5,8 @@
 // the origin's triangle. Each names its triangle, and the ray is met with that triangle exactly
 // (beyond the paper, which refines the hit with a binary search in the A-buffer): the hit has
 // the reference's position, normal and texture filtering instead of those of a 1/M-wide texel.
-// Each layout brings its own texel search (search_texel in trace_paged.wgsl or
-// trace_packed.wgsl), which hands the entries it reads to consider_entry below.
+// Each layout brings its own texel search (search_texel in representation/pool_search.wgsl or
+// packed_search.wgsl), which hands the entries it reads to consider_entry below.
 
 // Longest list walked per texel: a bound, not a tuning. In all-axes mode a surface seen
 // edge-on leaves a row of up to M of its fragments in one texel.

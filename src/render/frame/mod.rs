@@ -15,69 +15,29 @@
 //! pixels traced) also build the two-level representation and trace reflections through it.
 //! The peer, `bvh`, traces the same pixels as `selective` through a BVH built on the CPU.
 
-use super::abuffer::{AbufferLayout, AbufferMode, Abuffers, FragmentEstimate, Storage, StorageSettings};
-use super::animate::AnimatePass;
-use super::bvh::{Bvh, BvhGeometry};
-use super::gbuffer::{GBuffer, GBufferPass};
-use super::grid::GridUniform;
-use super::packed::LongSort;
-use super::scene_gpu::{Geometry, SceneGpu};
-use super::shade::{Output, ShadePass};
-use super::stats::{AbufferStats, BvhStats, FrameStats, Pass, Refresh, Scenario};
-use super::trace::{TRACE_CHUNK_RAYS, TracePass, TraceSet, Traversal, origin_offset};
-use super::voxels::Voxels;
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
+use crate::render::deferred::gbuffer::{GBuffer, GBufferPass};
+use crate::render::deferred::shade::{Output, ShadePass};
+use crate::render::representation::abuffer::{
+    AbufferMode, AbufferStats, Abuffers, FragmentEstimate, Storage, StorageSettings,
+};
+use crate::render::representation::grid::GridUniform;
+use crate::render::representation::voxels::Voxels;
+use crate::render::scene_gpu::animate::AnimatePass;
+use crate::render::scene_gpu::{Geometry, SceneGpu};
+use crate::render::trace::bvh::{Bvh, BvhGeometry, BvhStats};
+use crate::render::trace::{TracePass, TraceSet, Traversal, origin_offset};
 use crate::scene::{Bounds, Camera, Scene, SceneBox};
 use anyhow::{Result, bail};
+use settings::{Refresh, RenderSettings, Scenario};
+use stats::{FrameStats, Pass};
 
+pub mod aov;
+pub mod debug;
 mod readback;
-
-/// How the representation is built; the defaults are the paper's.
-#[derive(Clone, Copy, Debug)]
-pub struct RenderSettings {
-    pub width: u32,
-    pub height: u32,
-    /// Voxel resolution N; `None`: the scene's own (64, or 256 for Sponza).
-    pub voxels: Option<u32>,
-    /// A-buffer resolution M.
-    pub abuffer: u32,
-    /// How the A-buffers store their entries (packed: ours; paged: the paper's).
-    pub layout: AbufferLayout,
-    /// Pages the paged pool starts with; `None`: M²/2 (it grows as frames need).
-    pub initial_pool_pages: Option<u32>,
-    /// Tests only: pages past the pool's capacity that nothing may write.
-    pub guard_pages: u32,
-    /// How the packed layout sorts long lists; `None`: what suits the adapter.
-    pub long_sort: Option<LongSort>,
-    /// Reflection bounces per traced pixel (the paper: 1).
-    pub bounces: u32,
-    /// What each frame rebuilds (the paper: all).
-    pub refresh: Refresh,
-    /// Rays per submission of the trace ([`TRACE_CHUNK_RAYS`]: a GPU's watchdog).
-    pub trace_chunk: u32,
-}
-
-impl RenderSettings {
-    pub fn new(width: u32, height: u32) -> Self {
-        RenderSettings {
-            width,
-            height,
-            voxels: None,
-            abuffer: DEFAULT_ABUFFER,
-            layout: AbufferLayout::Packed,
-            initial_pool_pages: None,
-            guard_pages: 0,
-            long_sort: None,
-            bounces: 1,
-            refresh: Refresh::Moving,
-            trace_chunk: TRACE_CHUNK_RAYS,
-        }
-    }
-}
-
-/// The paper's A-buffer resolution M.
-pub const DEFAULT_ABUFFER: u32 = 1024;
+pub mod settings;
+pub mod stats;
 
 /// Re-runs of an overflowing frame before giving up (each grows the pool to what was asked).
 const MAX_REGROWTHS: u32 = 4;
@@ -113,7 +73,7 @@ fn grid_buffer(gpu: &Gpu) -> wgpu::Buffer {
     gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("grid"),
         size: std::mem::size_of::<GridUniform>() as u64,
-        // A uniform of the building passes; storage for the trace (see trace.rs).
+        // A uniform of the building passes; storage for the trace (see trace/mod.rs).
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
@@ -381,7 +341,7 @@ impl<'g> Renderer<'g> {
             }
             on_frame();
         }
-        Ok(super::stats::median_frame(frames))
+        Ok(stats::median_frame(frames))
     }
 
     fn render_once(

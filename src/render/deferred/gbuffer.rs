@@ -2,10 +2,10 @@
 //! into four render targets, five where a material is not a plain blend. Every pixel with a
 //! surface gets its triangle id (≥ 0); pixels without one keep the clear value −1.
 
-use super::scene_gpu::MATERIAL_WGSL;
-use super::scene_gpu::{GpuVertex, SceneGpu};
-use super::shading;
 use crate::gpu::{Gpu, layout};
+use crate::render::scene_gpu::MATERIAL_WGSL;
+use crate::render::scene_gpu::{GpuVertex, SceneGpu};
+use crate::render::shading;
 use crate::scene::Camera;
 use bytemuck::{Pod, Zeroable};
 
@@ -175,7 +175,7 @@ impl GBuffer {
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-pub(super) struct CameraUniform {
+pub(in crate::render) struct CameraUniform {
     view_proj: [[f32; 4]; 4],
     eye: [f32; 4],
 }

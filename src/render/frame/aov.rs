@@ -1,7 +1,7 @@
 //! Arbitrary output variables: the frame's G-buffer and traced reflections as OpenEXR channels
 //! beside its colour (`render --aov …`), named as compositing tools group them (`normal.X`, …).
 
-use super::frame::Renderer;
+use super::Renderer;
 use crate::output::ExrChannel;
 use crate::scene::Camera;
 use anyhow::Result;

@@ -16,7 +16,7 @@ const COUNTERS: usize = 20;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-pub(super) struct PoolParams {
+pub(in crate::render) struct PoolParams {
     capacity_pages: u32,
     texels_per_axis: u32,
     _pad: [u32; 2],

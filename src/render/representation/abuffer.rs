@@ -9,12 +9,11 @@
 use super::entries::ENTRY_BYTES;
 use super::packed::{AbufferReadback, LongSort, PackedLists};
 use super::pool::{self, Pool};
-use super::scene_gpu::{Geometry, MATERIAL_WGSL, SceneGpu, VERTEX_WGSL};
-use super::shading;
-use super::stats::{AbufferStats, AxisStats};
 use super::voxels::Voxels;
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
+use crate::render::scene_gpu::{Geometry, MATERIAL_WGSL, SceneGpu, VERTEX_WGSL};
+use crate::render::shading;
 use crate::scene::{Bounds, SceneBox};
 use anyhow::Result;
 use glam::Vec3;
@@ -118,7 +117,7 @@ pub struct StorageSettings {
 }
 
 /// What the trace needs to read the entries: its WGSL (group 1), that group's layout, and the
-/// layout's texel search (`trace_paged.wgsl` or `trace_packed.wgsl`).
+/// layout's texel search (`pool_search.wgsl` or `packed_search.wgsl`).
 pub struct ReadAccess<'a> {
     pub wgsl: String,
     pub layout: &'a wgpu::BindGroupLayout,
@@ -241,12 +240,12 @@ impl Abuffers {
             Storage::Paged { pool, .. } => ReadAccess {
                 wgsl: pool.read_wgsl(),
                 layout: &pool.read_layout,
-                search_wgsl: include_str!("trace_paged.wgsl"),
+                search_wgsl: include_str!("pool_search.wgsl"),
             },
             Storage::Packed { lists, .. } => ReadAccess {
                 wgsl: lists.read_wgsl(),
                 layout: &lists.read_layout,
-                search_wgsl: include_str!("trace_packed.wgsl"),
+                search_wgsl: include_str!("packed_search.wgsl"),
             },
         }
     }
@@ -402,5 +401,69 @@ impl Abuffers {
                 }
             }
         })
+    }
+}
+
+/// One A-buffer's memory (the paper's Table 1 and Figure 5).
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct AxisStats {
+    pub entries: u64,
+    pub used_bytes: u64,
+    pub allocated_bytes: u64,
+    pub waste_bytes: u64,
+}
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct AbufferStats {
+    /// How the entries are stored.
+    pub layout: AbufferLayout,
+    /// Projection resolution M (M² texels per axis); 0 when none was built.
+    pub resolution: u32,
+    pub x: AxisStats,
+    pub y: AxisStats,
+    pub z: AxisStats,
+    /// Fragments that found the pool full in the returned frame (0: a frame that overflowed
+    /// is re-run with a grown pool; packed storage is sized from the count first).
+    pub overflow: u64,
+    /// Pages the frame asked of the pool, including any past its capacity (paged).
+    pub requested_pages: u64,
+    /// Pages taken but never linked, lost to a racing append (part of the waste).
+    pub lost_pages: u64,
+    /// Appends that hit their loop bound (paged), or fragments the fill found and the count
+    /// did not (packed): must be 0.
+    pub gave_up: u64,
+    /// Bytes of entry storage held (its capacity; packed: exactly the entries).
+    pub pool_bytes: u64,
+    /// Bytes of the packed layout's per-texel offsets and sort queue (3·M² + 1 and 3·M² words,
+    /// twice with selective refresh of a moving scene; 0 for paged).
+    pub offsets_bytes: u64,
+    /// Times this frame was re-run because the pool overflowed.
+    pub regrowths: u32,
+}
+
+impl AbufferStats {
+    pub fn entries(&self) -> u64 {
+        self.x.entries + self.y.entries + self.z.entries
+    }
+    pub fn allocated_bytes(&self) -> u64 {
+        self.x.allocated_bytes + self.y.allocated_bytes + self.z.allocated_bytes
+    }
+    pub fn used_bytes(&self) -> u64 {
+        self.x.used_bytes + self.y.used_bytes + self.z.used_bytes
+    }
+
+    /// One line for people: entries, MB allocated (per axis) and how much of it is waste.
+    pub fn summary(&self) -> String {
+        let mb = |b: u64| b as f64 / 1e6;
+        format!(
+            "A-buffers {}² ({}): {} entries, {:.2} MB allocated (x {:.2} / y {:.2} / z {:.2}), {:.2} MB of it waste",
+            self.resolution,
+            self.layout,
+            self.entries(),
+            mb(self.allocated_bytes()),
+            mb(self.x.allocated_bytes),
+            mb(self.y.allocated_bytes),
+            mb(self.z.allocated_bytes),
+            mb(self.x.waste_bytes + self.y.waste_bytes + self.z.waste_bytes)
+        )
     }
 }

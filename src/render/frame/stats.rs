@@ -1,67 +1,12 @@
 //! What one frame did, serialised by `--stats` (the contract in docs/ARCHITECTURE.md, "Statistics").
 
-use super::abuffer::AbufferLayout;
+use super::settings::{Refresh, Scenario};
 use crate::profiler::{PassTimings, TimingSource};
+use crate::render::representation::abuffer::AbufferStats;
+use crate::render::representation::voxels::VoxelStats;
+use crate::render::trace::TraceStats;
+use crate::render::trace::bvh::BvhStats;
 use serde::Serialize;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum Scenario {
-    /// Deferred shading only; no voxels or A-buffers are built (the paper's "No refl.").
-    None,
-    /// Hu et al. 2014: all-axes A-buffers, every covered pixel traced.
-    Full,
-    /// The paper: dominant-axis A-buffers, only reflective pixels traced.
-    Selective,
-    /// The peer: the reflective pixels traced through a BVH (built on the CPU, traversed on
-    /// the GPU) instead of voxels and A-buffers.
-    Bvh,
-}
-
-impl Scenario {
-    /// Whether the frame traces reflections.
-    pub fn traces(self) -> bool {
-        self != Scenario::None
-    }
-
-    /// Whether the frame builds (or keeps) the voxels and A-buffers.
-    pub fn builds_representation(self) -> bool {
-        matches!(self, Scenario::Full | Scenario::Selective)
-    }
-}
-
-impl std::fmt::Display for Scenario {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Scenario::None => "none",
-            Scenario::Full => "full",
-            Scenario::Selective => "selective",
-            Scenario::Bvh => "bvh",
-        })
-    }
-}
-
-/// What a frame rebuilds of the representation (voxels and A-buffers).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum Refresh {
-    /// Everything, every frame: the paper's measurement.
-    All,
-    /// Only what moves: the static meshes' voxels and entries are built on the first frame and
-    /// kept while the scenario's mode stays (the camera moving is not the scene moving); each
-    /// frame rebuilds the moving meshes' alone.
-    #[default]
-    Moving,
-}
-
-impl std::fmt::Display for Refresh {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Refresh::All => "all",
-            Refresh::Moving => "moving",
-        })
-    }
-}
 
 /// What this frame rebuilt.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
@@ -74,122 +19,6 @@ pub struct RefreshStats {
     pub kept_triangles: u64,
     /// Bytes of the representation the trace read (voxels, entry storage, offsets), kept or new.
     pub representation_bytes: u64,
-}
-
-/// One A-buffer's memory (the paper's Table 1 and Figure 5).
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct AxisStats {
-    pub entries: u64,
-    pub used_bytes: u64,
-    pub allocated_bytes: u64,
-    pub waste_bytes: u64,
-}
-
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct AbufferStats {
-    /// How the entries are stored.
-    pub layout: AbufferLayout,
-    /// Projection resolution M (M² texels per axis); 0 when none was built.
-    pub resolution: u32,
-    pub x: AxisStats,
-    pub y: AxisStats,
-    pub z: AxisStats,
-    /// Fragments that found the pool full in the returned frame (0: a frame that overflowed
-    /// is re-run with a grown pool; packed storage is sized from the count first).
-    pub overflow: u64,
-    /// Pages the frame asked of the pool, including any past its capacity (paged).
-    pub requested_pages: u64,
-    /// Pages taken but never linked, lost to a racing append (part of the waste).
-    pub lost_pages: u64,
-    /// Appends that hit their loop bound (paged), or fragments the fill found and the count
-    /// did not (packed): must be 0.
-    pub gave_up: u64,
-    /// Bytes of entry storage held (its capacity; packed: exactly the entries).
-    pub pool_bytes: u64,
-    /// Bytes of the packed layout's per-texel offsets and sort queue (3·M² + 1 and 3·M² words,
-    /// twice with selective refresh of a moving scene; 0 for paged).
-    pub offsets_bytes: u64,
-    /// Times this frame was re-run because the pool overflowed.
-    pub regrowths: u32,
-}
-
-impl AbufferStats {
-    pub fn entries(&self) -> u64 {
-        self.x.entries + self.y.entries + self.z.entries
-    }
-    pub fn allocated_bytes(&self) -> u64 {
-        self.x.allocated_bytes + self.y.allocated_bytes + self.z.allocated_bytes
-    }
-    pub fn used_bytes(&self) -> u64 {
-        self.x.used_bytes + self.y.used_bytes + self.z.used_bytes
-    }
-
-    /// One line for people: entries, MB allocated (per axis) and how much of it is waste.
-    pub fn summary(&self) -> String {
-        let mb = |b: u64| b as f64 / 1e6;
-        format!(
-            "A-buffers {}² ({}): {} entries, {:.2} MB allocated (x {:.2} / y {:.2} / z {:.2}), {:.2} MB of it waste",
-            self.resolution,
-            self.layout,
-            self.entries(),
-            mb(self.allocated_bytes()),
-            mb(self.x.allocated_bytes),
-            mb(self.y.allocated_bytes),
-            mb(self.z.allocated_bytes),
-            mb(self.x.waste_bytes + self.y.waste_bytes + self.z.waste_bytes)
-        )
-    }
-}
-
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct VoxelStats {
-    /// Grid resolution N (N³ voxels); 0 when none was built.
-    pub resolution: u32,
-    pub filled: u64,
-    pub bytes: u64,
-    /// Voxels with so many fragments that their fixed-point sums may have wrapped (must be 0).
-    pub saturated: u64,
-}
-
-/// The trace's work over the frame (`trace.wgsl`'s counters), to read each layout's cost per
-/// ray.
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct TraceStats {
-    /// Entries read (for packed, the binary search's probes included).
-    pub entries_loaded: u64,
-    /// Entries whose depth lay in the ray's window over their texel.
-    pub entries_in_window: u64,
-    /// Rays met with an entry's triangle.
-    pub exact_tests: u64,
-    /// Texels the 2D-DDA visited.
-    pub texels_visited: u64,
-    /// BVH nodes (each two boxes) visited (scenario `bvh`; its triangle tests are
-    /// `exact_tests`).
-    pub nodes_visited: u64,
-    /// Submissions the trace was split into (chunks of at most `RenderSettings::trace_chunk`
-    /// rays; a GPU's watchdog).
-    pub submissions: u64,
-}
-
-impl TraceStats {
-    /// One line for people: the work per traced ray.
-    pub fn summary(&self, rays: u64) -> String {
-        let per = |v: u64| v as f64 / rays.max(1) as f64;
-        if self.nodes_visited > 0 {
-            return format!(
-                "trace per ray: {:.1} BVH nodes visited, {:.1} triangle tests",
-                per(self.nodes_visited),
-                per(self.exact_tests)
-            );
-        }
-        format!(
-            "trace per ray: {:.1} entries loaded, {:.1} in the depth window, {:.1} exact tests, {:.1} texels",
-            per(self.entries_loaded),
-            per(self.entries_in_window),
-            per(self.exact_tests),
-            per(self.texels_visited)
-        )
-    }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -218,36 +47,6 @@ pub struct FrameStats {
     pub bvh: BvhStats,
     /// What the frame rebuilt of the representation (full and selective).
     pub refresh: RefreshStats,
-}
-
-/// The BVH that scenario `bvh` traced.
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct BvhStats {
-    /// CPU milliseconds to build the tree this frame traced and write it to the GPU (whenever
-    /// it was built: a static scene's tree is built once).
-    pub build_ms: f64,
-    /// Whether this frame built it (then `timings_ms.bvh_build` holds the same time).
-    pub rebuilt: bool,
-    /// Inner nodes (64 bytes each, two child boxes).
-    pub nodes: u64,
-    /// Bytes on the GPU: nodes and the leaves' triangle ids.
-    pub bytes: u64,
-    /// Levels of inner nodes on the longest path.
-    pub depth: u32,
-}
-
-impl BvhStats {
-    /// One line for people: the tree, its memory and what it took to build.
-    pub fn summary(&self) -> String {
-        format!(
-            "BVH: {} nodes, depth {}, {:.2} MB, built in {:.1} ms{}",
-            self.nodes,
-            self.depth,
-            self.bytes as f64 / 1e6,
-            self.build_ms,
-            if self.rebuilt { " this frame" } else { " (kept)" }
-        )
-    }
 }
 
 /// Milliseconds grouped as the paper's Table 2: construction = voxels + A-buffers (paged:

@@ -1,20 +1,23 @@
 //! Ray-traced reflections (the paper's §3.1.2, §3.2.2; `trace.wgsl`): compaction of the pixels
 //! to trace, indirect dispatch, and the trace — through voxels and A-buffers
-//! (`trace_grid.wgsl`) or, for the peer scenario `bvh`, through a BVH (`trace_bvh.wgsl`).
+//! (`trace_grid.wgsl`, with the layout's search from `representation/`) or, for the peer
+//! scenario `bvh`, through a BVH (`trace_bvh.wgsl`, the tree built by `bvh`).
 
-use super::abuffer::ReadAccess;
-use super::entries;
-use super::gbuffer::{GBuffer, GBufferReadback, Target};
-use super::grid::{self, GridUniform};
-use super::scene_gpu::{GpuVertex, SceneGpu, VERTEX_WGSL};
-use super::shading;
-use super::stats::TraceStats;
-use super::voxels::Voxels;
+pub mod bvh;
+
 use crate::gpu::{Gpu, layout};
+use crate::render::deferred::gbuffer::{GBuffer, GBufferReadback, Target};
+use crate::render::representation::abuffer::ReadAccess;
+use crate::render::representation::entries;
+use crate::render::representation::grid::{self, GridUniform};
+use crate::render::representation::voxels::Voxels;
+use crate::render::scene_gpu::{GpuVertex, SceneGpu, VERTEX_WGSL};
+use crate::render::shading;
 use crate::scene::Bounds;
 use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
+use serde::Serialize;
 use wgpu::util::DeviceExt;
 
 /// Closer than this (A-buffer texels) a plane is the one the ray leaves, not one it meets
@@ -77,7 +80,7 @@ const COUNTER_WORDS: u64 = 12;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-pub(super) struct TraceParams {
+pub(in crate::render) struct TraceParams {
     width: u32,
     height: u32,
     all_covered: u32,
@@ -456,5 +459,46 @@ impl TracePass {
                 submissions: 0,
             },
         ))
+    }
+}
+
+/// The trace's work over the frame (`trace.wgsl`'s counters), to read each layout's cost per
+/// ray.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct TraceStats {
+    /// Entries read (for packed, the binary search's probes included).
+    pub entries_loaded: u64,
+    /// Entries whose depth lay in the ray's window over their texel.
+    pub entries_in_window: u64,
+    /// Rays met with an entry's triangle.
+    pub exact_tests: u64,
+    /// Texels the 2D-DDA visited.
+    pub texels_visited: u64,
+    /// BVH nodes (each two boxes) visited (scenario `bvh`; its triangle tests are
+    /// `exact_tests`).
+    pub nodes_visited: u64,
+    /// Submissions the trace was split into (chunks of at most `RenderSettings::trace_chunk`
+    /// rays; a GPU's watchdog).
+    pub submissions: u64,
+}
+
+impl TraceStats {
+    /// One line for people: the work per traced ray.
+    pub fn summary(&self, rays: u64) -> String {
+        let per = |v: u64| v as f64 / rays.max(1) as f64;
+        if self.nodes_visited > 0 {
+            return format!(
+                "trace per ray: {:.1} BVH nodes visited, {:.1} triangle tests",
+                per(self.nodes_visited),
+                per(self.exact_tests)
+            );
+        }
+        format!(
+            "trace per ray: {:.1} entries loaded, {:.1} in the depth window, {:.1} exact tests, {:.1} texels",
+            per(self.entries_loaded),
+            per(self.entries_in_window),
+            per(self.exact_tests),
+            per(self.texels_visited)
+        )
     }
 }

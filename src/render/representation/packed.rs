@@ -1,13 +1,13 @@
 //! The packed A-buffers (`packed.wgsl`): the paged lists' entries stored contiguously per
 //! texel and sorted by depth — count, scan, fill, sort. The entry storage is sized exactly
 //! from the count: nothing is lost to races and nothing is wasted, and a search reads only
-//! the entries in its depth window (binary search, `trace_packed.wgsl`).
+//! the entries in its depth window (binary search, `packed_search.wgsl`).
 //! With selective refresh a second set of lists holds the moving meshes' entries, stored
 //! after the kept static ones and rebuilt each frame; a search reads both.
 
 use super::entries::{self, ENTRY_BYTES, EntryStore};
-use super::scene_gpu::Geometry;
 use crate::gpu::{Gpu, layout};
+use crate::render::scene_gpu::Geometry;
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -20,7 +20,7 @@ const COUNTERS: u64 = 8;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-pub(super) struct PackedParams {
+pub(in crate::render) struct PackedParams {
     capacity: u32,
     texels: u32,
     blocks: u32,

@@ -1,9 +1,9 @@
 //! Pictures of the representation, so a user can look at what the rays will see.
 
-use super::frame::Representation;
-use super::grid::{dominant_axis, from_uvw, voxel_count, voxel_index};
-use super::packed::AbufferReadback;
+use super::Representation;
 use crate::gpu::Gpu;
+use crate::render::representation::grid::{dominant_axis, from_uvw, voxel_count, voxel_index};
+use crate::render::representation::packed::AbufferReadback;
 use anyhow::Result;
 use glam::UVec3;
 use image::{Rgb, RgbImage};

@@ -2,9 +2,9 @@
 //! and the same colours linear, in half floats, for OpenEXR (`--out FILE.exr`).
 
 use super::gbuffer::{GBuffer, Target};
-use super::scene_gpu::SceneGpu;
-use super::shading;
 use crate::gpu::{Gpu, layout};
+use crate::render::scene_gpu::SceneGpu;
+use crate::render::shading;
 use crate::scene::Camera;
 use bytemuck::{Pod, Zeroable};
 use std::cell::RefCell;
@@ -15,7 +15,7 @@ pub const LINEAR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-pub(super) struct ShadeParams {
+pub(in crate::render) struct ShadeParams {
     eye: [f32; 3],
     traced: u32,
     size: [u32; 2],

@@ -22,11 +22,11 @@ struct TraceParams {
     pixel_angle: f32,
     // Rays per chunk: the trace is dispatched (and submitted) chunk by chunk.
     chunk_rays: u32,
-    // Rays start this far (texels) off their surface: the reference's ε (trace.rs).
+    // Rays start this far (texels) off their surface: the reference's ε (trace/mod.rs).
     origin_offset: f32,
 }
 
-// Storage, not uniform: see trace.rs (lavapipe's inline uniforms).
+// Storage, not uniform: see trace/mod.rs (lavapipe's inline uniforms).
 @group(2) @binding(0) var<storage, read> params: TraceParams;
 @group(2) @binding(1) var<storage, read> grid: Grid;
 @group(2) @binding(3) var g_position_id: texture_2d<f32>;
@@ -56,7 +56,7 @@ struct TraceParams {
 const GROUP: u32 = 64u;
 const MAX_BOUNCES: u32 = 8u;
 
-// Counter slots (see trace.rs), each a (low, high) pair.
+// Counter slots (see trace/mod.rs), each a (low, high) pair.
 const TRACE_LOADED: u32 = 2u;
 const TRACE_IN_WINDOW: u32 = 4u;
 const TRACE_EXACT_TESTS: u32 = 6u;
@@ -158,7 +158,7 @@ fn texture_at(a: Vertex, b: Vertex, c: Vertex, layer: u32, w: vec3<f32>, t: f32)
 
 // Closer than this (texels) a plane is the one the ray leaves, not one it meets; rays start
 // this far (texels) off their surface.
-// MIN_T is prepended by trace.rs (the CPU's rays use the same).
+// MIN_T is prepended by trace/mod.rs (the CPU's rays use the same).
 // How far outside its triangle (in barycentric terms) a hit still counts: rounding on shared
 // edges.
 const INSIDE: f32 = 1e-4;

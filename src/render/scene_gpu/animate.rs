@@ -3,8 +3,8 @@
 //! every vertex into the vertex buffer that the G-buffer, voxel and A-buffer passes read.
 //! A scene in which nothing moves has no animation pass at all.
 
-use super::scene_gpu::{self, SceneGpu};
 use crate::gpu::{Gpu, layout};
+use crate::render::scene_gpu::{self, SceneGpu};
 use crate::scene::{Bounds, Motion, Scene};
 use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
@@ -14,7 +14,7 @@ const GROUP: u32 = 64;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-pub(super) struct MeshTransform {
+pub(in crate::render) struct MeshTransform {
     position: [[f32; 4]; 4],
     normal: [[f32; 4]; 4],
 }

@@ -1,9 +1,12 @@
 //! The scene on the GPU: one triangle-soup vertex buffer (three vertices per triangle, grouped
 //! by material so that each material is one draw), mip-mapped textures, and bind group 0 of
-//! `shading.wgsl` (lights, materials, global terms).
+//! `shading.wgsl` (lights, materials, global terms): the "mesh data" of Figure 1 that every
+//! stage reads. `animate` moves the moving meshes' vertices before each frame's passes.
 
-use super::shading::{GpuLight, GpuLighting, GpuMaterial, NO_LAYER};
+pub mod animate;
+
 use crate::gpu::{Gpu, layout};
+use crate::render::shading::{GpuLight, GpuLighting, GpuMaterial, NO_LAYER};
 use crate::scene::{Material, Scene, Texture};
 use bytemuck::{Pod, Zeroable};
 use std::ops::Range;

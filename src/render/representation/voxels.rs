@@ -4,18 +4,18 @@
 //! the paper), or — selective refresh — the static meshes' grid built once and, each frame,
 //! the moving meshes' sums over the box they stay inside resolved into it.
 
-use super::scene_gpu::{self, Geometry, SceneGpu};
-use super::stats::VoxelStats;
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
+use crate::render::scene_gpu::{self, Geometry, SceneGpu};
 use crate::scene::{Bounds, SceneBox};
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
+use serde::Serialize;
 
 /// The voxels a build's sums cover (`VoxelRegion` in `voxels.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
-pub(super) struct VoxelRegion {
+pub(in crate::render) struct VoxelRegion {
     origin: [u32; 3],
     /// Whether voxels holding static fragments keep their state (the moving build).
     keep_static: u32,
@@ -300,4 +300,14 @@ impl Voxels {
             saturated: words[0] as u64,
         })
     }
+}
+
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct VoxelStats {
+    /// Grid resolution N (N³ voxels); 0 when none was built.
+    pub resolution: u32,
+    pub filled: u64,
+    pub bytes: u64,
+    /// Voxels with so many fragments that their fixed-point sums may have wrapped (must be 0).
+    pub saturated: u64,
 }
