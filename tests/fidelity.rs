@@ -161,29 +161,23 @@ fn thin_solid_columns_in_a_mirror_have_no_gaps() {
 /// A scene file: `objects` (and their materials) standing on a 0.9 mirror, a blue wall far
 /// behind, seen from above the mirror at a slant.
 fn on_a_mirror(objects: &str) -> String {
-    format!(
-        r#"
-[[object]]
-shape = "quad"
-material = "mirror"
-scale = [8.0, 1.0, 8.0]
+    let wall = r#"
 [[object]]
 shape = "cube"
 material = "wall"
 scale = [8.0, 3.0, 0.1]
 translate = [0.0, 3.0, -8.0]
-[material.mirror]
-diffuse = [0.2, 0.2, 0.2]
-reflectivity = 0.9
 [material.wall]
 diffuse = [0.3, 0.4, 0.8]
-[[view]]
-name = "default"
-eye = [0.0, 1.2, 3.5]
-target = [0.0, -0.2, -2.0]
-fov = 50.0
-{objects}"#
-    )
+"#;
+    [
+        common::snippet::MIRROR_FLOOR,
+        wall,
+        &common::snippet::mirror_material(0.2, 0.9),
+        &common::snippet::view("default", [0.0, 1.2, 3.5], [0.0, -0.2, -2.0], 50.0),
+        objects,
+    ]
+    .concat()
 }
 
 /// White where the G-buffer's pixel is reflective (the ones `selective` traces).

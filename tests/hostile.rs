@@ -21,7 +21,9 @@ impl Rng {
     }
 }
 
-const TOML: &str = r#"name = "hostile"
+/// The hostile scene file: a model, a moving ball, the mirror scenes' light and view.
+fn toml() -> String {
+    let objects = r#"name = "hostile"
 background = [0.1, 0.2, 0.3]
 voxels = 32
 [[object]]
@@ -41,15 +43,14 @@ keyframes = [{ time = 0.0, translate = [0.0, 0.0, 0.0] }, { time = 2.0, translat
 [material.shiny]
 diffuse = [0.5, 0.5, 0.5]
 reflectivity = 0.5
-[[light]]
-position = [1.0, 4.0, 3.0]
-range = 6.0
-[[view]]
-name = "v"
-eye = [0.0, 1.2, 4.0]
-target = [0.0, 0.3, -1.0]
-fov = 60.0
 "#;
+    [
+        objects,
+        common::snippet::LIGHT,
+        &common::snippet::view_v([0.0, 0.3, -1.0]),
+    ]
+    .concat()
+}
 
 /// A triangle's positions, normals, texture coordinates and indices as a glTF buffer.
 fn gltf_buffer() -> Vec<u8> {
@@ -131,7 +132,7 @@ fn seed_files() -> Vec<(&'static str, Vec<u8>)> {
         ("model.mtl", common::MTL.into()),
         ("tex.png", png(4, 4)),
         ("mask.png", png(4, 4)),
-        ("scene.toml", TOML.into()),
+        ("scene.toml", toml().into()),
         ("tri.bin", bin.clone()),
         ("tri.gltf", gltf_json(Some("tri.bin"), bin.len()).into_bytes()),
         ("embedded.gltf", embedded.into_bytes()),
@@ -340,7 +341,7 @@ fn broken_scene_files_give_errors_naming_a_file_never_panics_or_hangs() {
 /// stores, and not a loose one (sphere, teapot; dominant and all-axes).
 #[test]
 fn the_fragment_estimate_bounds_the_entries() {
-    use srrt::render::abuffer::FragmentEstimate;
+    use srrt::render::representation::abuffer::FragmentEstimate;
     let gpu = srrt::Gpu::new(&srrt::AdapterChoice::from_env_or(None)).unwrap();
     for name in ["sphere", "teapot"] {
         let scene = srrt::scene::load(name).unwrap();

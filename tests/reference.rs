@@ -13,7 +13,7 @@ use std::path::Path;
 /// The analytic mirror: every pixel's colour computed on the CPU from the geometry.
 #[test]
 fn reference_renders_the_analytic_mirror_exactly() {
-    let scene = common::scene_from_toml(common::MIRROR, Path::new("."));
+    let scene = common::scene_from_toml(&common::mirror(), Path::new("."));
     let (w, h) = (120, 90);
     let img = reference(&scene, w, h);
     let camera = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds());
@@ -198,30 +198,25 @@ fn selective_is_close_to_the_reference_teapot() {
 /// reflection.)
 #[test]
 fn textured_reflections_match_the_reference() {
-    let toml = r#"
-[[object]]
-shape = "quad"
-material = "mirror"
-scale = [8.0, 1.0, 8.0]
+    let checker = r#"
 [[object]]
 shape = "quad"
 material = "checker"
 scale = [6.0, 1.0, 3.0]
 rotate = [90.0, 0.0, 0.0]
 translate = [0.0, 1.5, -3.0]
-[material.mirror]
-diffuse = [0.2, 0.2, 0.2]
-reflectivity = 0.9
 [material.checker]
 diffuse = [1.0, 1.0, 1.0]
 checker = { colors = [[0.9, 0.2, 0.1], [0.1, 0.3, 0.9]], tiles = 24 }
-[[view]]
-name = "default"
-eye = [0.0, 1.0, 3.0]
-target = [0.0, -0.3, -3.0]
-fov = 50.0
 "#;
-    let scene = common::scene_from_toml(toml, std::path::Path::new("."));
+    let toml = [
+        common::snippet::MIRROR_FLOOR,
+        checker,
+        &common::snippet::mirror_material(0.2, 0.9),
+        &common::snippet::view("default", [0.0, 1.0, 3.0], [0.0, -0.3, -3.0], 50.0),
+    ]
+    .concat();
+    let scene = common::scene_from_toml(&toml, std::path::Path::new("."));
     let gpu = common::gpu();
     let size = (640, 360);
     let (selective, g) = gpu_frame(&gpu, &scene, Scenario::Selective, size);

@@ -66,13 +66,13 @@ fn close(got: &image::Rgba<u8>, want: [u8; 3], tolerance: i32) -> bool {
 
 #[test]
 fn mirror_floor_reflects_the_quad_exactly() {
-    check_mirror(common::MIRROR, 1);
+    check_mirror(&common::mirror(), 1);
 }
 
 /// With two bounces a reflective quad shows, in the floor, its own reflection (of the sky).
 #[test]
 fn second_bounce_reflects_the_reflection() {
-    let scene = common::MIRROR.replace("[material.red]\n", "[material.red]\nreflectivity = 0.5\n");
+    let scene = common::mirror().replace("[material.red]\n", "[material.red]\nreflectivity = 0.5\n");
     check_mirror(&scene, 2);
 }
 
@@ -125,24 +125,15 @@ fn check_mirror(toml: &str, bounces: u32) {
 #[test]
 fn a_lone_mirror_reflects_only_the_background() {
     let gpu = common::gpu();
-    let lone = r#"
-        background = [0.1, 0.2, 0.6]
-        [[object]]
-        shape = "quad"
-        material = "mirror"
-        scale = [8.0, 1.0, 8.0]
-        [material.mirror]
-        diffuse = [0.4, 0.4, 0.4]
-        reflectivity = 0.6
-        [[light]]
-        position = [1.0, 4.0, 3.0]
-        range = 6.0
-        [[view]]
-        name = "v"
-        eye = [0.0, 1.2, 4.0]
-        target = [0.0, 0.0, -1.0]
-    "#;
-    let scene = common::scene_from_toml(lone, Path::new("."));
+    let lone = [
+        "background = [0.1, 0.2, 0.6]\n",
+        common::snippet::MIRROR_FLOOR,
+        &common::snippet::mirror_material(0.4, 0.6),
+        common::snippet::LIGHT,
+        &common::snippet::view("v", [0.0, 1.2, 4.0], [0.0, 0.0, -1.0], 50.0),
+    ]
+    .concat();
+    let scene = common::scene_from_toml(&lone, Path::new("."));
     assert_eq!(scene.triangle_count(), 2, "only the mirror");
     let f = render(&gpu, &scene, Scenario::Selective, (96, 72), 256);
     let mut checked = 0;
@@ -285,7 +276,7 @@ fn a_trace_in_chunks_traces_what_one_submission_traces() {
             "{scenario}: more than one chunk holds rays"
         );
         assert_eq!(one.1.traced_pixels, chunked.1.traced_pixels, "{scenario}");
-        let work = |s: &srrt::FrameStats| srrt::render::stats::TraceStats {
+        let work = |s: &srrt::FrameStats| srrt::render::trace::TraceStats {
             submissions: 0,
             ..s.trace.clone()
         };
@@ -298,8 +289,9 @@ fn a_trace_in_chunks_traces_what_one_submission_traces() {
 /// scenario and both layouts, and Table 2's groups add up to the timed passes but the census.
 #[test]
 fn every_timed_pass_is_a_known_pass() {
-    use srrt::render::abuffer::AbufferLayout;
-    use srrt::render::stats::{Pass, Refresh};
+    use srrt::render::Refresh;
+    use srrt::render::frame::stats::Pass;
+    use srrt::render::representation::abuffer::AbufferLayout;
     let gpu = common::gpu();
     for scene_name in ["sphere", "sphere-animated"] {
         let scene = srrt::scene::load(scene_name).unwrap();

@@ -2,8 +2,8 @@
 #![allow(dead_code)]
 
 use glam::{DVec3, Vec3};
-use srrt::render::abuffer::AbufferLayout;
-use srrt::render::packed::{AbufferReadback, LongSort};
+use srrt::render::representation::abuffer::AbufferLayout;
+use srrt::render::representation::packed::{AbufferReadback, LongSort};
 use srrt::scene::Scene;
 use srrt::{AdapterChoice, Gpu};
 use std::path::Path;
@@ -126,7 +126,11 @@ pub fn build_representation(
     scenario: srrt::Scenario,
     voxels: u32,
     abuffer: u32,
-) -> (srrt::FrameStats, Vec<u32>, srrt::render::pool::PoolReadback) {
+) -> (
+    srrt::FrameStats,
+    Vec<u32>,
+    srrt::render::representation::pool::PoolReadback,
+) {
     let mut r = representation_renderer(gpu, scene, voxels, abuffer, AbufferLayout::Paged);
     let stats = render_default_view(&mut r, scene, scenario);
     let rep = r.last_representation().unwrap();
@@ -223,15 +227,36 @@ pub fn triangle_overlaps_box(tri: [DVec3; 3], centre: DVec3, half: DVec3) -> boo
     !units.iter().any(|&a| e.iter().any(|&ed| separated(a.cross(ed))))
 }
 
+/// Scene-file pieces that the tests' scenes share (TOML; concatenate them with the rest).
+pub mod snippet {
+    /// The mirror floor: a quad at y = 0, 8 × 8, of material "mirror" ([`mirror_material`]).
+    pub const MIRROR_FLOOR: &str = "[[object]]\nshape = \"quad\"\nmaterial = \"mirror\"\nscale = [8.0, 1.0, 8.0]\n";
+
+    /// Material "mirror": grey `diffuse`, mirroring `reflectivity` by the paper's plain blend.
+    pub fn mirror_material(diffuse: f32, reflectivity: f32) -> String {
+        format!(
+            "[material.mirror]\ndiffuse = [{diffuse:?}, {diffuse:?}, {diffuse:?}]\nreflectivity = {reflectivity:?}\n"
+        )
+    }
+
+    /// The point light above and before the mirror scenes: at (1, 4, 3), reaching 6.
+    pub const LIGHT: &str = "[[light]]\nposition = [1.0, 4.0, 3.0]\nrange = 6.0\n";
+
+    /// A view: its name, eye, target and vertical field of view (degrees).
+    pub fn view(name: &str, eye: [f32; 3], target: [f32; 3], fov: f32) -> String {
+        format!("[[view]]\nname = \"{name}\"\neye = {eye:?}\ntarget = {target:?}\nfov = {fov:?}\n")
+    }
+
+    /// View "v" of the mirror scenes: from 1.2 over the floor and 4 before it, at 60°.
+    pub fn view_v(target: [f32; 3]) -> String {
+        view("v", [0.0, 1.2, 4.0], target, 60.0)
+    }
+}
+
 /// The analytic mirror: a reflective floor quad (y = 0, 8×8, reflectivity 0.6) and a red quad
 /// standing in the plane z = −2 over x ∈ [−1, 1], y ∈ [0.5, 2.5], facing +z.
-pub const MIRROR: &str = r#"
-background = [0.1, 0.2, 0.6]
-[[object]]
-name = "mirror floor"
-shape = "quad"
-material = "mirror"
-scale = [8.0, 1.0, 8.0]
+pub fn mirror() -> String {
+    let red = r#"
 [[object]]
 name = "red quad"
 shape = "quad"
@@ -239,23 +264,22 @@ material = "red"
 scale = [2.0, 1.0, 2.0]
 rotate = [90.0, 0.0, 0.0]
 translate = [0.0, 1.5, -2.0]
-[material.mirror]
-diffuse = [0.4, 0.4, 0.4]
-reflectivity = 0.6
-specular = [0.2, 0.2, 0.2]
 [material.red]
 diffuse = [0.9, 0.1, 0.05]
 specular = [0.3, 0.3, 0.3]
 shininess = 20.0
-[[light]]
-position = [1.0, 4.0, 3.0]
-range = 6.0
-[[view]]
-name = "v"
-eye = [0.0, 1.2, 4.0]
-target = [0.0, 0.3, -1.0]
-fov = 60.0
 "#;
+    let mirror = snippet::mirror_material(0.4, 0.6) + "specular = [0.2, 0.2, 0.2]\n";
+    [
+        "background = [0.1, 0.2, 0.6]\n",
+        snippet::MIRROR_FLOOR,
+        red,
+        &mirror,
+        snippet::LIGHT,
+        &snippet::view_v([0.0, 0.3, -1.0]),
+    ]
+    .concat()
+}
 
 /// A small OBJ (a textured square, a plain triangle) and its MTL, for the loader tests.
 pub const MTL: &str = "newmtl painted\nKd 1 1 1\nKs 0.5 0.5 0.5\nNs 20\nmap_Kd tex.png\nmap_d mask.png\n\
