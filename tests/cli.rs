@@ -1,5 +1,6 @@
 //! The command line as a user runs it: its contract (docs/ARCHITECTURE.md, README.md).
 
+use std::path::Path;
 use std::process::Command;
 
 fn srrt(args: &[&str]) -> std::process::Output {
@@ -426,5 +427,48 @@ fn the_reference_refuses_unbounded_work() {
             !out.status.success() && err.contains("beyond the reference's bounds"),
             "{err}"
         );
+    }
+}
+
+/// Counts of frames and times are checked as the command line is read: `--frames 0` or
+/// `--repeat 0` is refused (it rendered one frame), and so is a time that is not a finite number
+/// (`--time NaN` reached the animation and ended in an absurd A-buffer estimate).
+#[test]
+fn zero_frames_and_times_that_are_not_numbers_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("x.png");
+    let png = png.to_str().unwrap();
+    let bench = dir.path().join("bench");
+    let cases: [(&[&str], &str); 7] = [
+        (&["render", "--frames", "0", "--out", png], "--frames"),
+        (&["render", "--repeat", "0", "--out", png], "--repeat"),
+        (
+            &["bench", "--quick", "--repeat", "0", "--out", bench.to_str().unwrap()],
+            "--repeat",
+        ),
+        (&["view", "--screenshot", png, "--frames", "0"], "--frames"),
+        (&["render", "--time", "NaN", "--out", png], "finite number"),
+        (&["render", "--time", "inf", "--out", png], "finite number"),
+        (
+            &[
+                "reference",
+                "--time",
+                "NaN",
+                "--width",
+                "8",
+                "--height",
+                "8",
+                "--out",
+                png,
+            ],
+            "finite number",
+        ),
+    ];
+    for (args, says) in cases {
+        let out = srrt(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} ran");
+        assert!(err.contains(says) && !err.contains("panicked"), "{args:?}: {err}");
+        assert!(!Path::new(png).exists() && !bench.exists(), "{args:?} wrote something");
     }
 }
