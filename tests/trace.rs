@@ -324,3 +324,63 @@ fn every_timed_pass_is_a_known_pass() {
         }
     }
 }
+
+/// `trace.voxels_visited` counts every step of the 3D-DDA, filled voxel or not: over a lone
+/// mirror every reflection ray misses and walks from its voxel to the side of the box, through
+/// 1 + (the grid planes it crosses) voxels, counted here on the CPU ray by ray. Both layouts
+/// walk the same voxels and texels and find the same texels empty (`trace.empty_texels`, never
+/// more than the texels visited; the floor's border voxels hold some).
+#[test]
+fn the_trace_counts_every_voxel_it_steps_through() {
+    use srrt::render::representation::abuffer::AbufferLayout;
+    let gpu = common::gpu();
+    let lone = [
+        "background = [0.1, 0.2, 0.6]\n",
+        common::snippet::MIRROR_FLOOR,
+        &common::snippet::mirror_material(0.4, 0.6),
+        common::snippet::LIGHT,
+        &common::snippet::view("v", [0.0, 1.2, 4.0], [0.0, 0.0, -1.0], 50.0),
+    ]
+    .concat();
+    let scene = common::scene_from_toml(&lone, Path::new("."));
+    let (w, h) = (96, 72);
+    let camera = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds());
+    let mut work = Vec::new();
+    for layout in [AbufferLayout::Packed, AbufferLayout::Paged] {
+        let settings = RenderSettings {
+            abuffer: 256,
+            layout,
+            ..RenderSettings::new(w, h)
+        };
+        let mut renderer = srrt::Renderer::with_settings(&gpu, &scene, settings).unwrap();
+        let stats = renderer.render(&camera, "v", Scenario::Selective).unwrap();
+        let rays = renderer.reflection_rays().unwrap();
+        assert_eq!(rays.len() as u64, stats.traced_pixels);
+        assert!(rays.len() > 1000, "{} rays", rays.len());
+        // The voxel grid in world units; every ray starts just above the floor, inside it.
+        let (b, n) = (renderer.scene_box(), stats.voxels.resolution as f64);
+        let cell = b.size as f64 / n;
+        let mut expected = 0u64;
+        for ray in &rays {
+            let o = (ray.origin - b.min).as_dvec3() / cell;
+            let d = ray.direction.as_dvec3();
+            let leave = (0..3)
+                .filter(|&a| d[a] != 0.0)
+                .map(|a| ((if d[a] > 0.0 { n } else { 0.0 }) - o[a]) / d[a])
+                .fold(f64::INFINITY, f64::min);
+            let exit = o + d * leave * (1.0 - 1e-9);
+            let crossed: f64 = (0..3).map(|a| (exit[a].floor() - o[a].floor()).abs()).sum();
+            expected += 1 + crossed as u64;
+        }
+        let t = &stats.trace;
+        assert_eq!(
+            t.voxels_visited, expected,
+            "{layout}: voxels visited, and crossed by the rays"
+        );
+        assert!(t.empty_texels <= t.texels_visited && t.texels_visited > 0, "{t:?}");
+        work.push((t.voxels_visited, t.texels_visited, t.empty_texels));
+    }
+    assert_eq!(work[0], work[1], "packed and paged walk the same voxels and texels");
+    // The quad's border leaves texels of its voxels without an entry.
+    assert!(work[0].2 > 0, "some texels searched are empty: {work:?}");
+}

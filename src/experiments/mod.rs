@@ -23,6 +23,7 @@ use crate::reference::{self, ReferenceSettings};
 use crate::render::Refresh;
 use crate::render::frame::stats::Pass;
 use crate::render::representation::abuffer::AbufferLayout;
+use crate::render::trace::TraceStats;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::Camera;
 use anyhow::{Context, Result};
@@ -221,6 +222,10 @@ pub struct PeerRun {
     pub memory_bytes: Option<u64>,
     /// One build of the BVH (GPU BVH, Embree), whether or not a frame repeats it.
     pub build_ms: Option<f64>,
+    /// The trace's work (Embree does not count it), over the `work_rays` rays of the frame or
+    /// frames behind this run.
+    pub work: Option<TraceStats>,
+    pub work_rays: u64,
 }
 
 impl PeerRun {
@@ -239,6 +244,8 @@ impl PeerRun {
                 f.refresh.representation_bytes
             }),
             build_ms: bvh.then_some(f.bvh.build_ms),
+            work: Some(f.trace.clone()),
+            work_rays: f.traced_pixels,
         }
     }
 
@@ -253,6 +260,8 @@ impl PeerRun {
             rays: stats.rays,
             memory_bytes: None,
             build_ms: Some(stats.build_ms),
+            work: None,
+            work_rays: 0,
         }
     }
 
@@ -270,6 +279,8 @@ impl PeerRun {
             rays: (runs.iter().map(|r| r.rays).sum::<u64>() as f64 / n).round() as u64,
             memory_bytes: runs.iter().filter_map(|r| r.memory_bytes).max(),
             build_ms: mean_opt(|r| r.build_ms),
+            work: runs.iter().map(|r| r.work.clone()).sum(),
+            work_rays: runs.iter().map(|r| r.work_rays).sum(),
         }
     }
 }

@@ -28,7 +28,9 @@ fn peers_section(md: &mut String, r: &BenchResults, t: &Tables) {
          Construction = what the frame rebuilds (the representation every frame; a static \
          scene's BVH only once: its build is the build column); static rows are the median \
          frame, flythrough rows the mean over {} frames in motion. Ratios are over the first \
-         row of each scene (`selective`, main layout).\n",
+         row of each scene (`selective`, main layout). Per ray: the trace's work as its counters \
+         (`trace.*`) count it — voxels the 3D-DDA stepped through, texels searched and those of \
+         them that held nothing, entries loaded, exact triangle tests, BVH nodes.\n",
         r.settings.flythrough_frames
     );
     table(
@@ -50,6 +52,12 @@ fn peers_section(md: &mut String, r: &BenchResults, t: &Tables) {
             ("trace ×", |r| fixed(r.trace_over_selective, 3)),
             ("total ×", |r| opt(r.total_over_selective, 3)),
             ("memory ×", |r| opt(r.memory_over_selective, 3)),
+            ("voxels / ray", |r| opt(r.voxels_per_ray, 1)),
+            ("texels / ray", |r| opt(r.texels_per_ray, 1)),
+            ("empty texels / ray", |r| opt(r.empty_texels_per_ray, 1)),
+            ("entries / ray", |r| opt(r.entries_per_ray, 1)),
+            ("tests / ray", |r| opt(r.exact_tests_per_ray, 1)),
+            ("nodes / ray", |r| opt(r.nodes_per_ray, 1)),
         ],
     );
     let _ = writeln!(md);

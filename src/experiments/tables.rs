@@ -3,12 +3,13 @@
 
 use super::paper::Paper;
 use super::table::write_rows;
-use super::{BenchResults, CoveragePoint, Peers, REFRESH_MOVING_LABEL};
+use super::{BenchResults, CoveragePoint, PeerRun, Peers, REFRESH_MOVING_LABEL};
 use crate::metrics::Comparison;
 use crate::render::FrameStats;
 use crate::render::representation::abuffer::AbufferLayout;
 use crate::render::representation::abuffer::{AbufferStats, AxisStats};
 use crate::render::representation::pool;
+use crate::render::trace::TraceStats;
 use anyhow::Result;
 use serde::Serialize;
 use std::path::Path;
@@ -91,6 +92,14 @@ pub struct PeerRow {
     pub trace_over_selective: f64,
     pub total_over_selective: Option<f64>,
     pub memory_over_selective: Option<f64>,
+    /// The trace's work per ray (none for Embree): 3D-DDA steps, texels searched and those of
+    /// them that held nothing, entries loaded, exact triangle tests, BVH nodes.
+    pub voxels_per_ray: Option<f64>,
+    pub texels_per_ray: Option<f64>,
+    pub empty_texels_per_ray: Option<f64>,
+    pub entries_per_ray: Option<f64>,
+    pub exact_tests_per_ray: Option<f64>,
+    pub nodes_per_ray: Option<f64>,
 }
 
 /// Figure 5: per-axis used and wasted (paging) memory.
@@ -370,6 +379,11 @@ fn layout_row(f: &FrameStats, paged: &FrameStats) -> LayoutRow {
     }
 }
 
+/// One of a run's work counters per ray, where it counts its work.
+fn per_ray(r: &PeerRun, counter: fn(&TraceStats) -> u64) -> Option<f64> {
+    r.work.as_ref().map(|w| counter(w) as f64 / r.work_rays.max(1) as f64)
+}
+
 fn peer_rows(p: &Peers) -> Vec<PeerRow> {
     let Some(selective) = p.runs.first() else {
         return Vec::new();
@@ -397,6 +411,12 @@ fn peer_rows(p: &Peers) -> Vec<PeerRow> {
                 .memory_bytes
                 .zip(selective.memory_bytes)
                 .map(|(a, b)| over(a as f64, b as f64)),
+            voxels_per_ray: per_ray(r, |w| w.voxels_visited),
+            texels_per_ray: per_ray(r, |w| w.texels_visited),
+            empty_texels_per_ray: per_ray(r, |w| w.empty_texels),
+            entries_per_ray: per_ray(r, |w| w.entries_loaded),
+            exact_tests_per_ray: per_ray(r, |w| w.exact_tests),
+            nodes_per_ray: per_ray(r, |w| w.nodes_visited),
         })
         .collect()
 }

@@ -13,6 +13,9 @@ fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: 
         end = moving_offsets[t + 1u];
         lo = moving_offsets[t];
     }
+    if lo == end {
+        work_empty_texels += 1u;
+    }
     var hi = end;
     // The first entry with depth >= w.x (32 halvings cover any u32 range).
     for (var k = 0u; k < 32u && lo < hi; k++) {

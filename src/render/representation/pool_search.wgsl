@@ -7,6 +7,9 @@ fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: 
     let head = heads[axis * m * m + texel.y * m + texel.x];
     var page = head >> 3u;
     var fill = head & 7u;
+    if page == 0u {
+        work_empty_texels += 1u;
+    }
     var s = texel_search();
     var walked = 0u;
     for (var p = 0u; p < MAX_LIST && page != 0u; p++) {

@@ -76,7 +76,7 @@ pub fn reflection_rays(gbuffer: &GBufferReadback, texel: f32, offset: f32) -> Ve
 }
 
 /// Words of the trace's counters: pixels listed, then (low, high) pairs (`trace.wgsl`).
-const COUNTER_WORDS: u64 = 12;
+const COUNTER_WORDS: u64 = 16;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -456,6 +456,8 @@ impl TracePass {
                 exact_tests: pair(6),
                 texels_visited: pair(8),
                 nodes_visited: pair(10),
+                voxels_visited: pair(12),
+                empty_texels: pair(14),
                 submissions: 0,
             },
         ))
@@ -477,9 +479,37 @@ pub struct TraceStats {
     /// BVH nodes (each two boxes) visited (scenario `bvh`; its triangle tests are
     /// `exact_tests`).
     pub nodes_visited: u64,
+    /// Voxels the 3D-DDA visited, filled or empty (each walk's steps: the scene's lists and,
+    /// under selective refresh, the moving meshes').
+    pub voxels_visited: u64,
+    /// Of `texels_visited`: texels whose list (in the searched layout, or the moving meshes'
+    /// lists) held no entry.
+    pub empty_texels: u64,
     /// Submissions the trace was split into (chunks of at most `RenderSettings::trace_chunk`
     /// rays; a GPU's watchdog).
     pub submissions: u64,
+}
+
+impl std::ops::Add for TraceStats {
+    type Output = TraceStats;
+    fn add(self, o: TraceStats) -> TraceStats {
+        TraceStats {
+            entries_loaded: self.entries_loaded + o.entries_loaded,
+            entries_in_window: self.entries_in_window + o.entries_in_window,
+            exact_tests: self.exact_tests + o.exact_tests,
+            texels_visited: self.texels_visited + o.texels_visited,
+            nodes_visited: self.nodes_visited + o.nodes_visited,
+            voxels_visited: self.voxels_visited + o.voxels_visited,
+            empty_texels: self.empty_texels + o.empty_texels,
+            submissions: self.submissions + o.submissions,
+        }
+    }
+}
+
+impl std::iter::Sum for TraceStats {
+    fn sum<I: Iterator<Item = TraceStats>>(iter: I) -> TraceStats {
+        iter.fold(TraceStats::default(), std::ops::Add::add)
+    }
 }
 
 impl TraceStats {
@@ -494,11 +524,13 @@ impl TraceStats {
             );
         }
         format!(
-            "trace per ray: {:.1} entries loaded, {:.1} in the depth window, {:.1} exact tests, {:.1} texels",
+            "trace per ray: {:.1} voxels, {:.1} texels ({:.1} empty), {:.1} entries loaded, {:.1} in the depth window, {:.1} exact tests",
+            per(self.voxels_visited),
+            per(self.texels_visited),
+            per(self.empty_texels),
             per(self.entries_loaded),
             per(self.entries_in_window),
-            per(self.exact_tests),
-            per(self.texels_visited)
+            per(self.exact_tests)
         )
     }
 }

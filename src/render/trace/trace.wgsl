@@ -36,7 +36,7 @@ struct TraceParams {
 @group(2) @binding(7) var<storage, read_write> pixel_list: array<u32>;
 // [0]: pixels listed; then 64-bit (low, high) frame totals of the trace's work: entries loaded
 // (TRACE_LOADED), entries in a ray's depth window, exact triangle tests, texels visited, BVH
-// nodes visited.
+// nodes visited, voxels visited (3D-DDA steps), texels searched that held no entry.
 @group(2) @binding(8) var<storage, read_write> trace_counters: array<atomic<u32>>;
 // Per chunk of the list, 4 words: its indirect dispatch arguments. Its own group: the trace
 // reads it as its indirect arguments, which excludes storage use.
@@ -62,6 +62,8 @@ const TRACE_IN_WINDOW: u32 = 4u;
 const TRACE_EXACT_TESTS: u32 = 6u;
 const TRACE_TEXELS: u32 = 8u;
 const TRACE_NODES: u32 = 10u;
+const TRACE_VOXELS: u32 = 12u;
+const TRACE_EMPTY_TEXELS: u32 = 14u;
 
 // This invocation's work, added to the frame's totals once, at its end.
 var<private> work_loaded: u32;
@@ -69,6 +71,8 @@ var<private> work_in_window: u32;
 var<private> work_exact_tests: u32;
 var<private> work_texels: u32;
 var<private> work_nodes: u32;
+var<private> work_voxels: u32;
+var<private> work_empty_texels: u32;
 
 fn add_work(slot: u32, amount: u32) {
     if amount == 0u {
@@ -307,4 +311,6 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
     add_work(TRACE_EXACT_TESTS, work_exact_tests);
     add_work(TRACE_TEXELS, work_texels);
     add_work(TRACE_NODES, work_nodes);
+    add_work(TRACE_VOXELS, work_voxels);
+    add_work(TRACE_EMPTY_TEXELS, work_empty_texels);
 }

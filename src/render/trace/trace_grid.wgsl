@@ -233,6 +233,7 @@ fn walk(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, t_max: f32, mo
     var t = t_enter;
     for (var i = 0u; i < 3u * n + 3u; i++) {
         let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t_leave);
+        work_voxels += 1u;
         let state = voxel_states[voxel_index(vec3<u32>(cell), n)];
         // The scene's filled voxels, or those that hold moving fragments now.
         if select((state >> 24u) > 0u, (state & MOVING_FRAGMENTS) != 0u, moving) {
