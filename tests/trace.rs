@@ -122,9 +122,8 @@ fn check_mirror(toml: &str, bounces: u32) {
     assert_eq!(f.stats.traced_pixels, f.stats.reflective_pixels);
 }
 
-#[test]
-fn a_lone_mirror_reflects_only_the_background() {
-    let gpu = common::gpu();
+/// The mirror floor alone, under the sky: every reflection ray misses.
+fn lone_mirror() -> Scene {
     let lone = [
         "background = [0.1, 0.2, 0.6]\n",
         common::snippet::MIRROR_FLOOR,
@@ -133,7 +132,13 @@ fn a_lone_mirror_reflects_only_the_background() {
         &common::snippet::view("v", [0.0, 1.2, 4.0], [0.0, 0.0, -1.0], 50.0),
     ]
     .concat();
-    let scene = common::scene_from_toml(&lone, Path::new("."));
+    common::scene_from_toml(&lone, Path::new("."))
+}
+
+#[test]
+fn a_lone_mirror_reflects_only_the_background() {
+    let gpu = common::gpu();
+    let scene = lone_mirror();
     assert_eq!(scene.triangle_count(), 2, "only the mirror");
     let f = render(&gpu, &scene, Scenario::Selective, (96, 72), 256);
     let mut checked = 0;
@@ -334,15 +339,7 @@ fn every_timed_pass_is_a_known_pass() {
 fn the_trace_counts_every_voxel_it_steps_through() {
     use srrt::render::representation::abuffer::AbufferLayout;
     let gpu = common::gpu();
-    let lone = [
-        "background = [0.1, 0.2, 0.6]\n",
-        common::snippet::MIRROR_FLOOR,
-        &common::snippet::mirror_material(0.4, 0.6),
-        common::snippet::LIGHT,
-        &common::snippet::view("v", [0.0, 1.2, 4.0], [0.0, 0.0, -1.0], 50.0),
-    ]
-    .concat();
-    let scene = common::scene_from_toml(&lone, Path::new("."));
+    let scene = lone_mirror();
     let (w, h) = (96, 72);
     let camera = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds());
     let mut work = Vec::new();
