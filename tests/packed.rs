@@ -50,11 +50,12 @@ fn random_scene(seed: u64, count: usize) -> Scene {
     scene
 }
 
-/// Each texel's entries as sorted word lists (a multiset).
-fn multiset(lists: &AbufferReadback, texel: usize) -> Vec<[u32; 8]> {
-    let mut words: Vec<[u32; 8]> = lists.list(texel).iter().map(|e| e.words).collect();
-    words.sort();
-    words
+/// Each texel's entries as sorted (depth bits, triangle) pairs (a multiset): what the packed
+/// layout's lean entries hold of the paged layout's.
+fn multiset(lists: &AbufferReadback, texel: usize) -> Vec<(u32, u32)> {
+    let mut keys: Vec<(u32, u32)> = lists.list(texel).iter().map(|e| e.key()).collect();
+    keys.sort();
+    keys
 }
 
 /// Returns the longest list seen.
@@ -77,8 +78,9 @@ fn check_same_entries(scene: &Scene, sizes: (u32, u32), long_sort: LongSort) -> 
             assert_eq!(packed.len(t), paged.len(t), "{label}: texel {t} count");
             let list = packed.list(t);
             assert!(
-                list.windows(2).all(|w| w[0].depth <= w[1].depth),
-                "{label}: texel {t} sorted by depth"
+                list.windows(2)
+                    .all(|w| (w[0].depth, w[0].triangle_id) <= (w[1].depth, w[1].triangle_id)),
+                "{label}: texel {t} sorted by depth, then triangle"
             );
             assert_eq!(multiset(&packed, t), multiset(&paged, t), "{label}: texel {t} entries");
             nonempty += !list.is_empty() as usize;
@@ -89,13 +91,31 @@ fn check_same_entries(scene: &Scene, sizes: (u32, u32), long_sort: LongSort) -> 
         for (a, (pk, pg)) in axes(&packed_stats).iter().zip(axes(&paged_stats)).enumerate() {
             assert_eq!(pk.entries, pg.entries, "{label}: axis {a} entries");
             assert_eq!(pk.waste_bytes, 0, "{label}: axis {a} waste");
-            assert_eq!(pk.allocated_bytes, pk.entries * 32, "{label}: axis {a} bytes");
+            assert_eq!(pk.allocated_bytes, pk.entries * 8, "{label}: axis {a} bytes");
+            assert_eq!(pg.used_bytes, pg.entries * 32, "{label}: axis {a} paged bytes");
         }
+        assert_eq!(
+            (packed_stats.abuffer.entry_bytes, paged_stats.abuffer.entry_bytes),
+            (8, 32)
+        );
+        assert!(
+            packed.entries.iter().all(|e| e.surface.is_none()),
+            "{label}: lean entries"
+        );
+        assert!(
+            paged.entries.iter().all(|e| e.surface.is_some()),
+            "{label}: the paper's entries"
+        );
         assert_eq!(packed_stats.abuffer.layout, AbufferLayout::Packed);
         assert_eq!((packed_stats.abuffer.overflow, packed_stats.abuffer.gave_up), (0, 0));
-        assert_eq!(packed_stats.abuffer.pool_bytes, packed_stats.abuffer.entries() * 32);
-        // The offsets (3·M² + 1 words) and the sort queue (3·M²).
-        assert_eq!(packed_stats.abuffer.offsets_bytes, (2 * texels as u64 + 1) * 4);
+        assert_eq!(packed_stats.abuffer.pool_bytes, packed_stats.abuffer.entries() * 8);
+        // The offsets (3·M² + 1 words, the counts too) and the sort queue (a word per texel of
+        // two or more entries; 16 bytes at least).
+        let sorted = (0..texels).filter(|&t| packed.len(t) >= 2).count() as u64;
+        assert_eq!(
+            packed_stats.abuffer.offsets_bytes,
+            (texels as u64 + 1) * 4 + (sorted * 4).max(16)
+        );
     }
     longest
 }

@@ -272,6 +272,7 @@ fn abuffer_lists_equal_cpu_rasterization() {
     assert_eq!(stats.abuffer.gave_up, 0);
     // Contents: depth, normal (Equation 1's sign trick), diffuse, reflectivity.
     for (axis, texel, e) in &entries {
+        let surface = e.surface.expect("the paged layout stores the paper's entry");
         let candidates = &expected[&(*axis, *texel)];
         // A face seen edge-on leaves a row of its fragments in one texel: match the nearest.
         let (_, depth, normal) = candidates
@@ -280,7 +281,7 @@ fn abuffer_lists_equal_cpu_rasterization() {
             .min_by(|a, b| (a.1 - e.depth as f64).abs().total_cmp(&(b.1 - e.depth as f64).abs()))
             .unwrap();
         assert!((e.depth as f64 - depth).abs() < 1e-3, "depth {} vs {depth}", e.depth);
-        let n = Vec3::from(e.normal).as_dvec3();
+        let n = Vec3::from(surface.normal).as_dvec3();
         assert!((n - *normal).length() < 1e-3, "normal {n} vs {normal}");
         let material = &scene.materials[scene
             .triangles()
@@ -288,10 +289,11 @@ fn abuffer_lists_equal_cpu_rasterization() {
             .unwrap()
             .mesh
             .triangle_materials[0] as usize];
-        assert_eq!(Vec3::from(e.diffuse), material.diffuse);
-        assert_eq!(e.reflectivity, material.reflectivity);
+        assert_eq!(Vec3::from(surface.diffuse), material.diffuse);
+        assert_eq!(surface.reflectivity, material.reflectivity);
     }
-    assert!(entries.iter().any(|(_, _, e)| e.normal[0] < 0.0) && entries.iter().any(|(_, _, e)| e.normal[0] > 0.0));
+    let normal_x = |(_, _, e): &Placed| e.surface.map_or(0.0, |s| s.normal[0]);
+    assert!(entries.iter().any(|p| normal_x(p) < 0.0) && entries.iter().any(|p| normal_x(p) > 0.0));
 }
 
 /// Dominant mode stores exactly the all-axes fragments whose voxel names their projection.

@@ -6,7 +6,6 @@
 //! the voxel pass, at M²), each fragment stored in one projection (dominant) or in all three
 //! (all-axes).
 
-use super::entries::ENTRY_BYTES;
 use super::packed::{AbufferReadback, LongSort, PackedLists};
 use super::pool::{self, Pool};
 use super::voxels::Voxels;
@@ -338,6 +337,14 @@ impl Abuffers {
         self.pool().map_or(0, Pool::kept_bytes)
     }
 
+    /// How this layout encodes an entry.
+    pub fn entry_format(&self) -> entries::EntryFormat {
+        match &self.storage {
+            Storage::Paged { .. } => pool::ENTRY_FORMAT,
+            Storage::Packed { lists, .. } => lists.entries.format,
+        }
+    }
+
     /// The paged pool, if this is that layout.
     pub fn pool(&self) -> Option<&Pool> {
         match &self.storage {
@@ -356,13 +363,15 @@ impl Abuffers {
 
     /// The last build's figures, per axis and for the storage.
     pub fn read_stats(&self, gpu: &Gpu) -> Result<AbufferStats> {
+        let entry_bytes = self.entry_format().bytes();
         let stats = AbufferStats {
             layout: self.layout(),
             resolution: self.resolution,
+            entry_bytes,
             ..Default::default()
         };
         let axis = |entries: u64, allocated_bytes: u64| {
-            let used_bytes = entries * ENTRY_BYTES;
+            let used_bytes = entries * entry_bytes;
             AxisStats {
                 entries,
                 used_bytes,
@@ -388,13 +397,12 @@ impl Abuffers {
             }
             Storage::Packed { lists, .. } => {
                 let c = lists.read_counters(gpu)?;
-                let packed = |a: usize| axis(c.entries[a], c.entries[a] * ENTRY_BYTES);
+                let packed = |a: usize| axis(c.entries[a], c.entries[a] * entry_bytes);
                 AbufferStats {
                     x: packed(0),
                     y: packed(1),
                     z: packed(2),
                     overflow: c.overflowed,
-                    gave_up: c.miscounted,
                     pool_bytes: lists.capacity_bytes(),
                     offsets_bytes: lists.offsets_bytes(),
                     ..stats
@@ -418,6 +426,8 @@ pub struct AbufferStats {
     pub layout: AbufferLayout,
     /// Projection resolution M (M² texels per axis); 0 when none was built.
     pub resolution: u32,
+    /// Bytes of one entry: 8 packed (depth, triangle), 32 paged (the paper's Figure 2).
+    pub entry_bytes: u64,
     pub x: AxisStats,
     pub y: AxisStats,
     pub z: AxisStats,
@@ -428,13 +438,14 @@ pub struct AbufferStats {
     pub requested_pages: u64,
     /// Pages taken but never linked, lost to a racing append (part of the waste).
     pub lost_pages: u64,
-    /// Appends that hit their loop bound (paged), or fragments the fill found and the count
-    /// did not (packed): must be 0.
+    /// Appends that hit their loop bound (paged; must be 0). Packed: 0 (its fill takes its
+    /// slots from the count's own words and cannot give up).
     pub gave_up: u64,
     /// Bytes of entry storage held (its capacity; packed: exactly the entries).
     pub pool_bytes: u64,
-    /// Bytes of the packed layout's per-texel offsets and sort queue (3·M² + 1 and 3·M² words,
-    /// twice with selective refresh of a moving scene; 0 for paged).
+    /// Bytes of the packed layout's per-texel offsets (3·M² + 1 words, which are the counts
+    /// too) and sort queue (a word per texel of two or more entries), twice with selective
+    /// refresh of a moving scene; 0 for paged.
     pub offsets_bytes: u64,
     /// Times this frame was re-run because the pool overflowed.
     pub regrowths: u32,

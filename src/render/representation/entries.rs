@@ -1,6 +1,10 @@
 //! Storage of A-buffer entries shared by both layouts (the paged pool and the packed arrays):
-//! one array of 32-byte entries (`entry.wgsl`) split across up to [`MAX_CHUNKS`] storage
-//! bindings ("chunks") so that it can outgrow one binding, and the entry decoded on the CPU.
+//! one array of entries split across up to [`MAX_CHUNKS`] storage bindings ("chunks") so that
+//! it can outgrow one binding, and the entry decoded on the CPU. Two encodings: the paper's
+//! 32-byte entry (Figure 2, `entry.wgsl`: diffuse, depth, reflectivity, normal, triangle),
+//! which the paged layout keeps so that Table 1 reproduces the paper, and the 8-byte lean
+//! entry (`entry_lean.wgsl`: depth, triangle) of the packed layout, which holds just what the
+//! trace reads: it meets every entry's triangle exactly and takes the surface from there.
 //! The chunks' WGSL declarations and accessors are generated here, for read-only or read-write
 //! use, with the chunk size of this adapter baked in.
 
@@ -8,10 +12,47 @@ use crate::gpu::{Gpu, layout};
 use anyhow::{Result, bail};
 use std::fmt::Write;
 
-/// The entry's encoding (`entry.wgsl`).
-pub const ENTRY_WGSL: &str = include_str!("entry.wgsl");
-/// Bytes of one entry: two vec4<u32> (the paper's two texels).
-pub const ENTRY_BYTES: u64 = 32;
+/// How an entry is encoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EntryFormat {
+    /// The paper's Figure 2: two vec4<u32> (32 bytes).
+    Full,
+    /// Depth and triangle id: one vec2<u32> (8 bytes).
+    Lean,
+}
+
+impl EntryFormat {
+    /// Bytes of one entry.
+    pub const fn bytes(self) -> u64 {
+        match self {
+            EntryFormat::Full => 32,
+            EntryFormat::Lean => 8,
+        }
+    }
+
+    /// 32-bit words of one entry.
+    pub const fn words(self) -> usize {
+        self.bytes() as usize / 4
+    }
+
+    /// The encoding's WGSL: `Entry`, `entry_surface`, `make_entry`, `entry_depth`,
+    /// `entry_triangle`.
+    pub fn wgsl(self) -> &'static str {
+        match self {
+            EntryFormat::Full => include_str!("entry.wgsl"),
+            EntryFormat::Lean => include_str!("entry_lean.wgsl"),
+        }
+    }
+
+    /// The WGSL type of one chunk element (an entry is one or two of them).
+    fn element(self) -> &'static str {
+        match self {
+            EntryFormat::Full => "vec4<u32>",
+            EntryFormat::Lean => "vec2<u32>",
+        }
+    }
+}
+
 /// Entry storage bindings.
 pub const MAX_CHUNKS: usize = 16;
 /// The binding of the first chunk in its group (the group's other bindings come before it).
@@ -21,6 +62,7 @@ pub const GUARD_WORD: u32 = 0xdead_beef;
 
 /// Up to [`MAX_CHUNKS`] buffers of entries, indexed as one array.
 pub struct EntryStore {
+    pub format: EntryFormat,
     /// Entries per chunk (one storage binding of this adapter, a multiple of 4).
     pub chunk_entries: u64,
     /// Entries the store holds (what a frame may write).
@@ -40,13 +82,14 @@ pub fn storage_buffer(gpu: &Gpu, label: &str, size: u64) -> wgpu::Buffer {
 }
 
 impl EntryStore {
-    pub fn new(gpu: &Gpu) -> EntryStore {
+    pub fn new(gpu: &Gpu, format: EntryFormat) -> EntryStore {
         let binding = gpu
             .limits
             .max_storage_buffer_binding_size
             .min(gpu.limits.max_buffer_size);
         EntryStore {
-            chunk_entries: (binding / ENTRY_BYTES).min(1 << 30) / 4 * 4,
+            format,
+            chunk_entries: (binding / format.bytes()).min(1 << 30) / 4 * 4,
             capacity: 0,
             chunks: Vec::new(),
             dummy: storage_buffer(gpu, "unused entry chunk", 16),
@@ -61,21 +104,22 @@ impl EntryStore {
     /// Reallocates room for `capacity` entries (contents are not kept: every frame rebuilds
     /// them), plus `guard` entries past the end filled with [`GUARD_WORD`] (tests only).
     pub fn resize(&mut self, gpu: &Gpu, capacity: u64, guard: u64) -> Result<()> {
+        let bytes = self.format.bytes();
         if capacity > self.max_entries() {
             bail!(
                 "the A-buffers need {} MiB of entries, more than the {} MiB that {MAX_CHUNKS} bindings of this \
                  adapter hold; lower --abuffer",
-                (capacity * ENTRY_BYTES) >> 20,
-                (self.max_entries() * ENTRY_BYTES) >> 20,
+                (capacity * bytes) >> 20,
+                (self.max_entries() * bytes) >> 20,
             );
         }
         let total = (capacity + guard).max(1);
         self.chunks = (0..total.div_ceil(self.chunk_entries))
             .map(|i| {
                 let entries = (total - i * self.chunk_entries).min(self.chunk_entries);
-                let buffer = storage_buffer(gpu, "A-buffer entries", entries * ENTRY_BYTES);
+                let buffer = storage_buffer(gpu, "A-buffer entries", entries * bytes);
                 if guard > 0 {
-                    let words = vec![GUARD_WORD; (entries * ENTRY_BYTES / 4) as usize];
+                    let words = vec![GUARD_WORD; (entries * bytes / 4) as usize];
                     gpu.queue.write_buffer(&buffer, 0, bytemuck::cast_slice(&words));
                 }
                 buffer
@@ -101,7 +145,7 @@ impl EntryStore {
 
     /// Bytes of entry storage held (the capacity, not what a frame used).
     pub fn capacity_bytes(&self) -> u64 {
-        self.capacity * ENTRY_BYTES
+        self.capacity * self.format.bytes()
     }
 
     /// The chunks' layout entries, bindings [`FIRST_BINDING`]…
@@ -124,47 +168,50 @@ impl EntryStore {
 
     /// WGSL for group `group`: the chunk declarations, `load_entry(i)`, `load_depth(i)` and,
     /// unless `read_only`, `store_entry(i, e)`; indices past the chunks read zeros and write
-    /// nothing. Needs `entry.wgsl`.
+    /// nothing. Needs the format's encoding ([`EntryFormat::wgsl`]).
     pub fn wgsl(&self, group: u32, read_only: bool) -> String {
         let access = if read_only { "read" } else { "read_write" };
+        let element = self.format.element();
         let mut s = String::new();
         let _ = writeln!(s, "const CHUNK_ENTRIES: u32 = {}u;", self.chunk_entries);
         for i in 0..MAX_CHUNKS {
             let _ = writeln!(
                 s,
-                "@group({group}) @binding({}) var<storage, {access}> chunk{i}: array<vec4<u32>>;",
+                "@group({group}) @binding({}) var<storage, {access}> chunk{i}: array<{element}>;",
                 FIRST_BINDING as usize + i
             );
         }
-        let switch = |s: &mut String, signature: &str, case: &dyn Fn(usize) -> String, default: &str| {
+        // Element k of chunk `#` begins entry i: (where k is, load, the zero entry, depth, store).
+        let [first, load, zero, depth, store] = match self.format {
+            EntryFormat::Full => [
+                "(i % CHUNK_ENTRIES) * 2u",
+                "return Entry(chunk#[k], chunk#[k + 1u]);",
+                "return Entry(vec4<u32>(0u), vec4<u32>(0u));",
+                "return bitcast<f32>(chunk#[k].w);",
+                "chunk#[k] = e[0]; chunk#[k + 1u] = e[1];",
+            ],
+            EntryFormat::Lean => [
+                "i % CHUNK_ENTRIES",
+                "return chunk#[k];",
+                "return Entry(0u);",
+                "return bitcast<f32>(chunk#[k].x);",
+                "chunk#[k] = e;",
+            ],
+        };
+        let switch = |s: &mut String, signature: &str, case: &str, default: &str| {
             let _ = writeln!(
                 s,
-                "{signature} {{\n    let k = (i % CHUNK_ENTRIES) * 2u;\n    switch i / CHUNK_ENTRIES {{"
+                "{signature} {{\n    let k = {first};\n    switch i / CHUNK_ENTRIES {{"
             );
             for c in 0..MAX_CHUNKS {
-                let _ = writeln!(s, "        case {c}u: {{ {} }}", case(c));
+                let _ = writeln!(s, "        case {c}u: {{ {} }}", case.replace('#', &c.to_string()));
             }
             let _ = writeln!(s, "        default: {{ {default} }}\n    }}\n}}");
         };
-        switch(
-            &mut s,
-            "fn load_entry(i: u32) -> Entry",
-            &|c| format!("return Entry(chunk{c}[k], chunk{c}[k + 1u]);"),
-            "return Entry(vec4<u32>(0u), vec4<u32>(0u));",
-        );
-        switch(
-            &mut s,
-            "fn load_depth(i: u32) -> f32",
-            &|c| format!("return bitcast<f32>(chunk{c}[k].w);"),
-            "return 0.0;",
-        );
+        switch(&mut s, "fn load_entry(i: u32) -> Entry", load, zero);
+        switch(&mut s, "fn load_depth(i: u32) -> f32", depth, "return 0.0;");
         if !read_only {
-            switch(
-                &mut s,
-                "fn store_entry(i: u32, e: Entry)",
-                &|c| format!("chunk{c}[k] = e[0]; chunk{c}[k + 1u] = e[1];"),
-                "",
-            );
+            switch(&mut s, "fn store_entry(i: u32, e: Entry)", store, "");
         }
         s
     }
@@ -181,40 +228,67 @@ impl EntryStore {
         }
         Ok(words)
     }
+
+    /// Every entry of the chunks, decoded (guard entries included).
+    pub fn read_entries(&self, gpu: &Gpu) -> Result<Vec<Entry>> {
+        let words = self.read_words(gpu)?;
+        Ok(words
+            .chunks_exact(self.format.words())
+            .map(|w| Entry::from_words(self.format, w))
+            .collect())
+    }
 }
 
-/// One stored fragment, decoded (as `entry.wgsl` encodes it).
+/// One stored fragment, decoded (as the format's WGSL encodes it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Entry {
-    pub diffuse: [f32; 3],
+    /// Along the projection's axis, in A-buffer texels.
     pub depth: f32,
+    pub triangle_id: u32,
+    /// What the paper's entry holds beside them ([`EntryFormat::Full`]; the lean entry has none).
+    pub surface: Option<EntrySurface>,
+}
+
+/// The fragment's surface as the paper's entry stores it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EntrySurface {
+    pub diffuse: [f32; 3],
     pub reflectivity: f32,
     pub normal: [f32; 3],
-    pub triangle_id: u32,
-    /// The eight words as stored, for exact comparisons.
-    pub words: [u32; 8],
 }
 
 impl Entry {
-    pub fn from_words(w: &[u32]) -> Entry {
+    /// Decodes one entry's `format.words()` words.
+    pub fn from_words(format: EntryFormat, w: &[u32]) -> Entry {
         let f = |k: usize| f32::from_bits(w[k]);
-        let (ny, nz) = (f(5), f(6));
-        let nx = (1.0 - ny * ny - nz * nz).max(0.0).sqrt();
-        // Equation 1: the sign bit of the reflectivity carries sign(normal.x).
-        let negative = w[4] >> 31 == 1;
-        Entry {
-            diffuse: [f(0), f(1), f(2)],
-            depth: f(3),
-            reflectivity: f32::from_bits(w[4] & 0x7fff_ffff),
-            normal: [if negative { -nx } else { nx }, ny, nz],
-            triangle_id: w[7],
-            words: w[..8].try_into().expect("8 words"),
+        match format {
+            EntryFormat::Lean => Entry {
+                depth: f(0),
+                triangle_id: w[1],
+                surface: None,
+            },
+            EntryFormat::Full => {
+                let (ny, nz) = (f(5), f(6));
+                let nx = (1.0 - ny * ny - nz * nz).max(0.0).sqrt();
+                // Equation 1: the sign bit of the reflectivity carries sign(normal.x).
+                let negative = w[4] >> 31 == 1;
+                Entry {
+                    depth: f(3),
+                    triangle_id: w[7],
+                    surface: Some(EntrySurface {
+                        diffuse: [f(0), f(1), f(2)],
+                        reflectivity: f32::from_bits(w[4] & 0x7fff_ffff),
+                        normal: [if negative { -nx } else { nx }, ny, nz],
+                    }),
+                }
+            }
         }
     }
 
-    /// Entry `i` of the words read back from a store.
-    pub fn at(words: &[u32], i: usize) -> Entry {
-        Entry::from_words(&words[i * 8..i * 8 + 8])
+    /// What both encodings hold, bit for bit: (depth bits, triangle id). The packed layout's
+    /// order sorts by it.
+    pub fn key(&self) -> (u32, u32) {
+        (self.depth.to_bits(), self.triangle_id)
     }
 }
 

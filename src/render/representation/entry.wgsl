@@ -1,7 +1,9 @@
-// One A-buffer entry, written here once for both layouts: two vec4<u32> (32 bytes, the paper's
-// Figure 2). Word 0: (diffuse.rgb, depth along the projection's axis); word 1: (reflectivity
-// with sign(normal.x) in its sign bit (Equation 1), normal.y, normal.z, triangle id). Floats
-// are stored as their bits; nothing is quantised.
+// The paper's A-buffer entry (Figure 2), which the paged layout stores: two vec4<u32> (32
+// bytes). Word 0: (diffuse.rgb, depth along the projection's axis); word 1: (reflectivity with
+// sign(normal.x) in its sign bit (Equation 1), normal.y, normal.z, triangle id). Floats are
+// stored as their bits; nothing is quantised. The trace reads the depth and the triangle (it
+// meets the triangle exactly and takes the surface from there); entries.rs decodes the rest
+// for the tests. The packed layout's lean entry (entry_lean.wgsl) has the same functions.
 
 alias Entry = array<vec4<u32>, 2>;
 
@@ -21,20 +23,4 @@ fn entry_depth(e: Entry) -> f32 {
 
 fn entry_triangle(e: Entry) -> u32 {
     return e[1].w;
-}
-
-fn entry_diffuse(e: Entry) -> vec3<f32> {
-    return bitcast<vec3<f32>>(e[0].xyz);
-}
-
-fn entry_reflectivity(e: Entry) -> f32 {
-    return bitcast<f32>(e[1].x & 0x7fffffffu);
-}
-
-// Equation 1: normal.x from its sign, kept in the reflectivity's sign bit.
-fn entry_normal(e: Entry) -> vec3<f32> {
-    let ny = bitcast<f32>(e[1].y);
-    let nz = bitcast<f32>(e[1].z);
-    let nx = sqrt(max(1.0 - ny * ny - nz * nz, 0.0));
-    return vec3<f32>(select(nx, -nx, (e[1].x >> 31u) == 1u), ny, nz);
 }

@@ -5,7 +5,7 @@
 //! With selective refresh a second set of lists holds the moving meshes' entries, stored
 //! after the kept static ones and rebuilt each frame; a search reads both.
 
-use super::entries::{self, ENTRY_BYTES, EntryStore};
+use super::entries::{self, Entry, EntryFormat, EntryStore};
 use crate::gpu::{Gpu, layout};
 use crate::render::scene_gpu::Geometry;
 use anyhow::{Result, bail};
@@ -14,9 +14,11 @@ use glam::Vec3;
 
 /// Texels per scan block (`SCAN_BLOCK` in `packed.wgsl`).
 const SCAN_BLOCK: u64 = 1024;
-/// Counter words: `[overflowed, miscounted, short and long lists queued for the sort, entries
-/// before axis 0, 1, 2, total]`.
+/// Counter words: `[overflowed, texels of two or more entries (the scan's count), short and
+/// long lists queued for the sort, entries before axis 0, 1, 2, total]` (`packed.wgsl`).
 const COUNTERS: u64 = 8;
+const QUEUE_NEEDED: usize = 1;
+const TOTAL: usize = 7;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -35,20 +37,17 @@ pub struct PackedCounters {
     pub entries: [u64; 3],
     /// Fragments that found the storage full (0: the frame sizes it from the count first).
     pub overflowed: u64,
-    /// Fragments the fill saw and the count did not (must be 0).
-    pub miscounted: u64,
 }
 
 /// One set of per-texel lists over the entry store: counts, offsets and what the scan and the
 /// sort need. The scene's (or the static meshes') set, and with selective refresh the moving
 /// meshes' set.
 struct ListSet {
-    /// Per texel: the count, then (during the fill) the slots still free.
-    counts: wgpu::Buffer,
-    /// 3·M² + 1 offsets: texel t holds entries `offsets[t] .. offsets[t + 1]`.
+    /// 3·M² + 1 words: texel t's count in word t + 1, then its start, then (after the fill) its
+    /// end: texel t holds entries `offsets[t] .. offsets[t + 1]`.
     offsets: wgpu::Buffer,
     block_sums: wgpu::Buffer,
-    /// The texels of two or more entries, for the sort.
+    /// The texels of two or more entries, for the sort (as long as the scan counts them).
     sort_queue: wgpu::Buffer,
     counters: wgpu::Buffer,
     params: wgpu::Buffer,
@@ -59,10 +58,9 @@ impl ListSet {
     fn new(gpu: &Gpu, texels: u64, label: &str) -> ListSet {
         let buffer = |what: &str, bytes| entries::storage_buffer(gpu, &format!("{label} {what}"), bytes);
         ListSet {
-            counts: buffer("counts", texels * 4),
             offsets: buffer("offsets", (texels + 1) * 4),
             block_sums: buffer("scan blocks", texels.div_ceil(SCAN_BLOCK) * 4),
-            sort_queue: buffer("sort queue", texels * 4),
+            sort_queue: buffer("sort queue", 4),
             counters: buffer("counters", COUNTERS * 4),
             params: gpu.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(&format!("{label} params")),
@@ -104,6 +102,7 @@ pub struct PackedLists {
     scan_blocks: wgpu::ComputePipeline,
     scan_block_sums: wgpu::ComputePipeline,
     scan_add: wgpu::ComputePipeline,
+    queue_sorts: wgpu::ComputePipeline,
     prepare_sort: wgpu::ComputePipeline,
     sort: wgpu::ComputePipeline,
     sort_long: wgpu::ComputePipeline,
@@ -146,11 +145,10 @@ impl PackedLists {
             layout::buffer(2, stages, storage),
         ];
         if read_only {
-            // The moving meshes' texels per axis and offsets (selective refresh; else unused).
+            // The moving meshes' region and offsets (selective refresh; else unused).
             entries.push(layout::buffer(1, stages, storage));
             entries.push(layout::buffer(3, stages, storage));
         } else {
-            entries.push(layout::buffer(1, stages, storage));
             entries.push(layout::buffer(3, stages, storage));
             entries.push(layout::buffer(20, stages, storage));
             entries.push(layout::buffer(21, stages, storage));
@@ -164,7 +162,7 @@ impl PackedLists {
 
     fn build_wgsl(entries: &EntryStore, long_keys: u32) -> String {
         [
-            entries::ENTRY_WGSL,
+            entries.format.wgsl(),
             &entries.wgsl(1, false),
             &format!("const LONG_KEYS: u32 = {long_keys}u;"),
             include_str!("packed.wgsl"),
@@ -180,7 +178,7 @@ impl PackedLists {
     /// Read access for the searches (`packed_read.wgsl`, group 1).
     pub fn read_wgsl(&self) -> String {
         [
-            entries::ENTRY_WGSL,
+            self.entries.format.wgsl(),
             &self.entries.wgsl(1, true),
             &format!("const MOVING_LISTS: bool = {};", self.moving.is_some()),
             include_str!("packed_read.wgsl"),
@@ -201,7 +199,7 @@ impl PackedLists {
                 binding >> 20
             );
         }
-        let entries = EntryStore::new(gpu);
+        let entries = EntryStore::new(gpu, EntryFormat::Lean);
         let layout = Self::make_layout(device, false);
         // The longest list one workgroup sorts: as many 8-byte keys as its memory holds (less a
         // little for the list's bounds), a power of two from 256 to 4096.
@@ -249,6 +247,7 @@ impl PackedLists {
             scan_blocks: pipeline("scan_blocks"),
             scan_block_sums: pipeline("scan_block_sums"),
             scan_add: pipeline("scan_add"),
+            queue_sorts: pipeline("queue_sorts"),
             prepare_sort: gpu.compute_pipeline(&prepare_layout, &module, "prepare_sort"),
             sort: pipeline("sort_texels"),
             // On CPUs one invocation sorts what it can (up to 256 entries), a workgroup the rest.
@@ -310,7 +309,6 @@ impl PackedLists {
             gpu.queue.write_buffer(&set.params, 0, bytemuck::bytes_of(&params));
             let mut bound = vec![
                 entries::bind(0, &set.params),
-                entries::bind(1, &set.counts),
                 entries::bind(2, &set.offsets),
                 entries::bind(3, &set.counters),
                 entries::bind(20, &set.block_sums),
@@ -354,7 +352,7 @@ impl PackedLists {
     /// Zero counts of `geometry`'s lists before the counting rasterization.
     pub fn record_clear(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
         let set = self.set(geometry);
-        encoder.clear_buffer(&set.counts, 0, None);
+        encoder.clear_buffer(&set.offsets, 0, None);
         encoder.clear_buffer(&set.counters, 0, None);
     }
 
@@ -371,15 +369,14 @@ impl PackedLists {
         pass.dispatch_workgroups(groups.0, groups.1, 1);
     }
 
-    /// The exclusive prefix sum of `geometry`'s counts into its offsets (and the total after
-    /// them); copies the per-axis starts into its counters. The moving lists start where the
-    /// static entries end.
+    /// The exclusive prefix sum of `geometry`'s counts, in place, into its texels' starts (the
+    /// total into its counters). The moving lists start where the static entries end.
     pub fn record_scan(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
         let set = self.set(geometry);
-        let total_at = self.texels() * 4;
         if geometry == Geometry::Moving {
             let base_at = std::mem::offset_of!(PackedParams, base) as u64;
-            encoder.copy_buffer_to_buffer(&self.lists.offsets, total_at, &set.params, base_at, 4);
+            let total_at = TOTAL as u64 * 4;
+            encoder.copy_buffer_to_buffer(&self.lists.counters, total_at, &set.params, base_at, 4);
         }
         let blocks = self.texels().div_ceil(SCAN_BLOCK);
         self.dispatch(
@@ -390,15 +387,18 @@ impl PackedLists {
         );
         self.dispatch(encoder, set, &self.scan_block_sums, (1, 1));
         self.dispatch(encoder, set, &self.scan_add, groups_for(self.texels()));
+    }
+
+    /// After the fill: copies the per-axis starts into `geometry`'s counters, queues the texels
+    /// of two or more entries and sorts each by depth.
+    pub fn record_sort(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
+        let set = self.set(geometry);
         for axis in 0..=3u64 {
             let at = axis * self.texels_per_axis as u64 * 4;
             encoder.copy_buffer_to_buffer(&set.offsets, at, &set.counters, (4 + axis) * 4, 4);
         }
-    }
-
-    /// Sorts every queued texel of `geometry`'s lists by depth (after the fill).
-    pub fn record_sort(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
-        let group = self.set(geometry).group();
+        self.dispatch(encoder, set, &self.queue_sorts, groups_for(self.texels()));
+        let group = set.group();
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
             pass.set_pipeline(&self.prepare_sort);
@@ -424,10 +424,10 @@ impl PackedLists {
         }
     }
 
-    /// The total that `set`'s scan wrote (where its entries end).
-    fn read_total(&self, gpu: &Gpu, set: &ListSet) -> Result<u64> {
-        let bytes = gpu.read_buffer(&set.offsets, self.texels() * 4, 4)?;
-        Ok(u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as u64)
+    /// What `set`'s scan counted: where its entries end, and its texels of two or more.
+    fn read_scan(gpu: &Gpu, set: &ListSet) -> Result<(u64, u64)> {
+        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&set.counters, 0, COUNTERS * 4)?);
+        Ok((w[TOTAL] as u64, w[QUEUE_NEEDED] as u64))
     }
 
     /// After the scans of `built` have run: grows the storage to what the counts need if it
@@ -435,12 +435,25 @@ impl PackedLists {
     /// built (the static entries were filled in an earlier frame) it grows keeping the entries;
     /// otherwise it is sized afresh (shrunk when it holds more than twice the count). The moving
     /// meshes' entries get room for twice as many as now, so that their frame-to-frame changes
-    /// seldom grow it. Returns the count.
+    /// seldom grow it. Each built set's sort queue grows to the texels it has to sort. Returns
+    /// the count.
     pub fn reserve_counted(&mut self, gpu: &Gpu, built: &[Geometry]) -> Result<u64> {
-        let scene = self.read_total(gpu, &self.lists)?;
+        let mut queues_grew = false;
+        for &geometry in built {
+            let needed = Self::read_scan(gpu, self.set(geometry))?.1 * 4;
+            let set = match geometry {
+                Geometry::Moving => self.moving.as_deref_mut().expect("moving lists (selective refresh)"),
+                Geometry::All | Geometry::Static => &mut self.lists,
+            };
+            if needed > set.sort_queue.size() {
+                set.sort_queue = entries::storage_buffer(gpu, "packed sort queue", needed);
+                queues_grew = true;
+            }
+        }
+        let scene = Self::read_scan(gpu, &self.lists)?.0;
         // The moving lists' total includes the static entries.
         let total = match self.moving.as_deref().filter(|_| built.contains(&Geometry::Moving)) {
-            Some(moving) => self.read_total(gpu, moving)?,
+            Some(moving) => Self::read_scan(gpu, moving)?.0,
             None => scene,
         };
         let wanted = total + (total - scene);
@@ -449,11 +462,15 @@ impl PackedLists {
             if total > capacity {
                 log::info!("packed A-buffers: room for {capacity} → {wanted} entries (keeping the static ones)");
                 self.entries.grow_keeping(gpu, wanted)?;
-                self.bind(gpu);
+                queues_grew = true;
             }
         } else if total > capacity || wanted < capacity / 2 {
             log::info!("packed A-buffers: room for {capacity} → {wanted} entries");
-            self.resize(gpu, wanted)?;
+            self.entries.resize(gpu, wanted, 0)?;
+            queues_grew = true;
+        }
+        if queues_grew {
+            self.bind(gpu);
         }
         Ok(total)
     }
@@ -466,19 +483,19 @@ impl PackedLists {
                 sum.entries[a] += (w[5 + a] - w[4 + a]) as u64;
             }
             sum.overflowed += w[0] as u64;
-            sum.miscounted += w[1] as u64;
         }
         Ok(sum)
     }
 
-    /// Bytes of the per-texel offsets and sort queues (the layout's memory beside the entries).
+    /// Bytes of the per-texel offsets (which are the counts too) and sort queues (the layout's
+    /// memory beside the entries).
     pub fn offsets_bytes(&self) -> u64 {
         self.lists.bytes() + self.moving.as_deref().map_or(0, ListSet::bytes)
     }
 
     /// Bytes of entry storage held.
     pub fn capacity_bytes(&self) -> u64 {
-        self.entries.capacity * ENTRY_BYTES
+        self.entries.capacity_bytes()
     }
 
     /// Offsets and entries, for tests and debug images: each texel's entries (with moving
@@ -494,24 +511,23 @@ impl PackedLists {
         let lists = AbufferReadback {
             texels_per_axis: self.texels_per_axis,
             offsets: offsets(&self.lists)?,
-            entries: self.entries.read_words(gpu)?,
+            entries: self.entries.read_entries(gpu)?,
         };
         let Some(moving) = &self.moving else {
             return Ok(lists);
         };
         let moving = offsets(moving)?;
-        let words = |from: u32, to: u32| &lists.entries[from as usize * 8..to as usize * 8];
         let mut merged = AbufferReadback {
             texels_per_axis: self.texels_per_axis,
             offsets: vec![0],
             entries: Vec::new(),
         };
         for t in 0..texels {
-            merged
-                .entries
-                .extend_from_slice(words(lists.offsets[t], lists.offsets[t + 1]));
-            merged.entries.extend_from_slice(words(moving[t], moving[t + 1]));
-            merged.offsets.push((merged.entries.len() / 8) as u32);
+            for set in [&lists.offsets, &moving] {
+                let range = set[t] as usize..set[t + 1] as usize;
+                merged.entries.extend_from_slice(&lists.entries[range]);
+            }
+            merged.offsets.push(merged.entries.len() as u32);
         }
         Ok(merged)
     }
@@ -523,16 +539,13 @@ pub struct AbufferReadback {
     pub texels_per_axis: u32,
     /// 3·M² + 1.
     pub offsets: Vec<u32>,
-    /// 8 words per entry.
-    pub entries: Vec<u32>,
+    pub entries: Vec<Entry>,
 }
 
 impl AbufferReadback {
     /// The entries of texel `texel`, in stored order.
-    pub fn list(&self, texel: usize) -> Vec<entries::Entry> {
-        (self.offsets[texel] as usize..self.offsets[texel + 1] as usize)
-            .map(|i| entries::Entry::at(&self.entries, i))
-            .collect()
+    pub fn list(&self, texel: usize) -> &[Entry] {
+        &self.entries[self.offsets[texel] as usize..self.offsets[texel + 1] as usize]
     }
 
     pub fn len(&self, texel: usize) -> u32 {

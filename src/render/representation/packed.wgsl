@@ -1,17 +1,23 @@
 // The packed A-buffers: the same entries as the paged lists (pool.wgsl), stored contiguously
 // per texel in texel order and sorted by depth, so that a search reads only the entries in
-// its depth window. Built by count, scan, fill, sort:
-// 1. the A-buffer pass (abuffer.wgsl) runs with FILL false and counts fragments per texel;
-// 2. an exclusive prefix sum over the 3·M² counts gives each texel its offset and the total
-//    (scan_blocks, scan_block_sums, scan_add: blocks of 1024 counts), and the texels with two
-//    or more entries are queued for the sort;
-// 3. the A-buffer pass runs again with FILL true and writes each fragment at its texel's offset
-//    plus a slot taken by an atomic decrement of the count (no race can lose an entry, and
-//    nothing is wasted);
-// 4. sort_texels orders each queued texel's entries by depth (then by their other words, so
-//    that the order does not depend on the order in which fragments arrived), one invocation
-//    per queued texel (indirect: about a fifth of the texels hold two or more entries).
-// The entry storage (entries.rs) prepends this with entry.wgsl and the chunks' accessors.
+// its depth window. Built by count, scan, fill, sort, in one array of 3·M² + 1 offsets that
+// serves as the counts, the offsets and the fill's cursors in turn:
+// 1. the A-buffer pass (abuffer.wgsl) runs with FILL false and counts texel t's fragments in
+//    offsets[t + 1];
+// 2. an exclusive prefix sum over the 3·M² counts, in place, leaves texel t's start in
+//    offsets[t + 1] and the total in the counters (scan_blocks, scan_block_sums, scan_add:
+//    blocks of 1024 counts), and counts the texels of two or more entries (the sort queue's
+//    length);
+// 3. the A-buffer pass runs again with FILL true and writes each fragment at the slot an
+//    atomic increment of offsets[t + 1] hands it (no race can lose an entry, and nothing is
+//    wasted); the fill leaves offsets[t + 1] at texel t's end, which is texel t + 1's start,
+//    so texel t holds entries offsets[t] .. offsets[t + 1];
+// 4. queue_sorts queues the texels of two or more entries and sort_texels orders each one's
+//    entries by depth (then by triangle, so that the order does not depend on the order in
+//    which fragments arrived), one invocation per queued texel (indirect: about a fifth of the
+//    texels hold two or more entries).
+// The entry storage (entries.rs) prepends this with the lean entry (entry_lean.wgsl: depth and
+// triangle, 8 bytes) and the chunks' accessors.
 
 struct PackedParams {
     // Entries the storage holds.
@@ -26,22 +32,25 @@ struct PackedParams {
 }
 
 @group(1) @binding(0) var<uniform> packed: PackedParams;
-@group(1) @binding(1) var<storage, read_write> counts: array<atomic<u32>>;
-// 3·M² + 1: texel t holds entries offsets[t] .. offsets[t + 1].
-@group(1) @binding(2) var<storage, read_write> offsets: array<u32>;
+// 3·M² + 1: counts, then starts, then (after the fill) the offsets; see above.
+@group(1) @binding(2) var<storage, read_write> offsets: array<atomic<u32>>;
 // Counter slots: see packed.rs.
 @group(1) @binding(3) var<storage, read_write> packed_counters: array<atomic<u32>>;
 @group(1) @binding(20) var<storage, read_write> block_sums: array<u32>;
-// The texels to sort (packed_counters[QUEUED] of them).
+// The texels to sort: short lists from the front, long ones from the back (sized from the
+// scan's QUEUE_NEEDED).
 @group(1) @binding(21) var<storage, read_write> sort_queue: array<u32>;
 // The sort's indirect arguments; its own group, as the sort reads them as such.
 @group(2) @binding(0) var<storage, read_write> sort_args: array<u32>;
 
 const OVERFLOWED: u32 = 0u;
-const MISCOUNTED: u32 = 1u;
+// Texels of two or more entries (the scan's count; the queue's length).
+const QUEUE_NEEDED: u32 = 1u;
 // Texels queued for the sort: short lists from the queue's front, long ones from its back.
 const QUEUED: u32 = 2u;
 const QUEUED_LONG: u32 = 3u;
+// Where the entries end (the scan's total, after the set's base).
+const TOTAL: u32 = 7u;
 // Lists longer than this are sorted by a whole workgroup (sort_long).
 const LONG_LIST: u32 = 64u;
 const SCAN_BLOCK: u32 = 1024u;
@@ -50,23 +59,15 @@ override FILL: bool = false;
 
 // The A-buffer pass's store: count (FILL false) or fill (FILL true).
 fn store_fragment(texel: u32, axis: u32, e: Entry) {
+    let slot = atomicAdd(&offsets[texel + 1u], 1u);
     if !FILL {
-        atomicAdd(&counts[texel], 1u);
         return;
     }
-    let begin = offsets[texel];
-    let slot = atomicSub(&counts[texel], 1u) - 1u;
-    // A fragment the count did not see (it cannot happen: the same rasterization) is dropped
-    // and counted rather than written over a neighbour's entries.
-    if slot >= offsets[texel + 1u] - begin {
-        atomicAdd(&packed_counters[MISCOUNTED], 1u);
-        return;
-    }
-    if begin + slot >= packed.capacity {
+    if slot >= packed.capacity {
         atomicAdd(&packed_counters[OVERFLOWED], 1u);
         return;
     }
-    store_entry(begin + slot, e);
+    store_entry(slot, e);
 }
 
 var<workgroup> scan_lanes: array<u32, 256>;
@@ -88,7 +89,11 @@ fn workgroup_exclusive_scan(local: u32, value: u32) -> u32 {
     return scan_lanes[local] - value;
 }
 
-// Step 2a: each block's local exclusive sums into offsets, its total into block_sums.
+var<workgroup> queue_count: atomic<u32>;
+
+// Step 2a: each block's local exclusive sums in place of its counts, its total into
+// block_sums; the texels of two or more entries counted (one atomic add per workgroup). A
+// block reads and writes only its own texels' words.
 @compute @workgroup_size(256)
 fn scan_blocks(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32,
                @builtin(num_workgroups) groups: vec3<u32>) {
@@ -96,27 +101,32 @@ fn scan_blocks(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocatio
     let base = block * SCAN_BLOCK + local * 4u;
     var before = array<u32, 4>(0u, 0u, 0u, 0u);
     var sum = 0u;
+    var sorted = 0u;
     for (var k = 0u; k < 4u; k++) {
         before[k] = sum;
-        if base + k < packed.texels {
-            sum += atomicLoad(&counts[base + k]);
+        if block < packed.blocks && base + k < packed.texels {
+            let n = atomicLoad(&offsets[base + k + 1u]);
+            sum += n;
+            sorted += u32(n >= 2u);
         }
     }
+    atomicAdd(&queue_count, sorted);
     let lane_base = workgroup_exclusive_scan(local, sum);
     if block < packed.blocks {
         for (var k = 0u; k < 4u; k++) {
             if base + k < packed.texels {
-                offsets[base + k] = lane_base + before[k];
+                atomicStore(&offsets[base + k + 1u], lane_base + before[k]);
             }
         }
         if local == 255u {
             block_sums[block] = scan_lanes[255];
+            atomicAdd(&packed_counters[QUEUE_NEEDED], atomicLoad(&queue_count));
         }
     }
 }
 
 // Step 2b (one workgroup): the blocks' totals into their exclusive sums; the grand total into
-// offsets[3·M²].
+// the counters.
 @compute @workgroup_size(256)
 fn scan_block_sums(@builtin(local_invocation_index) local: u32) {
     let per_lane = (packed.blocks + 255u) / 256u;
@@ -138,32 +148,41 @@ fn scan_block_sums(@builtin(local_invocation_index) local: u32) {
         }
     }
     if local == 255u {
-        offsets[packed.texels] = scan_lanes[255] + packed.base;
+        atomicStore(&packed_counters[TOTAL], scan_lanes[255] + packed.base);
     }
 }
 
-var<workgroup> queue_count: atomic<u32>;
+// Step 2c: the block offsets added to the local ones: offsets[t + 1] is texel t's start.
+@compute @workgroup_size(256)
+fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let t = id.x + id.y * groups.x * 256u;
+    if t < packed.texels {
+        atomicAdd(&offsets[t + 1u], block_sums[t / SCAN_BLOCK] + packed.base);
+    }
+    if t == 0u {
+        atomicStore(&offsets[0], packed.base);
+    }
+}
+
 var<workgroup> queue_base: u32;
 
-// Step 2c: block offsets added to the local ones; texels of two or more entries queued for
-// the sort (one atomic add per workgroup).
+// Step 4a (after the fill): texels of two or more entries queued for the sort (one atomic add
+// per workgroup); long lists are few: one atomic add each.
 @compute @workgroup_size(256)
-fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
-            @builtin(num_workgroups) groups: vec3<u32>) {
+fn queue_sorts(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
+               @builtin(num_workgroups) groups: vec3<u32>) {
     let t = id.x + id.y * groups.x * 256u;
     var queued = false;
-    if t < packed.texels {
-        offsets[t] += block_sums[t / SCAN_BLOCK] + packed.base;
-        let n = atomicLoad(&counts[t]);
-        queued = n >= 2u && n <= LONG_LIST;
-        // Long lists are few: one atomic add each.
-        if n > LONG_LIST {
-            sort_queue[packed.texels - 1u - atomicAdd(&packed_counters[QUEUED_LONG], 1u)] = t;
-        }
-    }
     var slot = 0u;
-    if queued {
-        slot = atomicAdd(&queue_count, 1u);
+    if t < packed.texels {
+        let n = list_length(t);
+        queued = n >= 2u && n <= LONG_LIST;
+        if n > LONG_LIST {
+            sort_queue[arrayLength(&sort_queue) - 1u - atomicAdd(&packed_counters[QUEUED_LONG], 1u)] = t;
+        }
+        if queued {
+            slot = atomicAdd(&queue_count, 1u);
+        }
     }
     workgroupBarrier();
     if local == 0u {
@@ -193,32 +212,20 @@ fn prepare_sort() {
     sort_args[10] = 1u;
 }
 
-// Whether entry a goes before entry b: by depth, then by the other words (a total order, so
-// that the sorted list is unique).
+// Whether entry a goes before entry b: by depth, then by triangle (a total order, so that the
+// sorted list is unique: one triangle leaves one fragment per texel and depth).
 fn entry_before(a: Entry, b: Entry) -> bool {
     let da = entry_depth(a);
     let db = entry_depth(b);
     if da != db {
         return da < db;
     }
-    if a[1].w != b[1].w {
-        return a[1].w < b[1].w;
-    }
-    let same_diffuse = all(a[0].xyz == b[0].xyz);
-    let ka = select(a[0].xyz, a[1].xyz, same_diffuse);
-    let kb = select(b[0].xyz, b[1].xyz, same_diffuse);
-    if ka.x != kb.x {
-        return ka.x < kb.x;
-    }
-    if ka.y != kb.y {
-        return ka.y < kb.y;
-    }
-    return ka.z < kb.z;
+    return entry_triangle(a) < entry_triangle(b);
 }
 
 // The entries of texel t that the storage holds (all of them unless it overflowed).
 fn list_length(t: u32) -> u32 {
-    return min(offsets[t + 1u], packed.capacity) - min(offsets[t], packed.capacity);
+    return min(atomicLoad(&offsets[t + 1u]), packed.capacity) - min(atomicLoad(&offsets[t]), packed.capacity);
 }
 
 // Step 4: each queued short list (2 to LONG_LIST entries) sorted in place, one invocation per
@@ -233,7 +240,7 @@ fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgr
         return;
     }
     let t = sort_queue[k];
-    let begin = offsets[t];
+    let begin = atomicLoad(&offsets[t]);
     let n = list_length(t);
     if n < 2u {
         return;
@@ -317,8 +324,8 @@ fn sort_long(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_
     if local == 0u {
         var list = vec2<u32>(0u, 0u);
         if k < atomicLoad(&packed_counters[QUEUED_LONG]) {
-            let t = sort_queue[packed.texels - 1u - k];
-            list = vec2<u32>(offsets[t], list_length(t));
+            let t = sort_queue[arrayLength(&sort_queue) - 1u - k];
+            list = vec2<u32>(atomicLoad(&offsets[t]), list_length(t));
         }
         long_list = list;
     }
@@ -394,8 +401,8 @@ fn sort_long_serial(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_w
     if k >= atomicLoad(&packed_counters[QUEUED_LONG]) {
         return;
     }
-    let t = sort_queue[packed.texels - 1u - k];
-    let begin = offsets[t];
+    let t = sort_queue[arrayLength(&sort_queue) - 1u - k];
+    let begin = atomicLoad(&offsets[t]);
     let n = list_length(t);
     if n > SERIAL_KEYS {
         return;

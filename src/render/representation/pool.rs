@@ -3,7 +3,7 @@
 //! The pool grows between frames from the pages the last frame *requested* (overflow included),
 //! as the paper grows its pool from the previous frame's excess.
 
-use super::entries::{self, ENTRY_BYTES, EntryStore};
+use super::entries::{self, EntryFormat, EntryStore};
 use crate::gpu::{Gpu, layout};
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
@@ -11,7 +11,9 @@ use bytemuck::{Pod, Zeroable};
 pub use super::entries::{Entry, GUARD_WORD};
 
 pub const PAGE_ENTRIES: u64 = 4;
-pub const PAGE_BYTES: u64 = PAGE_ENTRIES * ENTRY_BYTES;
+/// The pool stores the paper's entry (Figure 2).
+pub const ENTRY_FORMAT: EntryFormat = EntryFormat::Full;
+pub const PAGE_BYTES: u64 = PAGE_ENTRIES * ENTRY_FORMAT.bytes();
 const COUNTERS: usize = 20;
 
 #[repr(C)]
@@ -92,7 +94,7 @@ impl Pool {
     /// The appends (`pool.wgsl`, group 1) over `entries`.
     fn appends_wgsl(entries: &EntryStore) -> String {
         [
-            entries::ENTRY_WGSL,
+            ENTRY_FORMAT.wgsl(),
             include_str!("pool_params.wgsl"),
             &entries.wgsl(1, false),
             include_str!("pool.wgsl"),
@@ -108,7 +110,7 @@ impl Pool {
     /// Read access for the searches (`pool_read.wgsl`, group 1).
     pub fn read_wgsl(&self) -> String {
         [
-            entries::ENTRY_WGSL,
+            ENTRY_FORMAT.wgsl(),
             include_str!("pool_params.wgsl"),
             &self.entries.wgsl(1, true),
             include_str!("pool_read.wgsl"),
@@ -133,7 +135,7 @@ impl Pool {
                 binding >> 20
             );
         }
-        let entries = EntryStore::new(gpu);
+        let entries = EntryStore::new(gpu, ENTRY_FORMAT);
         let module = gpu.shader("pool.wgsl", &[&Self::appends_wgsl(&entries)]);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("pool census"),
@@ -314,7 +316,7 @@ pub struct PoolReadback {
     pub capacity_pages: u32,
     pub heads: Vec<u32>,
     pub next: Vec<u32>,
-    /// 8 words per entry, pages in order from page 1.
+    /// The entries' words ([`ENTRY_FORMAT`]), pages in order from page 1.
     pub entries: Vec<u32>,
 }
 
@@ -322,25 +324,22 @@ impl PoolReadback {
     /// The lists walked into the packed form (in list order).
     pub fn to_packed(&self) -> super::packed::AbufferReadback {
         let mut offsets = vec![0u32];
-        let mut words = Vec::new();
+        let mut entries = Vec::new();
         for texel in 0..3 * self.texels_per_axis as usize {
-            for e in self.list(texel).0 {
-                words.extend_from_slice(&e.words);
-            }
-            offsets.push((words.len() / 8) as u32);
+            entries.extend(self.list(texel).0);
+            offsets.push(entries.len() as u32);
         }
         super::packed::AbufferReadback {
             texels_per_axis: self.texels_per_axis,
             offsets,
-            entries: words,
+            entries,
         }
     }
 
     pub fn entry(&self, page: u32, slot: u32) -> Entry {
-        Entry::at(
-            &self.entries,
-            (page as usize - 1) * PAGE_ENTRIES as usize + slot as usize,
-        )
+        let i = (page as usize - 1) * PAGE_ENTRIES as usize + slot as usize;
+        let n = ENTRY_FORMAT.words();
+        Entry::from_words(ENTRY_FORMAT, &self.entries[i * n..(i + 1) * n])
     }
 
     /// Walks the list of head `texel`: its entries and the pages it visits.

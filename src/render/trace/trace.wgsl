@@ -127,12 +127,10 @@ struct Hit {
     found: bool,
     // Along the ray, in A-buffer texels.
     t: f32,
-    diffuse: vec3<f32>,
-    normal: vec3<f32>,
     triangle_id: u32,
-    // t is where the ray meets the entry's triangle's plane (else: where it passes the
-    // entry's depth), at these barycentric coordinates of the triangle.
-    exact: bool,
+    // Where on the triangle the surface is taken: where the ray meets the triangle's plane (or,
+    // for a ray running along the plane, the triangle's point nearest the ray where it passed
+    // the entry's depth).
     barycentric: vec3<f32>,
 }
 
@@ -182,31 +180,26 @@ struct Surface {
 
 // The hit on its triangle: where the ray met the triangle's plane, the interpolated normal
 // and uv there, and the diffuse and reflectance textures sampled at that uv with the mip level
-// of the pixel's cone, as the reference samples them. A hit that is not exact keeps its entry's
-// values (the fragment's sample) and the material's reflectance without its texture. `o`, `d`:
-// the ray (texels).
+// of the pixel's cone, as the reference samples them. `o`, `d`: the ray (texels).
 fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     var s: Surface;
     s.position = (o + d * h.t) / to_texels + grid.box_min;
     s.t = h.t / to_texels;
-    s.normal = h.normal;
-    s.diffuse = h.diffuse;
     s.opaque = true;
     let first = first_vertex[h.triangle_id];
     let a = vertices[first];
-    s.material = a.material;
-    let material = materials[s.material];
-    if !h.exact {
-        s.reflectance = surface_reflectance(material, s.diffuse, vec3<f32>(1.0));
-        return s;
-    }
     let b = vertices[first + 1u];
     let c = vertices[first + 2u];
+    s.material = a.material;
+    let material = materials[s.material];
     let w = h.barycentric;
     let n = a.normal * w.x + b.normal * w.y + c.normal * w.z;
     if length(n) > 1e-20 {
         s.normal = normalize(n);
+    } else {
+        s.normal = normalize(cross(b.position - a.position, c.position - a.position));
     }
+    s.diffuse = material.diffuse;
     if material.texture_layer != NO_LAYER {
         // The layer's alpha is the material's mask (scene_gpu.rs).
         let texel = texture_at(a, b, c, material.texture_layer, w, s.t);

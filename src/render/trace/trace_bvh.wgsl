@@ -133,16 +133,10 @@ fn trace_ray(o_texels: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
     if best.t >= NO_HIT {
         return miss();
     }
-    let first = first_vertex[best.id];
-    let a = vertices[first];
     var h: Hit;
     h.found = true;
     h.t = best.t * to_texels;
     h.triangle_id = best.id;
-    h.exact = true;
     h.barycentric = best.barycentric;
-    let material = materials[a.material];
-    h.diffuse = material.diffuse;
-    h.normal = normalize(cross(vertices[first + 1u].position - a.position, vertices[first + 2u].position - a.position));
     return h;
 }

@@ -14,14 +14,8 @@ const MAX_LIST: u32 = 4096u;
 
 @group(2) @binding(2) var<storage, read> voxel_states: array<u32>;
 
-fn decode(e: Entry, t: f32) -> Hit {
-    var h: Hit;
-    h.found = true;
-    h.t = t;
-    h.diffuse = entry_diffuse(e);
-    h.normal = entry_normal(e);
-    h.triangle_id = entry_triangle(e);
-    return h;
+fn hit_on(id: u32, t: f32, barycentric: vec3<f32>) -> Hit {
+    return Hit(true, t, id, barycentric);
 }
 
 // Barycentric coordinates of the point a + q in the triangle (a, a + e1, a + e2), projected
@@ -40,11 +34,13 @@ struct PlaneHit {
     // False where the ray runs along the plane.
     met: bool,
     t: f32,
+    // Of the point where the ray meets the plane; where it runs along it, of the triangle's
+    // point nearest the ray's point at `t_along` (clamped into the triangle).
     barycentric: vec3<f32>,
 }
 
 // Where the ray o + t·d (texels) meets the plane of triangle `id`.
-fn on_triangle(id: u32, o: vec3<f32>, d: vec3<f32>) -> PlaneHit {
+fn on_triangle(id: u32, o: vec3<f32>, d: vec3<f32>, t_along: f32) -> PlaneHit {
     let first = first_vertex[id];
     let to_texels = f32(grid.abuffer) / grid.box_size;
     let a = (vertices[first].position - grid.box_min) * to_texels;
@@ -57,6 +53,9 @@ fn on_triangle(id: u32, o: vec3<f32>, d: vec3<f32>) -> PlaneHit {
     if h.met {
         h.t = dot(a - o, ng) / denom;
         h.barycentric = barycentric(e1, e2, o + d * h.t - a);
+    } else {
+        let b = max(barycentric(e1, e2, o + d * t_along - a), vec3<f32>(0.0));
+        h.barycentric = b / max(b.x + b.y + b.z, 1e-30);
     }
     return h;
 }
@@ -117,10 +116,10 @@ fn consider_entry(s: ptr<function, TexelSearch>, e: Entry, w: vec2<f32>, t_here:
     }
     (*s).last_id = id;
     work_exact_tests += 1u;
-    let plane = on_triangle(id, search.o, search.d);
+    let plane = on_triangle(id, search.o, search.d, t_here);
     if !plane.met {
         if !(*s).along.found || t_here < (*s).along.t {
-            (*s).along = decode(e, t_here);
+            (*s).along = hit_on(id, t_here, plane.barycentric);
         }
         return;
     }
@@ -134,9 +133,7 @@ fn consider_entry(s: ptr<function, TexelSearch>, e: Entry, w: vec2<f32>, t_here:
     if min(b.x, min(b.y, b.z)) < -INSIDE {
         return;
     }
-    (*s).inside = decode(e, plane.t);
-    (*s).inside.exact = true;
-    (*s).inside.barycentric = b;
+    (*s).inside = hit_on(id, plane.t, b);
 }
 
 // Searches voxel `cell`'s dominant A-buffer along the ray o + t·d (A-buffer texel units) for
