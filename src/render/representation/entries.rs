@@ -285,8 +285,7 @@ impl Entry {
         }
     }
 
-    /// What both encodings hold, bit for bit: (depth bits, triangle id). The packed layout's
-    /// order sorts by it.
+    /// What both encodings hold, bit for bit: (depth bits, triangle id).
     pub fn key(&self) -> (u32, u32) {
         (self.depth.to_bits(), self.triangle_id)
     }
