@@ -164,9 +164,9 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
     let _ = writeln!(
         md,
         "The packed layout (ours, `--layout packed`, the renderer's default) stores the same \
-         entries contiguously per texel: entries × 32 bytes plus 8 bytes per texel (its offset and \
-         a slot of the sort queue), \
-         nothing lost to races or paging.\n"
+         fragments contiguously per texel, each as 8 bytes (depth and triangle: what the trace \
+         reads), plus 4 bytes per texel (its offset) and 4 per texel of two or more entries (the \
+         sort queue), nothing lost to races or paging.\n"
     );
     table(
         &mut md,
