@@ -7,6 +7,38 @@ use std::sync::{Arc, Mutex};
 /// The features the renderer asks for when the adapter has them; none is required.
 const WANTED_FEATURES: wgpu::Features =
     wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS);
+/// Of those, the ones WebGPU has (`timestamp-query`; timestamps inside encoders are native only).
+const WEBGPU_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY;
+
+/// The limits a device is opened with (`--limits`, `SRRT_LIMITS`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DeviceLimits {
+    /// Everything the adapter offers (the renderer reads them and never assumes more).
+    #[default]
+    Adapter,
+    /// Exactly WebGPU's defaults (`wgpu::Limits::default()`) and only WebGPU's features: what
+    /// a browser guarantees, to prove the renderer fits.
+    Webgpu,
+}
+
+impl DeviceLimits {
+    pub const NAMES: [&'static str; 2] = ["adapter", "webgpu"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            DeviceLimits::Adapter => "adapter",
+            DeviceLimits::Webgpu => "webgpu",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<DeviceLimits> {
+        match s {
+            "adapter" => Ok(DeviceLimits::Adapter),
+            "webgpu" => Ok(DeviceLimits::Webgpu),
+            _ => bail!("limits '{s}': expected 'adapter' or 'webgpu'"),
+        }
+    }
+}
 
 pub struct Gpu {
     pub adapter: wgpu::Adapter,
@@ -15,23 +47,35 @@ pub struct Gpu {
     pub info: wgpu::AdapterInfo,
     pub features: wgpu::Features,
     pub limits: wgpu::Limits,
+    /// What the device was opened with (`limits` holds the numbers).
+    pub limits_choice: DeviceLimits,
     /// Validation errors, out-of-memory and device loss as the device reported them (wgpu's
     /// default handler would panic): read by [`Gpu::take_error`].
     errors: Arc<Mutex<Vec<String>>>,
 }
 
 /// How to pick an adapter: by a case-insensitive substring of its name (`--adapter`,
-/// `SRRT_ADAPTER`), else the best kind: discrete GPU, integrated, virtual, then CPU (lavapipe).
+/// `SRRT_ADAPTER`), else the best kind: discrete GPU, integrated, virtual, then CPU (lavapipe);
+/// and with which limits (`--limits`, `SRRT_LIMITS`).
 #[derive(Clone, Debug, Default)]
 pub struct AdapterChoice {
     pub name: Option<String>,
+    pub limits: DeviceLimits,
 }
 
 impl AdapterChoice {
-    pub fn from_env_or(name: Option<String>) -> Self {
-        AdapterChoice {
-            name: name.or_else(|| std::env::var("SRRT_ADAPTER").ok().filter(|s| !s.is_empty())),
-        }
+    /// `name` and `limits` as given, else `SRRT_ADAPTER` and `SRRT_LIMITS`, else the defaults.
+    pub fn from_env_or(name: Option<String>, limits: Option<DeviceLimits>) -> Result<Self> {
+        let env = |key: &str| std::env::var(key).ok().filter(|s| !s.is_empty());
+        let limits = match (limits, env("SRRT_LIMITS")) {
+            (Some(l), _) => l,
+            (None, Some(v)) => DeviceLimits::parse(&v).map_err(|e| anyhow!("SRRT_LIMITS: {e}"))?,
+            (None, None) => DeviceLimits::Adapter,
+        };
+        Ok(AdapterChoice {
+            name: name.or_else(|| env("SRRT_ADAPTER")),
+            limits,
+        })
     }
 }
 
@@ -95,6 +139,9 @@ impl Gpu {
         };
         let info = adapter.get_info();
         let mut features = adapter.features() & WANTED_FEATURES;
+        if choice.limits == DeviceLimits::Webgpu {
+            features &= WEBGPU_FEATURES;
+        }
         // Wall-clock profiling on a CPU adapter: lavapipe's timestamps after rasterizing passes
         // are wrong (the shade pass reads 0.06 ms after them, 84 ms alone). SRRT_NO_TIMESTAMPS=1
         // forces the wall clock anywhere, =0 keeps the timestamps even on a CPU.
@@ -105,8 +152,12 @@ impl Gpu {
         if wall_clock {
             features = features.difference(WANTED_FEATURES);
         }
-        // Ask for everything the adapter offers; the renderer reads these limits, never assumes.
-        let limits = adapter.limits();
+        // Ask for everything the adapter offers (or WebGPU's defaults); the renderer reads these
+        // limits, never assumes.
+        let limits = match choice.limits {
+            DeviceLimits::Adapter => adapter.limits(),
+            DeviceLimits::Webgpu => wgpu::Limits::default(),
+        };
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("srrt"),
@@ -115,7 +166,13 @@ impl Gpu {
                 ..Default::default()
             })
             .await
-            .map_err(|e| anyhow!("cannot open adapter '{}': {e}", info.name))?;
+            .map_err(|e| {
+                anyhow!(
+                    "cannot open adapter '{}' with {} limits: {e}",
+                    info.name,
+                    choice.limits.name()
+                )
+            })?;
         let errors = Arc::new(Mutex::new(Vec::new()));
         let push = |errors: &Arc<Mutex<Vec<String>>>| {
             let errors = errors.clone();
@@ -137,6 +194,7 @@ impl Gpu {
             info,
             features,
             limits,
+            limits_choice: choice.limits,
             errors,
         })
     }
@@ -150,6 +208,10 @@ impl Gpu {
     pub fn take_error(&self) -> Option<String> {
         let errors = std::mem::take(&mut *self.errors.lock().unwrap_or_else(|p| p.into_inner()));
         let first = errors.first()?.split_whitespace().collect::<Vec<_>>().join(" ");
+        // Every one of them for RUST_LOG=srrt=debug (a refused layout makes many).
+        for e in &errors[1..] {
+            log::debug!("and: {}", e.split_whitespace().collect::<Vec<_>>().join(" "));
+        }
         Some(match errors.len() {
             1 => first,
             n => format!("{first} (and {} more)", n - 1),
@@ -316,6 +378,15 @@ impl Gpu {
         let mut s = String::new();
         let _ = writeln!(s, "adapter:  {} ({:?}, {:?} backend)", i.name, i.device_type, i.backend);
         let _ = writeln!(s, "driver:   {} {}", i.driver, i.driver_info);
+        let _ = writeln!(
+            s,
+            "limits:   {} ({})",
+            self.limits_choice.name(),
+            match self.limits_choice {
+                DeviceLimits::Adapter => "all the adapter offers",
+                DeviceLimits::Webgpu => "exactly WebGPU's defaults and WebGPU's features",
+            }
+        );
         let _ = writeln!(s, "features used by srrt:");
         for (f, name, what) in [
             (

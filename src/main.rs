@@ -18,6 +18,7 @@ use srrt::AdapterChoice;
                   (.toml) or a mesh (.obj, .gltf, .glb).",
     after_help = "Environment:\n  \
                   SRRT_ADAPTER        use the adapter whose name contains this text (as --adapter)\n  \
+                  SRRT_LIMITS         adapter or webgpu (as --limits)\n  \
                   SRRT_SCENES         the folder holding crytek-sponza/ (default: ../shared/scenes)\n  \
                   SRRT_NO_TIMESTAMPS  1: time passes by the wall clock even where the GPU has timestamps; \
                   0: use timestamps even on a CPU adapter\n  \
@@ -28,6 +29,11 @@ struct Cli {
     /// GPU, else lavapipe.
     #[arg(long, global = true)]
     adapter: Option<String>,
+    /// Open the device with all the adapter's limits (`adapter`, the default) or with exactly
+    /// WebGPU's default limits and only WebGPU's features (`webgpu`: what a browser guarantees;
+    /// also: SRRT_LIMITS).
+    #[arg(long, global = true, value_name = "adapter|webgpu", value_parser = parse_limits)]
+    limits: Option<srrt::gpu::DeviceLimits>,
     #[command(subcommand)]
     command: Command,
 }
@@ -57,13 +63,23 @@ enum Command {
     Summary(cli::summary::SummaryArgs),
 }
 
+fn parse_limits(s: &str) -> Result<srrt::gpu::DeviceLimits, String> {
+    srrt::gpu::DeviceLimits::parse(s).map_err(|e| e.to_string())
+}
+
 fn main() {
     quiet_missing_runtime_dir();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("srrt=info,warn,usvg=error"))
         .format_timestamp(None)
         .init();
     let cli = Cli::parse();
-    let choice = AdapterChoice::from_env_or(cli.adapter);
+    let choice = match AdapterChoice::from_env_or(cli.adapter, cli.limits) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(2);
+        }
+    };
     let done = match cli.command {
         Command::Render(args) => cli::render::run(&choice, args),
         Command::Info => cli::info::run(&choice),

@@ -91,6 +91,9 @@ fn selective_builds_and_measures_the_representation() {
     assert!(out.status.success(), "{err}");
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(stats["abuffer"]["resolution"], 256);
+    assert_eq!(stats["abuffer"]["layout"], "packed");
+    assert_eq!(stats["abuffer"]["entry_bytes"], 8, "the packed layout's lean entries");
+    assert_eq!(stats["device"]["limits"], "adapter");
     assert_eq!(stats["voxels"]["resolution"], 32);
     assert_eq!(stats["traced_pixels"], stats["reflective_pixels"]);
     assert!(stats["traced_pixels"].as_u64().unwrap() > 0);
@@ -154,6 +157,49 @@ fn info_names_the_adapter_and_limits() {
         text.contains("adapter:") && text.contains("TIMESTAMP_QUERY") && text.contains("max storage buffer binding"),
         "{text}"
     );
+}
+
+/// `--limits webgpu` (or SRRT_LIMITS) opens the device with exactly WebGPU's defaults and
+/// only WebGPU's features; anything else is refused by name.
+#[test]
+fn limits_open_the_device_with_webgpus_defaults() {
+    let text = |out: &std::process::Output| String::from_utf8_lossy(&out.stdout).into_owned();
+    for out in [
+        srrt(&["info", "--limits", "webgpu"]),
+        srrt_env(&["info"], &[("SRRT_LIMITS", "webgpu")]),
+    ] {
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let t = text(&out);
+        assert!(t.contains("limits:   webgpu"), "{t}");
+        // wgpu::Limits::default(): 128 MiB per storage binding, 256 MiB per buffer, 8 storage
+        // buffers per stage; timestamps inside encoders are native only.
+        assert!(t.contains("max storage buffer binding:  128 MiB"), "{t}");
+        assert!(t.contains("max buffer size:             256 MiB"), "{t}");
+        assert!(t.contains("storage buffers per stage:   8\n"), "{t}");
+        assert!(t.contains("TIMESTAMP_QUERY_INSIDE_ENCODERS: no"), "{t}");
+    }
+    let t = text(&srrt(&["info"]));
+    assert!(t.contains("limits:   adapter"), "{t}");
+    for (args, env, says) in [
+        (
+            &["info", "--limits", "browser"][..],
+            None,
+            "expected 'adapter' or 'webgpu'",
+        ),
+        (
+            &["info"][..],
+            Some("browser"),
+            "SRRT_LIMITS: limits 'browser': expected 'adapter' or 'webgpu'",
+        ),
+    ] {
+        let out = match env {
+            Some(v) => srrt_env(args, &[("SRRT_LIMITS", v)]),
+            None => srrt(args),
+        };
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(says), "{err}");
+    }
 }
 
 #[test]

@@ -342,7 +342,7 @@ fn broken_scene_files_give_errors_naming_a_file_never_panics_or_hangs() {
 #[test]
 fn the_fragment_estimate_bounds_the_entries() {
     use srrt::render::representation::abuffer::FragmentEstimate;
-    let gpu = srrt::Gpu::new(&srrt::AdapterChoice::from_env_or(None)).unwrap();
+    let gpu = srrt::Gpu::new(&srrt::AdapterChoice::from_env_or(None, None).unwrap()).unwrap();
     for name in ["sphere", "teapot"] {
         let scene = srrt::scene::load(name).unwrap();
         let estimate = FragmentEstimate::of(&scene);

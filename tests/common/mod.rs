@@ -14,7 +14,8 @@ pub fn gpu() -> Gpu {
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
         unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
     }
-    Gpu::new(&AdapterChoice::from_env_or(None)).expect("a Vulkan device (install mesa-vulkan-drivers)")
+    Gpu::new(&AdapterChoice::from_env_or(None, None).expect("SRRT_LIMITS"))
+        .expect("a Vulkan device (install mesa-vulkan-drivers)")
 }
 
 /// Where skipped tests are listed, one line each, for the test command's summary

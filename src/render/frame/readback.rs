@@ -5,7 +5,7 @@
 
 use super::debug::DebugPicture;
 use super::settings::Scenario;
-use super::stats::{FrameStats, RefreshStats, Table2};
+use super::stats::{DeviceStats, FrameStats, RefreshStats, Table2};
 use super::{Renderer, Representation};
 use crate::gpu::Gpu;
 use crate::profiler::PassTimings;
@@ -72,6 +72,9 @@ impl<'g> Renderer<'g> {
             view: view_name.to_string(),
             time: self.time,
             adapter: gpu.info.name.clone(),
+            device: DeviceStats {
+                limits: gpu.limits_choice.name(),
+            },
             scenario,
             width: self.width(),
             height: self.height(),

@@ -28,6 +28,7 @@ pub struct FrameStats {
     /// Seconds into the animation.
     pub time: f32,
     pub adapter: String,
+    pub device: DeviceStats,
     pub scenario: Scenario,
     pub width: u32,
     pub height: u32,
@@ -47,6 +48,13 @@ pub struct FrameStats {
     pub bvh: BvhStats,
     /// What the frame rebuilt of the representation (full and selective).
     pub refresh: RefreshStats,
+}
+
+/// How the device was opened.
+#[derive(Clone, Debug, Serialize)]
+pub struct DeviceStats {
+    /// "adapter" (all the adapter offers) or "webgpu" (exactly WebGPU's default limits).
+    pub limits: &'static str,
 }
 
 /// Milliseconds grouped as the paper's Table 2: construction = voxels + A-buffers (paged:
