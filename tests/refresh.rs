@@ -112,6 +112,25 @@ fn a_static_scene_is_built_once_paged() {
 /// geometry's entries are exactly those of the full rebuild, the filled voxels the same, every
 /// stored fragment of a moving mesh lies where that mesh is now (nothing stale of where it
 /// was), and the images differ on at most 0.01% of the pixels.
+/// The occupancy level the trace skips empty space by: each brick of 4³ voxels says whether
+/// any of its voxels is filled (bit 0) and whether any holds moving fragments (bit 1), as the
+/// states read back say, the last brick of a side included.
+fn check_bricks(states: &[u32], bricks: &[u32], n: usize, what: &str) {
+    let nb = n.div_ceil(4);
+    assert_eq!(bricks.len(), nb * nb * nb, "{what}: bricks");
+    let mut expected = vec![0u32; bricks.len()];
+    for (i, &state) in states.iter().enumerate() {
+        let (x, y, z) = (i % n, i / n % n, i / (n * n));
+        let brick = (z / 4 * nb + y / 4) * nb + x / 4;
+        expected[brick] |= (state >> 24 > 0) as u32 | (grid::holds_moving_fragments(state) as u32) << 1;
+    }
+    assert_eq!(bricks, expected, "{what}: the occupancy level");
+    assert!(
+        bricks.contains(&0) && bricks.iter().any(|&b| b & 1 == 1),
+        "{what}: empty and filled bricks"
+    );
+}
+
 fn check_moving_scene(name: &str, layout: AbufferLayout, frames: u32) {
     let gpu = common::gpu();
     let scene = srrt::scene::load(name).unwrap();
@@ -152,6 +171,10 @@ fn check_moving_scene(name: &str, layout: AbufferLayout, frames: u32) {
 
         let states = |r: &Renderer| r.last_representation().unwrap().voxels.read_states(r.gpu()).unwrap();
         let (kept_states, rebuilt_states) = (states(&moving), states(&all));
+        for r in [&moving, &all] {
+            let voxels = &r.last_representation().unwrap().voxels;
+            check_bricks(&states(r), &voxels.read_bricks(r.gpu()).unwrap(), 32, &what);
+        }
         let filled = |s: &[u32]| s.iter().map(|s| s >> 24 > 0).collect::<Vec<_>>();
         assert!(
             filled(&kept_states) == filled(&rebuilt_states),

@@ -6,6 +6,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::{UVec3, Vec3, Vec3Swizzles};
 
 pub const WGSL: &str = include_str!("grid.wgsl");
+/// Voxels per side of a brick of the occupancy level (`BRICK` in `grid.wgsl`).
+pub const BRICK: u64 = 4;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Debug)]

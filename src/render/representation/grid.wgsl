@@ -47,6 +47,22 @@ fn voxel_index(cell: vec3<u32>, n: u32) -> u32 {
     return (cell.z * n + cell.y) * n + cell.x;
 }
 
+// The occupancy level: bricks of BRICK³ voxels, one word each after the N³ voxel states — bit
+// 0: some voxel of the brick is filled, bit 1: some voxel holds moving fragments — so that a
+// ray crosses an empty brick without reading its voxels.
+const BRICK: u32 = 4u;
+const BRICK_FILLED: u32 = 1u;
+const BRICK_MOVING: u32 = 2u;
+
+fn bricks_per_axis(n: u32) -> u32 {
+    return (n + BRICK - 1u) / BRICK;
+}
+
+// The word of the brick holding `cell`.
+fn brick_word_index(cell: vec3<u32>, n: u32) -> u32 {
+    return n * n * n + voxel_index(cell / BRICK, bricks_per_axis(n));
+}
+
 // The axis of the largest |component| of `n`; ties go to the lower axis.
 fn largest_axis(n: vec3<f32>) -> u32 {
     let a = abs(n);

@@ -48,6 +48,8 @@ pub struct Voxels {
     sums: [wgpu::Buffer; 4],
     pipeline: wgpu::RenderPipeline,
     resolve: wgpu::ComputePipeline,
+    /// The occupancy level from the states (after each resolve).
+    bricks: wgpu::ComputePipeline,
     /// Group 0 of the whole grid's build.
     group: wgpu::BindGroup,
     layout: wgpu::BindGroupLayout,
@@ -59,7 +61,9 @@ impl Voxels {
     /// `grid`: the grid uniform the representation shares.
     pub fn new(gpu: &Gpu, scene: &SceneGpu, grid: &wgpu::Buffer, resolution: u32) -> Result<Voxels> {
         let device = &gpu.device;
-        let bytes = (resolution as u64).pow(3) * 4;
+        // The N³ states, then the occupancy level's bricks (BRICK³ voxels each, `grid.wgsl`).
+        let bricks = (resolution as u64).div_ceil(grid::BRICK).pow(3);
+        let bytes = ((resolution as u64).pow(3) + bricks) * 4;
         if resolution == 0 || bytes > gpu.limits.max_storage_buffer_binding_size {
             bail!(
                 "a {resolution}³ voxel grid needs {} MiB in one storage binding; this adapter allows {} MiB",
@@ -140,6 +144,7 @@ impl Voxels {
         });
         let pipeline = StorageOnlyTarget::pipeline(gpu, "voxelize", &pipeline_layout, &module, &[]);
         let resolve = gpu.compute_pipeline(&pipeline_layout, &module, "resolve");
+        let bricks = gpu.compute_pipeline(&pipeline_layout, &module, "bricks");
         Ok(Voxels {
             resolution,
             states,
@@ -147,6 +152,7 @@ impl Voxels {
             sums,
             pipeline,
             resolve,
+            bricks,
             group,
             layout,
             moving: None,
@@ -269,18 +275,31 @@ impl Voxels {
             pass.set_pipeline(&self.resolve);
             pass.set_bind_group(0, group, &[]);
             pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
+            let groups = (self.resolution as u64).div_ceil(grid::BRICK).pow(3).div_ceil(64) as u32;
+            pass.set_pipeline(&self.bricks);
+            pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
         }
         if let (Geometry::Static, Some(m)) = (geometry, &self.moving) {
             encoder.copy_buffer_to_buffer(&self.counters, 0, &m.static_counters, 0, 16);
         }
     }
 
-    /// The packed states, for tests and debug images.
+    /// The N³ packed states, for tests and debug images.
     pub fn read_states(&self, gpu: &Gpu) -> Result<Vec<u32>> {
         Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(
             &self.states,
             0,
-            self.states.size(),
+            (self.resolution as u64).pow(3) * 4,
+        )?))
+    }
+
+    /// The occupancy level's bricks (after the states; `grid.wgsl`), for tests.
+    pub fn read_bricks(&self, gpu: &Gpu) -> Result<Vec<u32>> {
+        let at = (self.resolution as u64).pow(3) * 4;
+        Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(
+            &self.states,
+            at,
+            self.states.size() - at,
         )?))
     }
 

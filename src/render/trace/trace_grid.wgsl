@@ -208,8 +208,37 @@ fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
     return h;
 }
 
+// A 3D-DDA over voxels in progress: the voxel, the ray's t at its next boundary per axis, and
+// the t where the ray entered it.
+struct Dda {
+    cell: vec3<i32>,
+    t_next: vec3<f32>,
+    t: f32,
+}
+
+// The DDA into the next voxel; false when that leaves the n³ grid.
+fn dda_advance(v: ptr<function, Dda>, step: vec3<i32>, t_delta: vec3<f32>, n: u32) -> bool {
+    let t_next = (*v).t_next;
+    if t_next.x <= t_next.y && t_next.x <= t_next.z {
+        (*v).t = t_next.x;
+        (*v).cell.x += step.x;
+        (*v).t_next.x += t_delta.x;
+    } else if t_next.y <= t_next.z {
+        (*v).t = t_next.y;
+        (*v).cell.y += step.y;
+        (*v).t_next.y += t_delta.y;
+    } else {
+        (*v).t = t_next.z;
+        (*v).cell.z += step.z;
+        (*v).t_next.z += t_delta.z;
+    }
+    return all((*v).cell >= vec3<i32>(0)) && all((*v).cell < vec3<i32>(i32(n)));
+}
+
 // The 3D-DDA over the voxels of the box [lo, hi] (texels) up to t_max, searching each filled
-// voxel's dominant A-buffer (the scene's lists, or the moving meshes').
+// voxel's dominant A-buffer (the scene's lists, or the moving meshes'). A brick of the
+// occupancy level with nothing to search (grid.wgsl) is crossed voxel by voxel without reading
+// any of them: the same voxels are visited in the same order, so the hits are the same.
 fn walk(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, t_max: f32, moving: bool) -> Hit {
     let s = f32(grid.abuffer / grid.voxels);
     let n = grid.voxels;
@@ -223,40 +252,40 @@ fn walk(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, t_max: f32, mo
     }
     // 3D-DDA over voxels of s texels.
     let p = o + d * t_enter;
-    var cell = vec3<i32>(clamp(floor(p / s), vec3<f32>(0.0), vec3<f32>(f32(n - 1u))));
+    let cell = vec3<i32>(clamp(floor(p / s), vec3<f32>(0.0), vec3<f32>(f32(n - 1u))));
     let step = vec3<i32>(select(vec3<f32>(-1.0), vec3<f32>(1.0), d >= vec3<f32>(0.0)));
-    var t_next = (vec3<f32>(cell + max(step, vec3<i32>(0))) * s - o) * inv;
     let t_delta = abs(inv) * s;
-    var t = t_enter;
+    var v = Dda(cell, (vec3<f32>(cell + max(step, vec3<i32>(0))) * s - o) * inv, t_enter);
+    let wanted = select(BRICK_FILLED, BRICK_MOVING, moving);
+    let brick_size = vec3<i32>(i32(BRICK));
     for (var i = 0u; i < 3u * n + 3u; i++) {
-        let t_exit = min(min(min(t_next.x, t_next.y), t_next.z), t_leave);
         work_voxels += 1u;
-        let state = voxel_states[voxel_index(vec3<u32>(cell), n)];
+        if (voxel_states[brick_word_index(vec3<u32>(v.cell), n)] & wanted) == 0u {
+            let brick = v.cell / brick_size;
+            for (var k = 0u; k < 3u * BRICK; k++) {
+                let t_exit = min(min(v.t_next.x, v.t_next.y), v.t_next.z);
+                if t_exit >= t_leave || !dda_advance(&v, step, t_delta, n) {
+                    return miss();
+                }
+                if any(v.cell / brick_size != brick) {
+                    break;
+                }
+                work_voxels += 1u;
+            }
+            continue;
+        }
+        let t_exit = min(min(min(v.t_next.x, v.t_next.y), v.t_next.z), t_leave);
+        let state = voxel_states[voxel_index(vec3<u32>(v.cell), n)];
         // The scene's filled voxels, or those that hold moving fragments now.
         if select((state >> 24u) > 0u, (state & MOVING_FRAGMENTS) != 0u, moving) {
-            let h = search_voxel(vec3<u32>(cell), dominant_axis(state), o, d, t, t_exit, moving);
+            let h = search_voxel(vec3<u32>(v.cell), dominant_axis(state), o, d, v.t, t_exit, moving);
             if h.found {
                 return h;
             }
         }
-        if t_exit >= t_leave {
-            break;
-        }
-        t = t_exit;
-        if t_next.x <= t_next.y && t_next.x <= t_next.z {
-            cell.x += step.x;
-            t_next.x += t_delta.x;
-        } else if t_next.y <= t_next.z {
-            cell.y += step.y;
-            t_next.y += t_delta.y;
-        } else {
-            cell.z += step.z;
-            t_next.z += t_delta.z;
-        }
-        if any(cell < vec3<i32>(0)) || any(cell >= vec3<i32>(i32(n))) {
+        if t_exit >= t_leave || !dda_advance(&v, step, t_delta, n) {
             break;
         }
     }
     return miss();
 }
-
