@@ -27,6 +27,14 @@ impl VoxelRegion {
     fn voxels(&self) -> u64 {
         self.size.iter().map(|&s| s as u64).product()
     }
+
+    /// The bricks of the occupancy level the region touches (`region_bricks` in `voxels.wgsl`).
+    fn bricks(&self) -> u64 {
+        let b = grid::BRICK as u32;
+        (0..3)
+            .map(|a| ((self.origin[a] + self.size[a] - 1) / b - self.origin[a] / b + 1) as u64)
+            .product()
+    }
 }
 
 /// Selective refresh: the moving meshes' sums over the voxels they can reach.
@@ -50,6 +58,8 @@ pub struct Voxels {
     resolve: wgpu::ComputePipeline,
     /// The occupancy level from the states (after each resolve).
     bricks: wgpu::ComputePipeline,
+    /// The whole grid, as a build's region.
+    whole: VoxelRegion,
     /// Group 0 of the whole grid's build.
     group: wgpu::BindGroup,
     layout: wgpu::BindGroupLayout,
@@ -154,6 +164,7 @@ impl Voxels {
             resolve,
             bricks,
             group,
+            whole,
             layout,
             moving: None,
             target: StorageOnlyTarget::new(gpu, resolution),
@@ -244,11 +255,11 @@ impl Voxels {
     /// keeps the counters for the moving builds). `Moving`: restores the static build's
     /// counters and resolves the moving meshes' sums into the voxels they can reach.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, geometry: Geometry) {
-        let whole = (&self.group, &self.sums, (self.resolution as u64).pow(3));
-        let (group, sums, voxels) = match (geometry, &self.moving) {
+        let whole = (&self.group, &self.sums, self.whole);
+        let (group, sums, region) = match (geometry, &self.moving) {
             (Geometry::Moving, Some(m)) => {
                 encoder.copy_buffer_to_buffer(&m.static_counters, 0, &self.counters, 0, 16);
-                (&m.group, &m.sums, m.region.voxels())
+                (&m.group, &m.sums, m.region)
             }
             (Geometry::Moving, None) => return,
             _ => {
@@ -269,13 +280,14 @@ impl Voxels {
             pass.set_bind_group(0, group, &[]);
             pass.draw(scene.vertices_of(geometry), 0..1);
         }
-        let groups = voxels.div_ceil(256) as u32;
+        let groups = region.voxels().div_ceil(256) as u32;
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
             pass.set_pipeline(&self.resolve);
             pass.set_bind_group(0, group, &[]);
             pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
-            let groups = (self.resolution as u64).div_ceil(grid::BRICK).pow(3).div_ceil(64) as u32;
+            // Only the bricks of the voxels just resolved (the moving build's region).
+            let groups = region.bricks().div_ceil(64) as u32;
             pass.set_pipeline(&self.bricks);
             pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
         }

@@ -175,17 +175,21 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
     }
 }
 
-// After every resolve: each brick's word (grid.wgsl) from its voxels' states. One invocation
-// per brick, BRICK³ loads.
+// After every resolve: the word (grid.wgsl) of each brick the region touches, from its
+// voxels' states. One invocation per brick, BRICK³ loads.
 @compute @workgroup_size(64)
 fn bricks(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let index = id.x + id.y * groups.x * 64u;
     let n = grid.voxels;
     let nb = bricks_per_axis(n);
-    if index >= nb * nb * nb {
+    // The region's bricks (VoxelRegion::bricks in voxels.rs).
+    let lo = region.origin / BRICK;
+    let count = (region.origin + region.size - 1u) / BRICK - lo + 1u;
+    if index >= count.x * count.y * count.z {
         return;
     }
-    let first = vec3<u32>(index % nb, (index / nb) % nb, index / (nb * nb)) * BRICK;
+    let brick = lo + vec3<u32>(index % count.x, (index / count.x) % count.y, index / (count.x * count.y));
+    let first = brick * BRICK;
     var word = 0u;
     for (var k = 0u; k < BRICK * BRICK * BRICK; k++) {
         let cell = first + vec3<u32>(k % BRICK, (k / BRICK) % BRICK, k / (BRICK * BRICK));
@@ -194,5 +198,5 @@ fn bricks(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups)
             word |= select(0u, BRICK_FILLED, (state >> 24u) > 0u) | select(0u, BRICK_MOVING, (state & MOVING_FRAGMENTS) != 0u);
         }
     }
-    atomicStore(&voxels[n * n * n + index], word);
+    atomicStore(&voxels[n * n * n + voxel_index(brick, nb)], word);
 }
