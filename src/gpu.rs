@@ -22,8 +22,6 @@ pub enum DeviceLimits {
 }
 
 impl DeviceLimits {
-    pub const NAMES: [&'static str; 2] = ["adapter", "webgpu"];
-
     pub fn name(self) -> &'static str {
         match self {
             DeviceLimits::Adapter => "adapter",
