@@ -3,7 +3,11 @@
 // Wolff 2013 that the paper uses (§3.2.3) — point lights with distance attenuation, Lambert
 // diffuse, Blinn-Phong specular, an ambient term. No shadows, as in the paper.
 //
-// This module owns bind group 0 ("the scene"): lights, materials and the global terms.
+// This module owns bind group 0 ("the scene"): lights, materials and the global terms, all
+// uniforms, so that the scene costs no storage binding of WebGPU's 8 per stage. The scene's
+// LIGHTS and MATERIALS counts come before this file (`SceneGpu::shading_wgsl`): the arrays'
+// sizes and the light loop's bound are constants (a loop bounded by a uniform value makes
+// lavapipe recompile the shader at every dispatch, "inline uniforms").
 
 struct PointLight {
     position: vec3<f32>,
@@ -40,17 +44,17 @@ struct Lighting {
 }
 
 @group(0) @binding(0) var<uniform> lighting: Lighting;
-@group(0) @binding(1) var<storage, read> lights: array<PointLight>;
-@group(0) @binding(2) var<storage, read> materials: array<Material>;
+@group(0) @binding(1) var<uniform> lights: array<PointLight, LIGHTS>;
+@group(0) @binding(2) var<uniform> materials: array<Material, MATERIALS>;
 
 // Linear radiance leaving point `p` with unit normal `n` towards the unit direction `to_eye`.
 fn shade_surface(p: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, diffuse: vec3<f32>, material: u32) -> vec3<f32> {
     let m = materials[material];
     var c = lighting.ambient * diffuse;
-    // The bound is the lights buffer's length (exactly the lights; one unlit light when none),
-    // not `lighting.light_count`: lavapipe (Mesa 22) recompiles a shader whose loop bound is a
+    // The bound is the constant LIGHTS (exactly the lights; one unlit light when none), not
+    // `lighting.light_count`: lavapipe (Mesa 22) recompiles a shader whose loop bound is a
     // uniform on every dispatch ("inline uniforms") and keeps the code, ~0.4 MB a frame.
-    for (var i = 0u; i < arrayLength(&lights); i++) {
+    for (var i = 0u; i < LIGHTS; i++) {
         let light = lights[i];
         let d = light.position - p;
         let dist = length(d);

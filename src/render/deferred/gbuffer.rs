@@ -5,7 +5,6 @@
 use crate::gpu::{Gpu, layout};
 use crate::render::scene_gpu::MATERIAL_WGSL;
 use crate::render::scene_gpu::{GpuVertex, SceneGpu};
-use crate::render::shading;
 use crate::scene::Camera;
 use bytemuck::{Pod, Zeroable};
 
@@ -191,7 +190,7 @@ impl GBufferPass {
         let device = &gpu.device;
         let module = gpu.shader(
             "gbuffer.wgsl",
-            &[shading::WGSL, MATERIAL_WGSL, include_str!("gbuffer.wgsl")],
+            &[&scene.shading_wgsl, MATERIAL_WGSL, include_str!("gbuffer.wgsl")],
         );
         let camera_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("camera"),

@@ -4,7 +4,6 @@
 use super::gbuffer::{GBuffer, Target};
 use crate::gpu::{Gpu, layout};
 use crate::render::scene_gpu::SceneGpu;
-use crate::render::shading;
 use crate::scene::Camera;
 use bytemuck::{Pod, Zeroable};
 use std::cell::RefCell;
@@ -82,7 +81,7 @@ impl Output {
 impl ShadePass {
     pub fn new(gpu: &Gpu, scene: &SceneGpu) -> ShadePass {
         let device = &gpu.device;
-        let module = gpu.shader("shade.wgsl", &[shading::WGSL, include_str!("shade.wgsl")]);
+        let module = gpu.shader("shade.wgsl", &[&scene.shading_wgsl, include_str!("shade.wgsl")]);
         let c = wgpu::ShaderStages::COMPUTE;
         let texture = |binding| layout::texture(binding, c, false);
         let buffer = |binding, ty| layout::buffer(binding, c, ty);

@@ -12,7 +12,6 @@ use super::voxels::Voxels;
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
 use crate::render::scene_gpu::{Geometry, MATERIAL_WGSL, SceneGpu, VERTEX_WGSL};
-use crate::render::shading;
 use crate::scene::{Bounds, SceneBox};
 use anyhow::Result;
 use glam::Vec3;
@@ -170,7 +169,7 @@ impl Abuffers {
             let module = gpu.shader(
                 "abuffer.wgsl",
                 &[
-                    shading::WGSL,
+                    &scene.shading_wgsl,
                     MATERIAL_WGSL,
                     grid::WGSL,
                     VERTEX_WGSL,

@@ -6,7 +6,7 @@
 pub mod animate;
 
 use crate::gpu::{Gpu, layout};
-use crate::render::shading::{GpuLight, GpuLighting, GpuMaterial, NO_LAYER};
+use crate::render::shading::{self, GpuLight, GpuLighting, GpuMaterial, NO_LAYER};
 use crate::scene::{Material, Scene, Texture};
 use bytemuck::{Pod, Zeroable};
 use std::ops::Range;
@@ -78,6 +78,9 @@ pub struct SceneGpu {
     pub draws: Vec<Draw>,
     /// The first vertex of the moving meshes (`vertex_count`: nothing moves).
     pub moving_from: u32,
+    /// The shading module (`shading.wgsl`) with this scene's counts of lights and materials,
+    /// for every shader that shades or reads materials.
+    pub shading_wgsl: String,
     /// Bind group 0 of `shading.wgsl`.
     pub scene_layout: wgpu::BindGroupLayout,
     pub scene_group: wgpu::BindGroup,
@@ -319,29 +322,31 @@ impl SceneGpu {
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         });
 
-        let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("scene (shading.wgsl group 0)"),
-            entries: &[
-                layout::sized::<GpuLighting>(layout::uniform(0, all)),
-                layout::sized::<GpuLight>(layout::storage(1, all, true)),
-                layout::sized::<GpuMaterial>(layout::storage(2, all, true)),
-            ],
-        });
         let lighting = GpuLighting {
             ambient: scene.ambient.into(),
             light_count: scene.lights.len() as u32,
             background: scene.background.into(),
             _pad: 0,
         };
-        // Storage buffers may not be empty: one light of no intensity when there are none (the
-        // shading loop runs over the buffer's length; this one adds exactly 0).
+        // WGSL arrays may not be empty: one light of no intensity when there are none (the
+        // shading loop runs over all LIGHTS; this one adds exactly 0).
         let mut lights: Vec<GpuLight> = scene.lights.iter().map(GpuLight::from).collect();
         if lights.is_empty() {
             lights.push(GpuLight {
                 range: 1.0,
                 ..GpuLight::zeroed()
             });
+        }
+        let uniform_bytes = u64::from(gpu.limits.max_uniform_buffer_binding_size);
+        let light_bytes = std::mem::size_of_val(lights.as_slice()) as u64;
+        if light_bytes > uniform_bytes {
+            anyhow::bail!(
+                "scene '{}' has {} lights; a uniform binding of this adapter ({} KiB) holds at most {}",
+                scene.name,
+                lights.len(),
+                uniform_bytes >> 10,
+                uniform_bytes / std::mem::size_of::<GpuLight>() as u64
+            );
         }
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("material sampler"),
@@ -364,6 +369,50 @@ impl SceneGpu {
                 ..GpuMaterial::from(m)
             })
             .collect();
+        let mut materials = materials;
+        if materials.is_empty() {
+            materials.push(GpuMaterial {
+                texture_layer: NO_LAYER,
+                reflectance_layer: NO_LAYER,
+                ..GpuMaterial::zeroed()
+            });
+        }
+        let material_bytes = std::mem::size_of_val(materials.as_slice()) as u64;
+        if material_bytes > uniform_bytes {
+            anyhow::bail!(
+                "scene '{}' has {} materials; a uniform binding of this adapter ({} KiB) holds at most {}",
+                scene.name,
+                materials.len(),
+                uniform_bytes >> 10,
+                uniform_bytes / std::mem::size_of::<GpuMaterial>() as u64
+            );
+        }
+        // Group 0 is all uniforms (shading.wgsl), each bound at its exact size.
+        let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let uniform = |binding, bytes: u64| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: all,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(bytes),
+            },
+            count: None,
+        };
+        let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene (shading.wgsl group 0)"),
+            entries: &[
+                uniform(0, std::mem::size_of::<GpuLighting>() as u64),
+                uniform(1, light_bytes),
+                uniform(2, material_bytes),
+            ],
+        });
+        let shading_wgsl = format!(
+            "const LIGHTS: u32 = {}u;\nconst MATERIALS: u32 = {}u;\n{}",
+            lights.len(),
+            materials.len(),
+            shading::WGSL
+        );
         let buffer = |label: &str, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -372,11 +421,11 @@ impl SceneGpu {
             })
         };
         let lighting_buf = buffer("lighting", bytemuck::bytes_of(&lighting), wgpu::BufferUsages::UNIFORM);
-        let lights_buf = buffer("lights", bytemuck::cast_slice(&lights), wgpu::BufferUsages::STORAGE);
+        let lights_buf = buffer("lights", bytemuck::cast_slice(&lights), wgpu::BufferUsages::UNIFORM);
         let materials_buf = buffer(
             "materials",
             bytemuck::cast_slice(&materials),
-            wgpu::BufferUsages::STORAGE,
+            wgpu::BufferUsages::UNIFORM,
         );
         let scene_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("scene"),
@@ -473,6 +522,7 @@ impl SceneGpu {
                 .find(|d| d.moving)
                 .map_or(vertices.len() as u32, |d| d.vertices.start),
             draws,
+            shading_wgsl,
             scene_layout,
             scene_group,
             material_layout,

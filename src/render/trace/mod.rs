@@ -12,7 +12,6 @@ use crate::render::representation::entries;
 use crate::render::representation::grid::{self, GridUniform};
 use crate::render::representation::voxels::Voxels;
 use crate::render::scene_gpu::{GpuVertex, SceneGpu, VERTEX_WGSL};
-use crate::render::shading;
 use crate::scene::Bounds;
 use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
@@ -180,7 +179,7 @@ impl TracePass {
         let chunk_rays = chunk_rays.clamp(64, MAX_CHUNK_RAYS);
         let chunks = pixels.div_ceil(chunk_rays as u64).max(1) as u32;
         let constants = constants_wgsl();
-        let common = [shading::WGSL, grid::WGSL, VERTEX_WGSL, &constants];
+        let common = [scene.shading_wgsl.as_str(), grid::WGSL, VERTEX_WGSL, &constants];
         let trace = include_str!("trace.wgsl");
         let (module, traversal_layout, voxels) = match &traversal {
             Traversal::Representation { voxels, entries } => {
