@@ -27,10 +27,10 @@ pub struct ShadePass {
     params: wgpu::Buffer,
     /// `[reflective pixels]`, cleared each frame.
     counters: wgpu::Buffer,
-    /// Bound in frames that trace nothing.
-    no_reflections: wgpu::Buffer,
-    /// Group 1 and the reflections buffer it binds (`None`: `no_reflections`).
-    group: RefCell<Option<(Option<wgpu::Buffer>, wgpu::BindGroup)>>,
+    /// Bound in frames that trace nothing (1×1).
+    no_reflections: wgpu::TextureView,
+    /// Group 1 and the reflections it binds (`None`: `no_reflections`).
+    group: RefCell<Option<(Option<wgpu::TextureView>, wgpu::BindGroup)>>,
 }
 
 /// The output images, written by the shade pass: sRGB-encoded 8-bit, and linear.
@@ -104,7 +104,7 @@ impl ShadePass {
                 storage_texture(3, OUTPUT_FORMAT),
                 layout::sized::<ShadeParams>(buffer(4, wgpu::BufferBindingType::Uniform)),
                 buffer(5, wgpu::BufferBindingType::Storage { read_only: false }),
-                buffer(6, wgpu::BufferBindingType::Storage { read_only: true }),
+                texture(6),
                 storage_texture(7, LINEAR_FORMAT),
                 texture(8),
             ],
@@ -128,12 +128,22 @@ impl ShadePass {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let no_reflections = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("no reflections"),
-            size: 16,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
+        let no_reflections = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("no reflections"),
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba32Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
         ShadePass {
             pipeline,
             layout,
@@ -162,9 +172,9 @@ impl ShadePass {
         scene: &SceneGpu,
         gbuffer: &GBuffer,
         output: &Output,
-        reflections: Option<&wgpu::Buffer>,
+        reflections: Option<&wgpu::TextureView>,
     ) {
-        // Built when the reflections buffer changes (its other inputs are fixed), not per frame.
+        // Built when the reflections change (its other inputs are fixed), not per frame.
         let mut cached = self.group.borrow_mut();
         if cached.as_ref().is_none_or(|(key, _)| key.as_ref() != reflections) {
             let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -197,7 +207,7 @@ impl ShadePass {
                     },
                     wgpu::BindGroupEntry {
                         binding: 6,
-                        resource: reflections.unwrap_or(&self.no_reflections).as_entire_binding(),
+                        resource: wgpu::BindingResource::TextureView(reflections.unwrap_or(&self.no_reflections)),
                     },
                     wgpu::BindGroupEntry {
                         binding: 7,

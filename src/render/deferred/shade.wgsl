@@ -21,7 +21,7 @@ struct ShadeParams {
 @group(1) @binding(3) var output: texture_storage_2d<rgba8unorm, write>;
 @group(1) @binding(4) var<uniform> params: ShadeParams;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
-@group(1) @binding(6) var<storage, read> reflections: array<vec4<f32>>;
+@group(1) @binding(6) var reflections: texture_2d<f32>;
 @group(1) @binding(7) var output_linear: texture_storage_2d<rgba16float, write>;
 @group(1) @binding(8) var g_reflectance: texture_2d<f32>;
 
@@ -46,7 +46,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_
             color = shade_surface(pid.xyz, nm.xyz, to_eye, dr.rgb, material);
             reflective = dr.a > 0.0;
             if reflective && params.traced != 0u {
-                let reflection = reflections[id.y * params.size.x + id.x].rgb;
+                let reflection = textureLoad(reflections, id.xy, 0).rgb;
                 var w = vec3<f32>(dr.a);
                 if REFLECTANCE {
                     let reflectance = vec4<f32>(textureLoad(g_reflectance, id.xy, 0).rgb, dr.a);

@@ -27,9 +27,10 @@ use crate::render::representation::voxels::Voxels;
 use crate::render::scene_gpu::animate::AnimatePass;
 use crate::render::scene_gpu::{Geometry, SceneGpu};
 use crate::render::trace::bvh::{Bvh, BvhGeometry, BvhStats};
-use crate::render::trace::{TracePass, TraceSet, Traversal, origin_offset};
+use crate::render::trace::{TraceFrame, TracePass, TraceSet, Traversal, origin_offset};
 use crate::scene::{Bounds, Camera, Scene, SceneBox};
 use anyhow::{Result, bail};
+use glam::Vec3;
 use settings::{Refresh, RenderSettings, Scenario};
 use stats::{FrameStats, Pass};
 
@@ -63,8 +64,6 @@ fn scene_box_of(static_bounds: Option<Bounds>, moving_bounds: Option<Bounds>) ->
 
 /// Scenario `bvh`: the BVH and the trace through it.
 pub struct BvhTrace {
-    /// The scene box and M (the rays' texel units, as the representation's trace measures them).
-    grid: wgpu::Buffer,
     pub bvh: Bvh,
     pub trace: TracePass,
 }
@@ -191,7 +190,6 @@ impl<'g> Renderer<'g> {
                 self.gpu,
                 &self.scene,
                 &self.gbuffer,
-                &grid,
                 Traversal::Representation {
                     voxels: &voxels,
                     entries: abuffers.read_access(),
@@ -229,11 +227,10 @@ impl<'g> Renderer<'g> {
         if self.bvh.is_none() {
             let geometry = self.bvh_geometry.take().expect("the geometry until the BVH is made");
             let bvh = Bvh::new(self.gpu, geometry);
-            let grid = grid_buffer(self.gpu);
             let traversal = Traversal::Bvh(&bvh.layout);
             let chunk = self.settings.trace_chunk;
-            let trace = TracePass::new(self.gpu, &self.scene, &self.gbuffer, &grid, traversal, chunk);
-            self.bvh = Some(BvhTrace { grid, bvh, trace });
+            let trace = TracePass::new(self.gpu, &self.scene, &self.gbuffer, traversal, chunk);
+            self.bvh = Some(BvhTrace { bvh, trace });
         }
         self.bvh.as_mut().expect("just made")
     }
@@ -402,16 +399,15 @@ impl<'g> Renderer<'g> {
             (None, Scenario::Full) => TraceSet::Covered,
             (None, _) => TraceSet::Reflective,
         };
+        // The rays' units: the scene box and M (the BVH's rays are measured as the
+        // representation's are).
+        let mut trace_grid = GridUniform::new(self.scene_box, self.voxel_resolution, self.settings.abuffer, false);
         let bvh_stats = if scenario == Scenario::Bvh {
-            let (scene_box, voxels, abuffer, time) =
-                (self.scene_box, self.voxel_resolution, self.settings.abuffer, self.time);
+            let time = self.time;
             let bvh = self.bvh_trace();
             // The tree of the scene at this frame's time (built on the CPU; kept while nothing
             // moves).
-            let stats = bvh.bvh.update(gpu, time)?;
-            let grid = GridUniform::new(scene_box, voxels, abuffer, false);
-            gpu.queue.write_buffer(&bvh.grid, 0, bytemuck::bytes_of(&grid));
-            stats
+            bvh.bvh.update(gpu, time)?
         } else {
             BvhStats::default()
         };
@@ -428,6 +424,7 @@ impl<'g> Renderer<'g> {
                 mode == AbufferMode::AllAxes,
             );
             gpu.queue.write_buffer(&rep.grid, 0, bytemuck::bytes_of(&grid));
+            trace_grid = grid;
         }
         let new_encoder = || {
             gpu.device
@@ -463,8 +460,9 @@ impl<'g> Renderer<'g> {
             let moving = self.moving_bounds.map(|b| (self.scene_box, b));
             rep.voxels.set_moving_bounds(gpu, &self.scene, &rep.grid, moving);
         }
+        let mut moving_region = [Vec3::ZERO; 2];
         if let (Some(rep), Some(now), true) = (&representation, moved, moving_only) {
-            rep.abuffers.set_moving_bounds(gpu, self.scene_box, now);
+            moving_region = rep.abuffers.moving_region(self.scene_box, now);
         }
         if let Some(rep) = representation.as_mut().filter(|_| !builds.is_empty()) {
             // 2. Coarse layer: conservative voxels with averaged |normals| (§3.2.1).
@@ -521,7 +519,17 @@ impl<'g> Renderer<'g> {
         };
         if let Some((trace, traversal)) = tracer {
             let offset = self.origin_offset * self.settings.abuffer as f32 / self.scene_box.size;
-            trace.prepare(gpu, set, self.settings.bounces, camera.pixel_angle(), offset);
+            trace.prepare(
+                gpu,
+                &TraceFrame {
+                    set,
+                    bounces: self.settings.bounces,
+                    pixel_angle: camera.pixel_angle(),
+                    origin_offset: offset,
+                    grid: trace_grid,
+                    moving_region,
+                },
+            );
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,
             //    bvh), compacted into a list that sizes the trace's indirect dispatch.
             self.profiler.scope(gpu, &mut encoder, Pass::Compact.name(), |enc| {
@@ -534,7 +542,7 @@ impl<'g> Renderer<'g> {
             });
         }
         // 6. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).
-        let reflections = tracer.map(|(trace, _)| &trace.reflections);
+        let reflections = tracer.map(|(trace, _)| &trace.reflections_view);
         self.profiler.scope(gpu, &mut encoder, Pass::Shade.name(), |enc| {
             self.shade_pass
                 .record(gpu, enc, &self.scene, &self.gbuffer, &self.output, reflections)

@@ -144,9 +144,7 @@ impl<'g> Renderer<'g> {
             _ => None,
         };
         let Some(trace) = trace else { return Ok(None) };
-        let pixels = self.width() as u64 * self.height() as u64;
-        let bytes = self.gpu.read_buffer(&trace.reflections, 0, pixels * 16)?;
-        Ok(Some(bytemuck::pod_collect_to_vec(&bytes)))
+        Ok(Some(self.gpu.read_rgba_f32(&trace.reflections)?))
     }
 
     /// The first-bounce reflection rays that the last frame's `selective` or `bvh` traced (or

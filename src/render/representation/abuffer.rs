@@ -320,14 +320,13 @@ impl Abuffers {
         }
     }
 
-    /// Selective refresh: the moving meshes are inside `bounds` of `scene_box` in this frame;
-    /// the packed layout's trace walks their lists there only (the paged lists hold them with
-    /// the static entries).
-    pub fn set_moving_bounds(&self, gpu: &Gpu, scene_box: SceneBox, bounds: Bounds) {
-        let Some(lists) = self.packed() else { return };
+    /// Selective refresh: where the moving meshes' lists are when the meshes are inside
+    /// `bounds` of `scene_box`: the box (min, max; A-buffer texels) in which the packed
+    /// layout's trace walks them (the paged lists hold them with the static entries).
+    pub fn moving_region(&self, scene_box: SceneBox, bounds: Bounds) -> [Vec3; 2] {
         // In texels, and one around (a fragment is kept within a texel its triangle touches).
         let texels = |p: Vec3| (p - scene_box.min) / scene_box.size * self.resolution as f32;
-        lists.set_moving_region(gpu, texels(bounds.min) - 1.0, texels(bounds.max) + 1.0);
+        [texels(bounds.min) - 1.0, texels(bounds.max) + 1.0]
     }
 
     /// Bytes beside the entries and offsets that selective refresh keeps (the paged lists'

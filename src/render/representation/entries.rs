@@ -53,8 +53,14 @@ impl EntryFormat {
     }
 }
 
-/// Entry storage bindings.
+/// The most entry storage bindings (chunks) a group declares.
 pub const MAX_CHUNKS: usize = 16;
+/// The most storage bindings a stage that reads entries binds besides the chunks: the trace's
+/// (its parameters, the voxel states, its counters, the vertices, its chunk of the pixel list,
+/// and the layout's two per-texel arrays). The store declares as many chunks as the adapter's
+/// storage bindings per stage leave beside these: one within WebGPU's 8 (128 MiB of entries),
+/// three on SwiftShader's 10, [`MAX_CHUNKS`] on lavapipe's 32.
+pub const STORAGE_BESIDE_CHUNKS: u32 = 7;
 /// The binding of the first chunk in its group (the group's other bindings come before it).
 pub const FIRST_BINDING: u32 = 4;
 /// Fill pattern of guard entries (tests only: nothing may ever write there).
@@ -63,6 +69,8 @@ pub const GUARD_WORD: u32 = 0xdead_beef;
 /// Up to [`MAX_CHUNKS`] buffers of entries, indexed as one array.
 pub struct EntryStore {
     pub format: EntryFormat,
+    /// The chunk bindings the groups declare (what this adapter's storage bindings leave).
+    pub bindings: usize,
     /// Entries per chunk (one storage binding of this adapter, a multiple of 4).
     pub chunk_entries: u64,
     /// Entries the store holds (what a frame may write).
@@ -82,23 +90,31 @@ pub fn storage_buffer(gpu: &Gpu, label: &str, size: u64) -> wgpu::Buffer {
 }
 
 impl EntryStore {
-    pub fn new(gpu: &Gpu, format: EntryFormat) -> EntryStore {
+    pub fn new(gpu: &Gpu, format: EntryFormat) -> Result<EntryStore> {
         let binding = gpu
             .limits
             .max_storage_buffer_binding_size
             .min(gpu.limits.max_buffer_size);
-        EntryStore {
+        let per_stage = gpu.limits.max_storage_buffers_per_shader_stage;
+        if per_stage <= STORAGE_BESIDE_CHUNKS {
+            bail!(
+                "the trace binds {} storage buffers besides the A-buffer entries; this adapter allows {per_stage} per shader stage",
+                STORAGE_BESIDE_CHUNKS
+            );
+        }
+        Ok(EntryStore {
             format,
+            bindings: ((per_stage - STORAGE_BESIDE_CHUNKS) as usize).min(MAX_CHUNKS),
             chunk_entries: (binding / format.bytes()).min(1 << 30) / 4 * 4,
             capacity: 0,
             chunks: Vec::new(),
             dummy: storage_buffer(gpu, "unused entry chunk", 16),
-        }
+        })
     }
 
     /// The most entries this adapter's bindings hold (entry indices are `u32`).
     pub fn max_entries(&self) -> u64 {
-        (self.chunk_entries * MAX_CHUNKS as u64).min(u32::MAX as u64)
+        (self.chunk_entries * self.bindings as u64).min(u32::MAX as u64)
     }
 
     /// Reallocates room for `capacity` entries (contents are not kept: every frame rebuilds
@@ -107,10 +123,13 @@ impl EntryStore {
         let bytes = self.format.bytes();
         if capacity > self.max_entries() {
             bail!(
-                "the A-buffers need {} MiB of entries, more than the {} MiB that {MAX_CHUNKS} bindings of this \
-                 adapter hold; lower --abuffer",
+                "the A-buffers need {} MiB of entries, more than the {} MiB that {} bindings of this adapter \
+                 hold (storage bindings per stage: {} for entries beside the trace's {STORAGE_BESIDE_CHUNKS} others); \
+                 lower --abuffer",
                 (capacity * bytes) >> 20,
                 (self.max_entries() * bytes) >> 20,
+                self.bindings,
+                self.bindings,
             );
         }
         let total = (capacity + guard).max(1);
@@ -149,16 +168,16 @@ impl EntryStore {
     }
 
     /// The chunks' layout entries, bindings [`FIRST_BINDING`]…
-    pub fn layout_entries(stages: wgpu::ShaderStages, read_only: bool) -> Vec<wgpu::BindGroupLayoutEntry> {
+    pub fn layout_entries(&self, stages: wgpu::ShaderStages, read_only: bool) -> Vec<wgpu::BindGroupLayoutEntry> {
         let ty = wgpu::BufferBindingType::Storage { read_only };
-        (0..MAX_CHUNKS as u32)
+        (0..self.bindings as u32)
             .map(|i| layout::buffer(FIRST_BINDING + i, stages, ty))
             .collect()
     }
 
     /// The chunks bound at [`FIRST_BINDING`]… (unused ones as a dummy).
     pub fn bind_entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
-        (0..MAX_CHUNKS)
+        (0..self.bindings)
             .map(|i| wgpu::BindGroupEntry {
                 binding: FIRST_BINDING + i as u32,
                 resource: self.chunks.get(i).unwrap_or(&self.dummy).as_entire_binding(),
@@ -174,7 +193,7 @@ impl EntryStore {
         let element = self.format.element();
         let mut s = String::new();
         let _ = writeln!(s, "const CHUNK_ENTRIES: u32 = {}u;", self.chunk_entries);
-        for i in 0..MAX_CHUNKS {
+        for i in 0..self.bindings {
             let _ = writeln!(
                 s,
                 "@group({group}) @binding({}) var<storage, {access}> chunk{i}: array<{element}>;",
@@ -203,7 +222,7 @@ impl EntryStore {
                 s,
                 "{signature} {{\n    let k = {first};\n    switch i / CHUNK_ENTRIES {{"
             );
-            for c in 0..MAX_CHUNKS {
+            for c in 0..self.bindings {
                 let _ = writeln!(s, "        case {c}u: {{ {} }}", case.replace('#', &c.to_string()));
             }
             let _ = writeln!(s, "        default: {{ {default} }}\n    }}\n}}");

@@ -10,7 +10,6 @@ use crate::gpu::{Gpu, layout};
 use crate::render::scene_gpu::Geometry;
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
 
 /// Texels per scan block (`SCAN_BLOCK` in `packed.wgsl`).
 const SCAN_BLOCK: u64 = 1024;
@@ -89,9 +88,6 @@ pub struct PackedLists {
     lists: ListSet,
     /// Selective refresh: the moving meshes' lists, rebuilt each frame.
     moving: Option<Box<ListSet>>,
-    /// The box the moving meshes are in now (A-buffer texels: min, max as `vec4`s), which the
-    /// trace walks apart through their lists.
-    moving_region: wgpu::Buffer,
     /// The sort's indirect arguments.
     sort_args: wgpu::Buffer,
     sort_args_group: wgpu::BindGroup,
@@ -137,7 +133,7 @@ fn groups_for(n: u64) -> (u32, u32) {
 }
 
 impl PackedLists {
-    fn make_layout(device: &wgpu::Device, read_only: bool) -> wgpu::BindGroupLayout {
+    fn make_layout(device: &wgpu::Device, entries_store: &EntryStore, read_only: bool) -> wgpu::BindGroupLayout {
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let storage = wgpu::BufferBindingType::Storage { read_only };
         let mut entries = vec![
@@ -145,15 +141,16 @@ impl PackedLists {
             layout::buffer(2, stages, storage),
         ];
         if read_only {
-            // The moving meshes' region and offsets (selective refresh; else unused).
-            entries.push(layout::buffer(1, stages, storage));
+            // The moving meshes' offsets (selective refresh; else unused).
             entries.push(layout::buffer(3, stages, storage));
         } else {
             entries.push(layout::buffer(3, stages, storage));
-            entries.push(layout::buffer(20, stages, storage));
-            entries.push(layout::buffer(21, stages, storage));
+            // The scan's block sums and the sort queue: compute only, so that the A-buffer
+            // pass's fragment stage does not count them against its storage bindings.
+            entries.push(layout::buffer(20, wgpu::ShaderStages::COMPUTE, storage));
+            entries.push(layout::buffer(21, wgpu::ShaderStages::COMPUTE, storage));
         }
-        entries.extend(EntryStore::layout_entries(stages, read_only));
+        entries.extend(entries_store.layout_entries(stages, read_only));
         device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some(if read_only { "packed (read)" } else { "packed" }),
             entries: &entries,
@@ -199,8 +196,9 @@ impl PackedLists {
                 binding >> 20
             );
         }
-        let entries = EntryStore::new(gpu, EntryFormat::Lean);
-        let layout = Self::make_layout(device, false);
+        let entries = EntryStore::new(gpu, EntryFormat::Lean)?;
+        let layout = Self::make_layout(device, &entries, false);
+        let read_layout = Self::make_layout(device, &entries, true);
         // The longest list one workgroup sorts: as many 8-byte keys as its memory holds (less a
         // little for the list's bounds), a power of two from 256 to 4096.
         let shared = gpu.limits.max_compute_workgroup_storage_size.saturating_sub(64) / 8;
@@ -237,11 +235,10 @@ impl PackedLists {
             long_keys,
             lists: ListSet::new(gpu, texels, "packed"),
             moving: moving.then(|| Box::new(ListSet::new(gpu, texels, "packed moving"))),
-            moving_region: entries::storage_buffer(gpu, "packed moving region", 32),
             sort_args,
             sort_args_group,
             entries,
-            read_layout: Self::make_layout(device, true),
+            read_layout,
             layout,
             read_group: None,
             scan_blocks: pipeline("scan_blocks"),
@@ -288,7 +285,6 @@ impl PackedLists {
         let moving_offsets = &self.moving.as_deref().unwrap_or(&self.lists).offsets;
         let mut read = vec![
             entries::bind(0, &self.lists.params),
-            entries::bind(1, &self.moving_region),
             entries::bind(2, &self.lists.offsets),
             entries::bind(3, moving_offsets),
         ];
@@ -321,14 +317,6 @@ impl PackedLists {
                 entries: &bound,
             }));
         }
-    }
-
-    /// Selective refresh: the box (A-buffer texels) that holds the moving meshes' fragments
-    /// in this frame; the trace walks their lists there only.
-    pub fn set_moving_region(&self, gpu: &Gpu, min: Vec3, max: Vec3) {
-        let words = [min.extend(0.0), max.extend(0.0)];
-        gpu.queue
-            .write_buffer(&self.moving_region, 0, bytemuck::cast_slice(&words));
     }
 
     /// The lists that hold `geometry`'s entries.

@@ -5,7 +5,7 @@
 // meshes' lists (selective refresh; trace_grid.wgsl's second walk) instead of the scene's.
 
 fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: f32, moving: bool) -> Hit {
-    let m = grid.abuffer;
+    let m = params.grid.abuffer;
     let t = axis * m * m + texel.y * m + texel.x;
     var end = offsets[t + 1u];
     var lo = offsets[t];

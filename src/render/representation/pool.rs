@@ -71,7 +71,7 @@ pub struct Pool {
 impl Pool {
     /// Group 1 of [`Pool::wgsl`] (`read_only` false: with the counters) or of
     /// [`Pool::read_wgsl`].
-    fn make_layout(device: &wgpu::Device, read_only: bool) -> wgpu::BindGroupLayout {
+    fn make_layout(device: &wgpu::Device, entries_store: &EntryStore, read_only: bool) -> wgpu::BindGroupLayout {
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let entry = |binding, ty| layout::buffer(binding, stages, ty);
         let storage = wgpu::BufferBindingType::Storage { read_only };
@@ -83,7 +83,7 @@ impl Pool {
         if !read_only {
             entries.push(entry(3, storage));
         }
-        entries.extend(EntryStore::layout_entries(stages, read_only));
+        entries.extend(entries_store.layout_entries(stages, read_only));
         let label = if read_only { "pool (read)" } else { "pool" };
         device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some(label),
@@ -122,7 +122,6 @@ impl Pool {
     /// `guard_pages` (tests) adds pages past the capacity, filled with [`GUARD_WORD`].
     pub fn new(gpu: &Gpu, texels_per_axis: u32, capacity_pages: u32, guard_pages: u32) -> Result<Pool> {
         let device = &gpu.device;
-        let layout = Self::make_layout(device, false);
         let binding = gpu
             .limits
             .max_storage_buffer_binding_size
@@ -135,7 +134,9 @@ impl Pool {
                 binding >> 20
             );
         }
-        let entries = EntryStore::new(gpu, ENTRY_FORMAT);
+        let entries = EntryStore::new(gpu, ENTRY_FORMAT)?;
+        let layout = Self::make_layout(device, &entries, false);
+        let read_layout = Self::make_layout(device, &entries, true);
         let module = gpu.shader("pool.wgsl", &[&Self::appends_wgsl(&entries)]);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("pool census"),
@@ -158,7 +159,7 @@ impl Pool {
                 mapped_at_creation: false,
             }),
             group: None,
-            read_layout: Self::make_layout(device, true),
+            read_layout,
             read_group: None,
             layout,
             census,

@@ -10,4 +10,3 @@ fn load_page_entry(page: u32, slot: u32) -> Entry {
 
 // The paged lists hold the moving meshes' entries with the rest (trace_grid.wgsl).
 const MOVING_LISTS: bool = false;
-const moving_region = array<vec4<f32>, 2>(vec4<f32>(0.0), vec4<f32>(0.0));

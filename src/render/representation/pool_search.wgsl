@@ -3,7 +3,7 @@
 
 // (`moving` is never true: the paged lists hold the moving meshes' entries with the rest.)
 fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: f32, moving: bool) -> Hit {
-    let m = grid.abuffer;
+    let m = params.grid.abuffer;
     let head = heads[axis * m * m + texel.y * m + texel.x];
     var page = head >> 3u;
     var fill = head & 7u;

@@ -40,7 +40,7 @@ impl VoxelRegion {
 /// Selective refresh: the moving meshes' sums over the voxels they can reach.
 struct MovingVoxels {
     region: VoxelRegion,
-    sums: [wgpu::Buffer; 4],
+    sums: [wgpu::Buffer; 2],
     group: wgpu::BindGroup,
     /// The static build's counters, restored before each moving build adds to them.
     static_counters: wgpu::Buffer,
@@ -52,8 +52,9 @@ pub struct Voxels {
     pub states: wgpu::Buffer,
     /// `[voxels whose sums may have wrapped, filled]`.
     pub counters: wgpu::Buffer,
-    /// Per voxel: fixed-point sums of |normal| x, y, z and the fragment count (N³ words each).
-    sums: [wgpu::Buffer; 4],
+    /// Per voxel: the fixed-point sums of |normal| (x, y, z: three words, one buffer so that
+    /// the pass stays within WebGPU's 8 storage bindings) and the fragment count.
+    sums: [wgpu::Buffer; 2],
     pipeline: wgpu::RenderPipeline,
     resolve: wgpu::ComputePipeline,
     /// The occupancy level from the states (after each resolve).
@@ -93,10 +94,10 @@ impl Voxels {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let sums = ["voxel sums x", "voxel sums y", "voxel sums z", "voxel fragments"].map(|label| {
+        let sums = [("voxel normal sums", 3 * bytes), ("voxel fragments", bytes)].map(|(label, size)| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: bytes,
+                size,
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
@@ -120,8 +121,6 @@ impl Voxels {
                 entry(2, storage(false)),
                 entry(3, storage(false)),
                 entry(4, storage(false)),
-                entry(5, storage(false)),
-                entry(6, storage(false)),
                 entry(7, storage(false)),
                 entry(8, storage(true)),
                 layout::sized::<VoxelRegion>(entry(9, storage(true))),
@@ -176,7 +175,7 @@ impl Voxels {
         gpu: &Gpu,
         layout: &wgpu::BindGroupLayout,
         [vertices, grid, states, counters]: [&wgpu::Buffer; 4],
-        sums: &[wgpu::Buffer; 4],
+        sums: &[wgpu::Buffer; 2],
         static_fragments: &wgpu::Buffer,
         region: VoxelRegion,
     ) -> wgpu::BindGroup {
@@ -195,9 +194,7 @@ impl Voxels {
                 entries::bind(2, states),
                 entries::bind(3, counters),
                 entries::bind(4, &sums[0]),
-                entries::bind(5, &sums[1]),
-                entries::bind(6, &sums[2]),
-                entries::bind(7, &sums[3]),
+                entries::bind(7, &sums[1]),
                 entries::bind(8, static_fragments),
                 entries::bind(9, &region),
             ],
@@ -234,14 +231,12 @@ impl Voxels {
         }
         let bytes = region.voxels() * 4;
         let sums = [
-            "moving voxel sums x",
-            "moving voxel sums y",
-            "moving voxel sums z",
-            "moving voxel fragments",
+            ("moving voxel normal sums", 3 * bytes),
+            ("moving voxel fragments", bytes),
         ]
-        .map(|label| entries::storage_buffer(gpu, label, bytes));
+        .map(|(label, size)| entries::storage_buffer(gpu, label, size));
         let shared = [&scene.vertices, grid, &self.states, &self.counters];
-        let group = Self::make_group(gpu, &self.layout, shared, &sums, &self.sums[3], region);
+        let group = Self::make_group(gpu, &self.layout, shared, &sums, &self.sums[1], region);
         self.moving = Some(MovingVoxels {
             region,
             sums,
@@ -317,7 +312,7 @@ impl Voxels {
 
     /// The states the trace reads and the sums that build them.
     pub fn bytes(&self) -> u64 {
-        let sums = |s: &[wgpu::Buffer; 4]| s.iter().map(|b| b.size()).sum::<u64>();
+        let sums = |s: &[wgpu::Buffer; 2]| s.iter().map(|b| b.size()).sum::<u64>();
         self.states.size() + sums(&self.sums) + self.moving.as_ref().map_or(0, |m| sums(&m.sums))
     }
 

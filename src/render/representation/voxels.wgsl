@@ -17,10 +17,8 @@
 // [0]: voxels whose sums may have wrapped (more than 2^20 fragments; must stay 0);
 // [1]: filled voxels (counted by resolve).
 @group(0) @binding(3) var<storage, read_write> counters: array<atomic<u32>>;
-// Per voxel: the sums of |normal| (x, y, z) in fixed point, and the fragment count.
-@group(0) @binding(4) var<storage, read_write> sum_x: array<atomic<u32>>;
-@group(0) @binding(5) var<storage, read_write> sum_y: array<atomic<u32>>;
-@group(0) @binding(6) var<storage, read_write> sum_z: array<atomic<u32>>;
+// Per voxel: the sums of |normal| in fixed point (x, y, z at 3·index…), and the fragment count.
+@group(0) @binding(4) var<storage, read_write> normal_sums: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> fragments: array<atomic<u32>>;
 // Selective refresh: the static meshes' fragment counts, while the sums above are the moving
 // meshes' (a dummy otherwise).
@@ -97,9 +95,9 @@ fn vs_main(@builtin(vertex_index) vid: u32) -> Fragment {
 // One fragment's |normal| into its voxel's sums: exact, in any order.
 fn accumulate(index: u32, abs_normal: vec3<f32>) {
     let q = vec3<u32>(round(abs_normal * FIXED_ONE));
-    atomicAdd(&sum_x[index], q.x);
-    atomicAdd(&sum_y[index], q.y);
-    atomicAdd(&sum_z[index], q.z);
+    atomicAdd(&normal_sums[3u * index], q.x);
+    atomicAdd(&normal_sums[3u * index + 1u], q.y);
+    atomicAdd(&normal_sums[3u * index + 2u], q.z);
     atomicAdd(&fragments[index], 1u);
 }
 
@@ -158,7 +156,11 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
                 if count > (1u << 20u) {
                     atomicAdd(&counters[0], 1u);
                 }
-                let sum = vec3<f32>(f32(atomicLoad(&sum_x[index])), f32(atomicLoad(&sum_y[index])), f32(atomicLoad(&sum_z[index])));
+                let sum = vec3<f32>(
+                    f32(atomicLoad(&normal_sums[3u * index])),
+                    f32(atomicLoad(&normal_sums[3u * index + 1u])),
+                    f32(atomicLoad(&normal_sums[3u * index + 2u])),
+                );
                 let average = sum / (f32(count) * FIXED_ONE);
                 state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 127u) << 24u);
                 atomicAdd(&filled_in_group, 1u);

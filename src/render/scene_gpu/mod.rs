@@ -29,7 +29,11 @@ pub struct GpuVertex {
     pub uv: [f32; 2],
     /// Index of the vertex's mesh in the scene (its row of the animation's transforms).
     pub mesh: u32,
-    pub _pad: u32,
+    /// Not this vertex's own: the first vertex of the triangle whose id is this vertex's index
+    /// (there are three vertices to a triangle, so every id has one). A table by triangle id,
+    /// for the trace to find a hit's vertices, kept in this otherwise free word so that it
+    /// costs no storage binding of its own (WebGPU has 8 per stage).
+    pub first_of_triangle: u32,
 }
 
 impl GpuVertex {
@@ -89,8 +93,6 @@ pub struct SceneGpu {
     pub material_layout: wgpu::BindGroupLayout,
     pub material_groups: Vec<wgpu::BindGroup>,
     pub texture_bytes: u64,
-    /// By triangle id: the index of its first vertex in `vertices` (for the trace's hits).
-    pub first_vertex: wgpu::Buffer,
     pub hit_textures: HitTextures,
     /// Every material blends its reflection the paper's way ([`Material::plain_blend`]): the
     /// G-buffer then needs no reflectance target (its F0 is the reflectivity in every channel).
@@ -216,7 +218,7 @@ pub fn build_vertices(scene: &Scene) -> (Vec<GpuVertex>, Vec<Draw>) {
                 material,
                 uv: mesh.uvs[i].into(),
                 mesh: t.mesh_index as u32,
-                _pad: 0,
+                first_of_triangle: 0,
             });
         }
     }
@@ -236,6 +238,15 @@ pub fn build_vertices(scene: &Scene) -> (Vec<GpuVertex>, Vec<Draw>) {
                 moving,
             });
         }
+    }
+    let firsts: Vec<(usize, u32)> = vertices
+        .iter()
+        .enumerate()
+        .step_by(3)
+        .map(|(i, v)| (v.triangle_id as usize, i as u32))
+        .collect();
+    for (id, first) in firsts {
+        vertices[id].first_of_triangle = first;
     }
     (vertices, draws)
 }
@@ -337,7 +348,7 @@ impl SceneGpu {
                 ..GpuLight::zeroed()
             });
         }
-        let uniform_bytes = u64::from(gpu.limits.max_uniform_buffer_binding_size);
+        let uniform_bytes = gpu.limits.max_uniform_buffer_binding_size;
         let light_bytes = std::mem::size_of_val(lights.as_slice()) as u64;
         if light_bytes > uniform_bytes {
             anyhow::bail!(
@@ -505,15 +516,6 @@ impl SceneGpu {
             })
             .collect();
 
-        let mut first_vertex = vec![0u32; scene.triangle_count()];
-        for (i, v) in vertices.iter().enumerate().step_by(3) {
-            first_vertex[v.triangle_id as usize] = i as u32;
-        }
-        let first_vertex = buffer(
-            "first vertex of each triangle",
-            bytemuck::cast_slice(&first_vertex),
-            wgpu::BufferUsages::STORAGE,
-        );
         Ok(SceneGpu {
             vertices: vertex_buffer,
             vertex_count: vertices.len() as u32,
@@ -528,7 +530,6 @@ impl SceneGpu {
             material_layout,
             material_groups,
             texture_bytes: texture_bytes + hit_textures.bytes,
-            first_vertex,
             hit_textures,
             plain_blend: scene.materials.iter().all(Material::plain_blend),
         })

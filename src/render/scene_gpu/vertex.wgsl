@@ -9,5 +9,7 @@ struct Vertex {
     uv: vec2<f32>,
     // Index of the vertex's mesh: its row of the animation's transforms.
     mesh: u32,
-    _pad: u32,
+    // Not this vertex's own: the first vertex of the triangle whose id is this vertex's index
+    // (`GpuVertex::first_of_triangle`), the table by which the trace finds a hit's vertices.
+    first_of_triangle: u32,
 }

@@ -17,7 +17,6 @@ use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use serde::Serialize;
-use wgpu::util::DeviceExt;
 
 /// Closer than this (A-buffer texels) a plane is the one the ray leaves, not one it meets
 /// (`MIN_T` in the shaders).
@@ -91,6 +90,11 @@ pub(in crate::render) struct TraceParams {
     chunk_rays: u32,
     /// How far rays start off their surface (texels; [`origin_offset`]).
     origin_offset: f32,
+    _pad: [u32; 3],
+    grid: GridUniform,
+    /// Selective refresh of the packed layout: the box (min, max; A-buffer texels) of the
+    /// moving meshes' lists.
+    moving_region: [[f32; 4]; 2],
 }
 
 /// Rays per submission of the trace, by default. The trace is split into submissions of at most
@@ -102,6 +106,28 @@ pub const TRACE_CHUNK_RAYS: u32 = 1 << 18;
 
 /// At most this many rays per chunk: one chunk is a 1D dispatch of 64-ray workgroups.
 pub const MAX_CHUNK_RAYS: u32 = 65535 * 64;
+
+/// The format of the reflections the trace writes (exact floats: the shade pass blends them).
+const REFLECTIONS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+/// Rays per workgroup of the trace.
+const GROUP_RAYS: u32 = 64;
+
+/// What a frame's trace needs to know.
+#[derive(Clone, Copy, Debug)]
+pub struct TraceFrame {
+    pub set: TraceSet,
+    pub bounces: u32,
+    /// The camera's ([`crate::Camera::pixel_angle`]), for texture filtering.
+    pub pixel_angle: f32,
+    /// How far rays start off their surface (texels).
+    pub origin_offset: f32,
+    /// The scene box and the texel units the rays are measured in.
+    pub grid: GridUniform,
+    /// Selective refresh of the packed layout: the box (min, max; A-buffer texels) that holds
+    /// the moving meshes' fragments now (`Abuffers::moving_region`); unused otherwise.
+    pub moving_region: [Vec3; 2],
+}
 
 /// Which pixels the compaction lists for the trace.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -135,19 +161,22 @@ pub struct TracePass {
     trace: wgpu::ComputePipeline,
     /// Group 2: this pass's resources, the G-buffer, the voxels and the scene's vertices.
     group: wgpu::BindGroup,
+    /// [`TraceParams`], written every frame.
     params: wgpu::Buffer,
     /// `[pixels listed, _, then (low, high) pairs of the work counted]`.
     counters: wgpu::Buffer,
     /// Per chunk: its indirect dispatch arguments (4 words, the fourth unused).
     dispatch_args: wgpu::Buffer,
+    /// Compaction's group 3: the dispatch arguments and the whole pixel list.
     args_group: wgpu::BindGroup,
-    /// Per chunk, at its dynamic offset: the index of its first ray in the pixel list.
+    /// The trace's group 3: the pixel list, seen from each chunk's first ray (a dynamic offset).
     chunk_group: wgpu::BindGroup,
-    chunk_stride: u32,
     chunks: u32,
     chunk_rays: u32,
-    /// Per pixel: reflected colour (linear) in .rgb; read by the shade pass.
-    pub reflections: wgpu::Buffer,
+    /// Per pixel (rgba32float): reflected colour (linear) in .rgb where traced; read by the
+    /// shade pass.
+    pub reflections: wgpu::Texture,
+    pub reflections_view: wgpu::TextureView,
     width: u32,
     height: u32,
 }
@@ -162,21 +191,20 @@ fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu:
 }
 
 impl TracePass {
-    /// The trace of the G-buffer's pixels through `traversal`; `grid`: the grid uniform (the
-    /// scene box and the texel units the rays are measured in); `chunk_rays`: rays per
-    /// submission (clamped to 64‥[`MAX_CHUNK_RAYS`]).
-    pub fn new(
-        gpu: &Gpu,
-        scene: &SceneGpu,
-        gbuffer: &GBuffer,
-        grid: &wgpu::Buffer,
-        traversal: Traversal,
-        chunk_rays: u32,
-    ) -> TracePass {
+    /// The trace of the G-buffer's pixels through `traversal`; `chunk_rays`: rays per
+    /// submission (clamped to 64‥[`MAX_CHUNK_RAYS`], rounded up to whole dynamic-offset steps
+    /// of the pixel list).
+    pub fn new(gpu: &Gpu, scene: &SceneGpu, gbuffer: &GBuffer, traversal: Traversal, chunk_rays: u32) -> TracePass {
         let device = &gpu.device;
         let (width, height) = (gbuffer.width, gbuffer.height);
         let pixels = width as u64 * height as u64;
-        let chunk_rays = chunk_rays.clamp(64, MAX_CHUNK_RAYS);
+        // A chunk starts at a dynamic offset of the list: a multiple of the adapter's alignment
+        // (≤ 256 bytes, WebGPU) and of the 64-ray workgroup.
+        let step = (device.limits().min_storage_buffer_offset_alignment / 4).max(GROUP_RAYS);
+        let chunk_rays = chunk_rays
+            .clamp(64, MAX_CHUNK_RAYS)
+            .next_multiple_of(step)
+            .min(MAX_CHUNK_RAYS / step * step);
         let chunks = pixels.div_ceil(chunk_rays as u64).max(1) as u32;
         let constants = constants_wgsl();
         let common = [scene.shading_wgsl.as_str(), grid::WGSL, VERTEX_WGSL, &constants];
@@ -212,16 +240,22 @@ impl TracePass {
         // ("inline uniforms"), leaking its JIT code each frame (issue 16).
         let layout_entries = [
             layout::sized::<TraceParams>(buf(0, read)),
-            layout::sized::<GridUniform>(buf(1, read)),
             tex(3),
             tex(4),
             tex(5),
             tex(6),
-            buf(7, rw),
             buf(8, rw),
-            buf(10, rw),
+            wgpu::BindGroupLayoutEntry {
+                binding: 10,
+                visibility: c,
+                ty: wgpu::BindingType::StorageTexture {
+                    access: wgpu::StorageTextureAccess::WriteOnly,
+                    format: REFLECTIONS_FORMAT,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                },
+                count: None,
+            },
             layout::sized::<GpuVertex>(buf(12, read)),
-            buf(13, read),
             wgpu::BindGroupLayoutEntry {
                 ty: wgpu::BindingType::Texture {
                     sample_type: wgpu::TextureSampleType::Float { filterable: true },
@@ -243,17 +277,18 @@ impl TracePass {
         });
         let args_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("trace dispatch"),
-            entries: &[buf(0, rw)],
+            entries: &[buf(0, rw), buf(1, rw)],
         });
+        let chunk_bytes = wgpu::BufferSize::new(chunk_rays as u64 * 4);
         let chunk_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("trace chunk"),
             entries: &[wgpu::BindGroupLayoutEntry {
                 ty: wgpu::BindingType::Buffer {
                     ty: read,
                     has_dynamic_offset: true,
-                    min_binding_size: wgpu::BufferSize::new(4),
+                    min_binding_size: chunk_bytes,
                 },
-                ..buf(1, read)
+                ..buf(2, read)
             }],
         });
         let trace_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -280,39 +315,26 @@ impl TracePass {
             chunks as u64 * 16,
             storage | wgpu::BufferUsages::INDIRECT,
         );
-        // Each chunk's first ray, one word at every dynamic-offset step.
-        let chunk_stride = device.limits().min_storage_buffer_offset_alignment.max(4);
-        let first_rays: Vec<u32> = (0..chunks)
-            .flat_map(|c| {
-                let mut slot = vec![0; chunk_stride as usize / 4];
-                slot[0] = c * chunk_rays;
-                slot
-            })
-            .collect();
-        let chunk_firsts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("trace chunk firsts"),
-            contents: bytemuck::cast_slice(&first_rays),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        // The list, a chunk's whole view past the last ray (its words past the end are
+        // NO_PIXEL) and one workgroup more, for prepare_dispatch's NO_PIXEL words.
+        let list_words = (chunks as u64 * chunk_rays as u64).max(pixels + GROUP_RAYS as u64);
+        let pixel_list = buffer(gpu, "pixels to trace", list_words * 4, storage);
         let chunk_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trace chunk"),
             layout: &chunk_layout,
             entries: &[wgpu::BindGroupEntry {
-                binding: 1,
+                binding: 2,
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &chunk_firsts,
+                    buffer: &pixel_list,
                     offset: 0,
-                    size: wgpu::BufferSize::new(4),
+                    size: chunk_bytes,
                 }),
             }],
         });
         let args_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trace dispatch"),
             layout: &args_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: dispatch_args.as_entire_binding(),
-            }],
+            entries: &[entries::bind(0, &dispatch_args), entries::bind(1, &pixel_list)],
         });
         let params = buffer(
             gpu,
@@ -320,25 +342,40 @@ impl TracePass {
             std::mem::size_of::<TraceParams>() as u64,
             wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         );
-        let pixel_list = buffer(gpu, "pixels to trace", pixels * 4, storage);
         let counters = buffer(gpu, "trace counters", COUNTER_WORDS * 4, storage);
-        let reflections = buffer(gpu, "reflections", pixels * 16, storage);
+        let reflections = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("reflections"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: REFLECTIONS_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let reflections_view = reflections.create_view(&Default::default());
         let view = |binding, target| wgpu::BindGroupEntry {
             binding,
             resource: wgpu::BindingResource::TextureView(gbuffer.view(target)),
         };
         let group_entries = [
             entries::bind(0, &params),
-            entries::bind(1, grid),
             view(3, Target::PositionId),
             view(4, Target::NormalMaterial),
             view(5, Target::DiffuseReflectivity),
             view(6, Target::RayOriginPower),
-            entries::bind(7, &pixel_list),
             entries::bind(8, &counters),
-            entries::bind(10, &reflections),
+            wgpu::BindGroupEntry {
+                binding: 10,
+                resource: wgpu::BindingResource::TextureView(&reflections_view),
+            },
             entries::bind(12, &scene.vertices),
-            entries::bind(13, &scene.first_vertex),
             wgpu::BindGroupEntry {
                 binding: 14,
                 resource: wgpu::BindingResource::TextureView(&scene.hit_textures.view),
@@ -361,21 +398,28 @@ impl TracePass {
             group,
             args_group,
             chunk_group,
-            chunk_stride,
             chunks,
             chunk_rays,
             params,
             counters,
             dispatch_args,
             reflections,
+            reflections_view,
             width,
             height,
         }
     }
 
-    /// `pixel_angle`: the camera's ([`crate::Camera::pixel_angle`]), for texture filtering;
-    /// `origin_offset`: how far rays start off their surface (texels).
-    pub fn prepare(&self, gpu: &Gpu, set: TraceSet, bounces: u32, pixel_angle: f32, origin_offset: f32) {
+    /// This frame's parameters.
+    pub fn prepare(&self, gpu: &Gpu, frame: &TraceFrame) {
+        let TraceFrame {
+            set,
+            bounces,
+            pixel_angle,
+            origin_offset,
+            grid,
+            moving_region,
+        } = *frame;
         let (all_covered, region_rows, region_period) = match set {
             TraceSet::Reflective => (false, 1, 1),
             TraceSet::Covered => (true, 1, 1),
@@ -391,6 +435,9 @@ impl TracePass {
             pixel_angle,
             chunk_rays: self.chunk_rays,
             origin_offset,
+            _pad: [0; 3],
+            grid,
+            moving_region: moving_region.map(|p| p.extend(0.0).into()),
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
     }
@@ -432,7 +479,7 @@ impl TracePass {
             }
             let mut pass = self.begin(encoder, scene);
             pass.set_bind_group(1, traversal, &[]);
-            pass.set_bind_group(3, &self.chunk_group, &[chunk * self.chunk_stride]);
+            pass.set_bind_group(3, &self.chunk_group, &[chunk * self.chunk_rays * 4]);
             pass.set_pipeline(&self.trace);
             pass.dispatch_workgroups_indirect(&self.dispatch_args, chunk as u64 * 16);
         }

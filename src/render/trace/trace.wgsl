@@ -24,37 +24,50 @@ struct TraceParams {
     chunk_rays: u32,
     // Rays start this far (texels) off their surface: the reference's ε (trace/mod.rs).
     origin_offset: f32,
+    // The scene box and the texel units the rays are measured in (the voxels' grid, copied:
+    // one binding for all the trace's parameters).
+    grid: Grid,
+    // Selective refresh of the packed layout: the box (min, max; A-buffer texels) that holds
+    // the moving meshes now, which the trace walks apart (trace_grid.wgsl).
+    moving_region: array<vec4<f32>, 2>,
 }
 
 // Storage, not uniform: see trace/mod.rs (lavapipe's inline uniforms).
 @group(2) @binding(0) var<storage, read> params: TraceParams;
-@group(2) @binding(1) var<storage, read> grid: Grid;
 @group(2) @binding(3) var g_position_id: texture_2d<f32>;
 @group(2) @binding(4) var g_normal_material: texture_2d<f32>;
 @group(2) @binding(5) var g_diffuse_reflectivity: texture_2d<f32>;
 @group(2) @binding(6) var g_ray_origin_power: texture_2d<f32>;
-@group(2) @binding(7) var<storage, read_write> pixel_list: array<u32>;
 // [0]: pixels listed; then 64-bit (low, high) frame totals of the trace's work: entries loaded
 // (TRACE_LOADED), entries in a ray's depth window, exact triangle tests, texels visited, BVH
 // nodes visited, voxels visited (3D-DDA steps), texels searched that held no entry.
 @group(2) @binding(8) var<storage, read_write> trace_counters: array<atomic<u32>>;
-// Per chunk of the list, 4 words: its indirect dispatch arguments. Its own group: the trace
-// reads it as its indirect arguments, which excludes storage use.
+// Group 3 of compact and prepare_dispatch. Per chunk of the list, 4 words: its indirect
+// dispatch arguments (its own group: the trace reads it as its indirect arguments, which
+// excludes storage use); and the list of pixels to trace, NO_PIXEL past its end.
 @group(3) @binding(0) var<storage, read_write> dispatch_args: array<u32>;
-// The trace's chunk: the index in pixel_list of its first ray (a dynamic offset per chunk).
-@group(3) @binding(1) var<storage, read> chunk_first: u32;
-// Per pixel: the reflected colour (linear) and 1 in .w where traced.
-@group(2) @binding(10) var<storage, read_write> reflections: array<vec4<f32>>;
-// The scene's vertices (this frame's positions; each names its triangle's material) and, by
-// triangle id, its first vertex.
+@group(3) @binding(1) var<storage, read_write> pixel_list: array<u32>;
+// Group 3 of the trace: its chunk of the list (pixel_list at a dynamic offset per chunk).
+@group(3) @binding(2) var<storage, read> chunk_pixels: array<u32>;
+// Per pixel: the reflected colour (linear); written where traced. A storage texture: storage
+// buffers are the scarcer binding (WebGPU: 8 per stage, 4 storage textures).
+@group(2) @binding(10) var reflections: texture_storage_2d<rgba32float, write>;
+// The scene's vertices (this frame's positions; each names its triangle's material).
 @group(2) @binding(12) var<storage, read> vertices: array<Vertex>;
-@group(2) @binding(13) var<storage, read> first_vertex: array<u32>;
 // Every diffuse texture as one layer (Material.texture_layer), for sampling at hits.
 @group(2) @binding(14) var hit_textures: texture_2d_array<f32>;
 @group(2) @binding(15) var hit_sampler: sampler;
 
 const GROUP: u32 = 64u;
 const MAX_BOUNCES: u32 = 8u;
+// The list's words past its end, up to the next whole workgroup.
+const NO_PIXEL: u32 = 0xffffffffu;
+
+// The vertices of the triangle whose id is `id` start here (the table in the vertices' spare
+// word, scene_gpu/mod.rs).
+fn first_vertex(id: u32) -> u32 {
+    return vertices[id].first_of_triangle;
+}
 
 // Counter slots (see trace/mod.rs), each a (low, high) pair.
 const TRACE_LOADED: u32 = 2u;
@@ -110,10 +123,16 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
     }
 }
 
-// Each chunk's share of the list: chunk_rays rays, the last ones fewer, those past the end none.
+// Each chunk's share of the list: chunk_rays rays, the last ones fewer, those past the end none;
+// the last workgroup's invocations past the end read NO_PIXEL.
 @compute @workgroup_size(1)
 fn prepare_dispatch() {
     let listed = atomicLoad(&trace_counters[0]);
+    for (var k = 0u; k < GROUP; k++) {
+        if listed + k < arrayLength(&pixel_list) {
+            pixel_list[listed + k] = NO_PIXEL;
+        }
+    }
     for (var chunk = 0u; chunk < arrayLength(&dispatch_args) / 4u; chunk++) {
         let first = chunk * params.chunk_rays;
         let rays = min(listed - min(listed, first), params.chunk_rays);
@@ -183,10 +202,10 @@ struct Surface {
 // of the pixel's cone, as the reference samples them. `o`, `d`: the ray (texels).
 fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     var s: Surface;
-    s.position = (o + d * h.t) / to_texels + grid.box_min;
+    s.position = (o + d * h.t) / to_texels + params.grid.box_min;
     s.t = h.t / to_texels;
     s.opaque = true;
-    let first = first_vertex[h.triangle_id];
+    let first = first_vertex(h.triangle_id);
     let a = vertices[first];
     let b = vertices[first + 1u];
     let c = vertices[first + 2u];
@@ -252,21 +271,21 @@ fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32) -> Su
 
 @compute @workgroup_size(64)
 fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
-    let k = chunk_first + id.x;
-    if id.x >= params.chunk_rays || k >= atomicLoad(&trace_counters[0]) {
+    // A chunk's dispatch covers at most its chunk_rays (a whole number of workgroups).
+    let pixel = chunk_pixels[id.x];
+    if pixel == NO_PIXEL {
         return;
     }
-    let pixel = pixel_list[k];
     let xy = vec2<u32>(pixel % params.width, pixel / params.width);
     let pid = textureLoad(g_position_id, xy, 0);
     let normal = textureLoad(g_normal_material, xy, 0).xyz;
     let ray = textureLoad(g_ray_origin_power, xy, 0);
-    let to_texels = f32(grid.abuffer) / grid.box_size;
+    let to_texels = f32(params.grid.abuffer) / params.grid.box_size;
     // The eye ray (from the G-buffer's ray origin) reflected about the normal.
     var d = reflect(normalize(pid.xyz - ray.xyz), normal);
     var n = normal;
     // A hair off the surface: the planes it leaves are told apart by MIN_T, not by distance.
-    var o = (pid.xyz - grid.box_min) * to_texels + n * params.origin_offset;
+    var o = (pid.xyz - params.grid.box_min) * to_texels + n * params.origin_offset;
     var skip = u32(pid.w);
     var colour = vec3<f32>(0.0);
     // The share of the pixel's reflection that reaches this bounce, per channel (the shade pass
@@ -282,7 +301,7 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         let s = found.surface;
         path_length += s.t;
-        let p_texels = (s.position - grid.box_min) * to_texels;
+        let p_texels = (s.position - params.grid.box_min) * to_texels;
         let hn = select(s.normal, -s.normal, dot(s.normal, d) > 0.0);
         let c = shade_surface(s.position, hn, -d, s.diffuse, s.material);
         if bounce + 1u == min(params.bounces, MAX_BOUNCES) || s.reflectance.a <= 0.0 {
@@ -298,7 +317,7 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
         o = p_texels + hn * params.origin_offset;
         skip = h.triangle_id;
     }
-    reflections[pixel] = vec4<f32>(colour, 1.0);
+    textureStore(reflections, xy, vec4<f32>(colour, 1.0));
     add_work(TRACE_LOADED, work_loaded);
     add_work(TRACE_IN_WINDOW, work_in_window);
     add_work(TRACE_EXACT_TESTS, work_exact_tests);

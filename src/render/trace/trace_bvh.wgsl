@@ -55,7 +55,7 @@ fn test_leaf(best: ptr<function, BvhBest>, first: u32, count: u32, o: vec3<f32>,
             continue;
         }
         work_exact_tests += 1u;
-        let v = first_vertex[id];
+        let v = first_vertex(id);
         let a = vertices[v];
         let b = vertices[v + 1u];
         let c = vertices[v + 2u];
@@ -91,8 +91,8 @@ fn test_leaf(best: ptr<function, BvhBest>, first: u32, count: u32, o: vec3<f32>,
 
 // The first surface along o + t·d (texel units, as trace.wgsl gives it; d unit length), t > 0.
 fn trace_ray(o_texels: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
-    let to_texels = f32(grid.abuffer) / grid.box_size;
-    let o = o_texels / to_texels + grid.box_min;
+    let to_texels = f32(params.grid.abuffer) / params.grid.box_size;
+    let o = o_texels / to_texels + params.grid.box_min;
     let inv = 1.0 / select(d, vec3<f32>(1e-30), abs(d) < vec3<f32>(1e-30));
     let t_min = MIN_T / to_texels;
     var best = BvhBest(NO_HIT, 0u, vec3<f32>(0.0));

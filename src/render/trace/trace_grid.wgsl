@@ -41,11 +41,11 @@ struct PlaneHit {
 
 // Where the ray o + t·d (texels) meets the plane of triangle `id`.
 fn on_triangle(id: u32, o: vec3<f32>, d: vec3<f32>, t_along: f32) -> PlaneHit {
-    let first = first_vertex[id];
-    let to_texels = f32(grid.abuffer) / grid.box_size;
-    let a = (vertices[first].position - grid.box_min) * to_texels;
-    let e1 = (vertices[first + 1u].position - grid.box_min) * to_texels - a;
-    let e2 = (vertices[first + 2u].position - grid.box_min) * to_texels - a;
+    let first = first_vertex(id);
+    let to_texels = f32(params.grid.abuffer) / params.grid.box_size;
+    let a = (vertices[first].position - params.grid.box_min) * to_texels;
+    let e1 = (vertices[first + 1u].position - params.grid.box_min) * to_texels - a;
+    let e2 = (vertices[first + 2u].position - params.grid.box_min) * to_texels - a;
     let ng = cross(e1, e2);
     let denom = dot(d, ng);
     var h: PlaneHit;
@@ -140,13 +140,13 @@ fn consider_entry(s: ptr<function, TexelSearch>, e: Entry, w: vec2<f32>, t_here:
 // t in [t0, t1]: a 2D-DDA over the texels the ray crosses in that projection.
 // `moving`: the moving meshes' lists (selective refresh, packed) instead of the scene's.
 fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, moving: bool) -> Hit {
-    let s = f32(grid.abuffer / grid.voxels);
+    let s = f32(params.grid.abuffer / params.grid.voxels);
     let ou = to_uvw(o, axis);
     let du = to_uvw(d, axis);
     let cu = to_uvw(vec3<f32>(cell), axis);
     // Only this voxel's fragments: the A-buffer pass assigns a fragment to the voxel
     // floor(depth · N/M), and so does this test, so that full and selective find the same.
-    search.to_voxels = f32(grid.voxels) / f32(grid.abuffer);
+    search.to_voxels = f32(params.grid.voxels) / f32(params.grid.abuffer);
     search.layer = cu.z;
     search.t0 = t0;
     search.t1 = t1;
@@ -197,9 +197,9 @@ fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
     search.o = o;
     search.d = d;
     search.skip = skip;
-    let h = walk(o, d, vec3<f32>(0.0), vec3<f32>(f32(grid.abuffer)), 3.4e38, false);
+    let h = walk(o, d, vec3<f32>(0.0), vec3<f32>(f32(params.grid.abuffer)), 3.4e38, false);
     if MOVING_LISTS {
-        let b = moving_region;
+        let b = params.moving_region;
         let moved = walk(o, d, b[0].xyz, b[1].xyz, select(3.4e38, h.t, h.found), true);
         if moved.found && (!h.found || moved.t < h.t) {
             return moved;
@@ -240,8 +240,8 @@ fn dda_advance(v: ptr<function, Dda>, step: vec3<i32>, t_delta: vec3<f32>, n: u3
 // occupancy level with nothing to search (grid.wgsl) is crossed voxel by voxel without reading
 // any of them: the same voxels are visited in the same order, so the hits are the same.
 fn walk(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, t_max: f32, moving: bool) -> Hit {
-    let s = f32(grid.abuffer / grid.voxels);
-    let n = grid.voxels;
+    let s = f32(params.grid.abuffer / params.grid.voxels);
+    let n = params.grid.voxels;
     let inv = 1.0 / select(d, vec3<f32>(1e-30), abs(d) < vec3<f32>(1e-30));
     let ta = (lo - o) * inv;
     let tb = (hi - o) * inv;
