@@ -1,6 +1,9 @@
-//! The deferred geometry step (paper §3.2.2, Figure 3): rasterizes the scene once from the eye
-//! into four render targets, five where a material is not a plain blend. Every pixel with a
-//! surface gets its triangle id (≥ 0); pixels without one keep the clear value −1.
+//! The deferred geometry step (paper §3.2.2, Figure 3): rasterizes the scene from the eye into
+//! four render targets, five where a material is not a plain blend. Every pixel with a surface
+//! gets its triangle id (≥ 0); pixels without one keep the clear value −1. Once, where the
+//! adapter takes all the targets in one pass; where it does not (WebGPU's 32 bytes per sample
+//! hold two of the full-float targets), in as many passes as it takes, each drawing the scene
+//! again into the next targets at the depth the first pass left.
 
 use crate::gpu::{Gpu, layout};
 use crate::render::scene_gpu::MATERIAL_WGSL;
@@ -143,11 +146,6 @@ impl GBuffer {
         &self.views[target as usize]
     }
 
-    /// The colour attachments, in the order of [`Target::ALL`] (`None`: not attached).
-    pub fn attachments(&self) -> impl Iterator<Item = Option<&wgpu::TextureView>> {
-        Target::ALL.iter().map(|&t| self.attached(t).then(|| self.view(t)))
-    }
-
     /// The targets read back to the CPU.
     pub fn read(&self, gpu: &Gpu) -> anyhow::Result<GBufferReadback> {
         let read = |t: Target| gpu.read_rgba_f32(&self.targets[t as usize]);
@@ -180,7 +178,8 @@ pub(in crate::render) struct CameraUniform {
 }
 
 pub struct GBufferPass {
-    pipeline: wgpu::RenderPipeline,
+    /// One per pass, with the targets it writes (the first one also the depth).
+    passes: Vec<(wgpu::RenderPipeline, Vec<Target>)>,
     camera: wgpu::Buffer,
     camera_group: wgpu::BindGroup,
 }
@@ -226,21 +225,51 @@ impl GBufferPass {
         // no more of the material than its reflectivity (on lavapipe the three made Sponza's
         // G-buffer 1.24× slower: BENCHMARKS.md).
         let reflectance = !scene.plain_blend;
+        let attached: Vec<Target> = Target::ALL
+            .into_iter()
+            .filter(|&t| t != Target::Reflectance || reflectance)
+            .collect();
+        let passes = pass_targets(&attached, gpu.limits.max_color_attachment_bytes_per_sample)
+            .into_iter()
+            .enumerate()
+            .map(|(i, written)| {
+                let pipeline = Self::pipeline(device, &layout, &module, reflectance, &written, i == 0);
+                (pipeline, written)
+            })
+            .collect();
+        GBufferPass {
+            passes,
+            camera,
+            camera_group,
+        }
+    }
+
+    /// The pipeline of a pass that writes `written`; the first pass keeps the nearest surface
+    /// and writes the depth, the later ones draw where the depth is that surface's (the same
+    /// vertex shader gives the same depth: `@invariant`).
+    fn pipeline(
+        device: &wgpu::Device,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        reflectance: bool,
+        written: &[Target],
+        first: bool,
+    ) -> wgpu::RenderPipeline {
         let targets: Vec<Option<wgpu::ColorTargetState>> = Target::ALL
             .iter()
-            .map(|&t| {
-                (t != Target::Reflectance || reflectance).then(|| wgpu::ColorTargetState {
+            .map(|t| {
+                written.contains(t).then(|| wgpu::ColorTargetState {
                     format: t.format(),
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })
             })
             .collect();
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("gbuffer"),
-            layout: Some(&layout),
+            layout: Some(layout),
             vertex: wgpu::VertexState {
-                module: &module,
+                module,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
                 buffers: &[Some(GpuVertex::layout())],
@@ -253,14 +282,19 @@ impl GBufferPass {
             },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Greater), // reversed depth: Camera::new
+                depth_write_enabled: Some(first),
+                // Reversed depth (Camera::new).
+                depth_compare: Some(if first {
+                    wgpu::CompareFunction::Greater
+                } else {
+                    wgpu::CompareFunction::Equal
+                }),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
-                module: &module,
+                module,
                 entry_point: Some("fs_main"),
                 compilation_options: wgpu::PipelineCompilationOptions {
                     constants: &[("REFLECTANCE", reflectance as u8 as f64)],
@@ -270,12 +304,12 @@ impl GBufferPass {
             }),
             multiview_mask: None,
             cache: None,
-        });
-        GBufferPass {
-            pipeline,
-            camera,
-            camera_group,
-        }
+        })
+    }
+
+    /// Passes the G-buffer is drawn in (1 where the adapter takes every target at once).
+    pub fn passes(&self) -> usize {
+        self.passes.len()
     }
 
     /// Uploads the camera for the next `record`.
@@ -288,47 +322,80 @@ impl GBufferPass {
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, gbuffer: &GBuffer) {
-        let clear = |view| {
-            Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: 0.0,
-                        g: 0.0,
-                        b: 0.0,
-                        a: -1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })
-        };
-        let attachments: Vec<_> = gbuffer.attachments().map(|v| v.and_then(clear)).collect();
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("gbuffer"),
-            color_attachments: &attachments,
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &gbuffer.depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(0.0), // the far plane (reversed depth)
-                    store: wgpu::StoreOp::Store,
+        let clear = |view| wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: 0.0,
+                    g: 0.0,
+                    b: 0.0,
+                    a: -1.0,
                 }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &scene.scene_group, &[]);
-        pass.set_bind_group(1, &self.camera_group, &[]);
-        pass.set_vertex_buffer(0, scene.vertices.slice(..));
-        for draw in &scene.draws {
-            pass.set_bind_group(2, &scene.material_groups[draw.material], &[]);
-            pass.draw(draw.vertices.clone(), 0..1);
+                store: wgpu::StoreOp::Store,
+            },
+        };
+        for (i, (pipeline, written)) in self.passes.iter().enumerate() {
+            let attachments: Vec<_> = Target::ALL
+                .iter()
+                .map(|t| written.contains(t).then(|| clear(gbuffer.view(*t))))
+                .collect();
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("gbuffer"),
+                color_attachments: &attachments,
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &gbuffer.depth,
+                    depth_ops: Some(wgpu::Operations {
+                        // The far plane (reversed depth), then what the first pass left.
+                        load: if i == 0 {
+                            wgpu::LoadOp::Clear(0.0)
+                        } else {
+                            wgpu::LoadOp::Load
+                        },
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &scene.scene_group, &[]);
+            pass.set_bind_group(1, &self.camera_group, &[]);
+            pass.set_vertex_buffer(0, scene.vertices.slice(..));
+            for draw in &scene.draws {
+                pass.set_bind_group(2, &scene.material_groups[draw.material], &[]);
+                pass.draw(draw.vertices.clone(), 0..1);
+            }
         }
     }
+}
+
+/// `attached` split, in order, into the targets of successive passes, each within
+/// `bytes_per_sample` (WebGPU's rule: each target's byte cost after aligning the sum to its
+/// component size).
+fn pass_targets(attached: &[Target], bytes_per_sample: u32) -> Vec<Vec<Target>> {
+    let mut passes: Vec<Vec<Target>> = Vec::new();
+    let mut used = 0u32;
+    for &t in attached {
+        let format = t.format();
+        let cost = format.target_pixel_byte_cost().unwrap_or(16);
+        let align = format.target_component_alignment().unwrap_or(4);
+        let end = used.next_multiple_of(align) + cost;
+        match passes.last_mut() {
+            Some(pass) if end <= bytes_per_sample => {
+                pass.push(t);
+                used = end;
+            }
+            _ => {
+                passes.push(vec![t]);
+                used = cost;
+            }
+        }
+    }
+    passes
 }
 
 /// The G-buffer read back to the CPU, one `[f32; 4]` per pixel and target, row-major.
@@ -351,5 +418,26 @@ impl GBufferReadback {
             let reflective = self.position_id[i][3] >= 0.0 && self.diffuse_reflectivity[i][3] > 0.0;
             image::Luma([if reflective { 255 } else { 0 }])
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_targets_fit_webgpus_bytes_per_sample_in_two_passes() {
+        let all = Target::ALL.to_vec();
+        assert_eq!(pass_targets(&all, 128), vec![all.clone()]);
+        assert_eq!(
+            pass_targets(&all, 32),
+            vec![
+                vec![Target::PositionId, Target::NormalMaterial],
+                vec![Target::DiffuseReflectivity, Target::RayOriginPower, Target::Reflectance],
+            ]
+        );
+        // 16 + 16 + 8 + 16 = 56 bytes without the reflectance.
+        assert_eq!(pass_targets(&all[..4], 56), vec![all[..4].to_vec()]);
+        assert_eq!(pass_targets(&all[..4], 55).len(), 2);
     }
 }

@@ -12,7 +12,8 @@ struct Camera {
 @group(1) @binding(0) var<uniform> camera: Camera;
 
 struct VertexOut {
-    @builtin(position) clip: vec4<f32>,
+    // Invariant: a later G-buffer pass draws where this depth is (gbuffer.rs).
+    @builtin(position) @invariant clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
