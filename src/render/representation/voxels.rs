@@ -52,8 +52,8 @@ pub struct Voxels {
     pub states: wgpu::Buffer,
     /// `[voxels whose sums may have wrapped, filled]`.
     pub counters: wgpu::Buffer,
-    /// Per voxel: the fixed-point sums of |normal| (x, y, z: three words, one buffer so that
-    /// the pass stays within WebGPU's 8 storage bindings) and the fragment count.
+    /// Per voxel: the fixed-point sums of |normal| x and y, and the sum of z and the fragment
+    /// count (two words each; `voxels.wgsl`).
     sums: [wgpu::Buffer; 2],
     pipeline: wgpu::RenderPipeline,
     resolve: wgpu::ComputePipeline,
@@ -75,10 +75,12 @@ impl Voxels {
         // The N³ states, then the occupancy level's bricks (BRICK³ voxels each, `grid.wgsl`).
         let bricks = (resolution as u64).div_ceil(grid::BRICK).pow(3);
         let bytes = ((resolution as u64).pow(3) + bricks) * 4;
-        if resolution == 0 || bytes > gpu.limits.max_storage_buffer_binding_size {
+        // Two words per voxel in each buffer of sums.
+        let sum_bytes = (resolution as u64).pow(3) * 8;
+        if resolution == 0 || bytes.max(sum_bytes) > gpu.limits.max_storage_buffer_binding_size {
             bail!(
                 "a {resolution}³ voxel grid needs {} MiB in one storage binding; this adapter allows {} MiB",
-                bytes >> 20,
+                bytes.max(sum_bytes) >> 20,
                 gpu.limits.max_storage_buffer_binding_size >> 20
             );
         }
@@ -94,7 +96,7 @@ impl Voxels {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let sums = [("voxel normal sums", 3 * bytes), ("voxel fragments", bytes)].map(|(label, size)| {
+        let sums = [("voxel sums x y", sum_bytes), ("voxel sums z, counts", sum_bytes)].map(|(label, size)| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size,
@@ -176,7 +178,7 @@ impl Voxels {
         layout: &wgpu::BindGroupLayout,
         [vertices, grid, states, counters]: [&wgpu::Buffer; 4],
         sums: &[wgpu::Buffer; 2],
-        static_fragments: &wgpu::Buffer,
+        static_sums: &wgpu::Buffer,
         region: VoxelRegion,
     ) -> wgpu::BindGroup {
         use wgpu::util::DeviceExt;
@@ -195,7 +197,7 @@ impl Voxels {
                 entries::bind(3, counters),
                 entries::bind(4, &sums[0]),
                 entries::bind(7, &sums[1]),
-                entries::bind(8, static_fragments),
+                entries::bind(8, static_sums),
                 entries::bind(9, &region),
             ],
         })
@@ -231,8 +233,8 @@ impl Voxels {
         }
         let bytes = region.voxels() * 4;
         let sums = [
-            ("moving voxel normal sums", 3 * bytes),
-            ("moving voxel fragments", bytes),
+            ("moving voxel sums x y", 2 * bytes),
+            ("moving voxel sums z, counts", 2 * bytes),
         ]
         .map(|(label, size)| entries::storage_buffer(gpu, label, size));
         let shared = [&scene.vertices, grid, &self.states, &self.counters];

@@ -17,12 +17,14 @@
 // [0]: voxels whose sums may have wrapped (more than 2^20 fragments; must stay 0);
 // [1]: filled voxels (counted by resolve).
 @group(0) @binding(3) var<storage, read_write> counters: array<atomic<u32>>;
-// Per voxel: the sums of |normal| in fixed point (x, y, z at 3·index…), and the fragment count.
-@group(0) @binding(4) var<storage, read_write> normal_sums: array<atomic<u32>>;
-@group(0) @binding(7) var<storage, read_write> fragments: array<atomic<u32>>;
-// Selective refresh: the static meshes' fragment counts, while the sums above are the moving
-// meshes' (a dummy otherwise).
-@group(0) @binding(8) var<storage, read> static_fragments: array<u32>;
+// Per voxel, two words in each: the sums of |normal| x and y in fixed point; the sum of z and
+// the fragment count. (Two buffers, not four: the pass binds 7 storage buffers, within
+// WebGPU's 8 per stage; two words a voxel, Sponza's 256³ grid fills one 128 MiB binding.)
+@group(0) @binding(4) var<storage, read_write> sums_xy: array<atomic<u32>>;
+@group(0) @binding(7) var<storage, read_write> sums_z_count: array<atomic<u32>>;
+// Selective refresh: the static meshes' sums of z and counts, while the sums above are the
+// moving meshes' (a dummy otherwise).
+@group(0) @binding(8) var<storage, read> static_sums_z_count: array<u32>;
 @group(0) @binding(9) var<storage, read> region: VoxelRegion;
 
 // The voxels the sums cover: the whole grid, or (selective refresh) the box the moving meshes
@@ -95,10 +97,10 @@ fn vs_main(@builtin(vertex_index) vid: u32) -> Fragment {
 // One fragment's |normal| into its voxel's sums: exact, in any order.
 fn accumulate(index: u32, abs_normal: vec3<f32>) {
     let q = vec3<u32>(round(abs_normal * FIXED_ONE));
-    atomicAdd(&normal_sums[3u * index], q.x);
-    atomicAdd(&normal_sums[3u * index + 1u], q.y);
-    atomicAdd(&normal_sums[3u * index + 2u], q.z);
-    atomicAdd(&fragments[index], 1u);
+    atomicAdd(&sums_xy[2u * index], q.x);
+    atomicAdd(&sums_xy[2u * index + 1u], q.y);
+    atomicAdd(&sums_z_count[2u * index], q.z);
+    atomicAdd(&sums_z_count[2u * index + 1u], 1u);
 }
 
 @fragment
@@ -146,9 +148,9 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
     if index < size.x * size.y * size.z {
         let cell = region.origin + vec3<u32>(index % size.x, (index / size.x) % size.y, index / (size.x * size.y));
         let voxel = voxel_index(cell, grid.voxels);
-        let count = atomicLoad(&fragments[index]);
+        let count = atomicLoad(&sums_z_count[2u * index + 1u]);
         let moving = select(0u, MOVING_FRAGMENTS, region.keep_static != 0u && count > 0u);
-        if region.keep_static != 0u && static_fragments[voxel] > 0u {
+        if region.keep_static != 0u && static_sums_z_count[2u * voxel + 1u] > 0u {
             atomicStore(&voxels[voxel], (atomicLoad(&voxels[voxel]) & ~MOVING_FRAGMENTS) | moving);
         } else {
             var state = 0u;
@@ -157,9 +159,9 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
                     atomicAdd(&counters[0], 1u);
                 }
                 let sum = vec3<f32>(
-                    f32(atomicLoad(&normal_sums[3u * index])),
-                    f32(atomicLoad(&normal_sums[3u * index + 1u])),
-                    f32(atomicLoad(&normal_sums[3u * index + 2u])),
+                    f32(atomicLoad(&sums_xy[2u * index])),
+                    f32(atomicLoad(&sums_xy[2u * index + 1u])),
+                    f32(atomicLoad(&sums_z_count[2u * index])),
                 );
                 let average = sum / (f32(count) * FIXED_ONE);
                 state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 127u) << 24u);
