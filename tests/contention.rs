@@ -186,7 +186,7 @@ fn packed_fill_places_every_entry_once_under_contention() {
         (LongSort::Workgroup, false),
         (LongSort::Invocation, true),
     ] {
-        let mut lists = PackedLists::new(&gpu, 4096, long_sort, moving).unwrap();
+        let mut lists = PackedLists::new(&gpu, 4096, long_sort, moving, None).unwrap();
         let device = &gpu.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("packed contention"),

@@ -23,6 +23,7 @@ use crate::render::representation::abuffer::{
     AbufferMode, AbufferStats, Abuffers, FragmentEstimate, Storage, StorageSettings,
 };
 use crate::render::representation::grid::GridUniform;
+use crate::render::representation::pool::PAGE_BYTES;
 use crate::render::representation::voxels::Voxels;
 use crate::render::scene_gpu::animate::AnimatePass;
 use crate::render::scene_gpu::{Geometry, SceneGpu};
@@ -184,6 +185,8 @@ impl<'g> Renderer<'g> {
                     guard_pages: self.settings.guard_pages,
                     long_sort: self.settings.long_sort,
                     moving: self.refreshes_moving_only(),
+                    // Every fragment in all three axes (`full`): the most any mode stores.
+                    expected_entries: Some((3.0 * self.fragments.fragments(m, self.scene_box.size)).ceil() as u64),
                 },
             )?;
             let trace = TracePass::new(
@@ -306,6 +309,17 @@ impl<'g> Renderer<'g> {
             }
             // Ask for what the frame requested, with headroom for a GPU's racing allocations.
             let wanted = (stats.abuffer.requested_pages as f64 * 1.15).ceil() as u64 + 1024;
+            if stats.abuffer.requested_pages > pool.max_pages() {
+                let mib = |pages: u64| (pages * PAGE_BYTES) >> 20;
+                bail!(
+                    "the paged A-buffers need {} MiB of pages, more than the {} MiB that this adapter's bindings hold \
+                     ({} of {} MiB); lower --abuffer, or use --layout packed (8-byte entries)",
+                    mib(stats.abuffer.requested_pages),
+                    mib(pool.max_pages()),
+                    pool.entries.bindings,
+                    (pool.entries.chunk_entries * pool.entries.format.bytes()) >> 20,
+                );
+            }
             let wanted = wanted.min(pool.max_pages()) as u32;
             log::info!(
                 "A-buffer pool: {} → {wanted} pages; re-running the frame",
@@ -387,10 +401,13 @@ impl<'g> Renderer<'g> {
             let estimate = per_fragment * fragments.fragments(m, box_size);
             let limit = rep.abuffers.max_entries();
             if estimate > limit as f64 {
+                let bytes = rep.abuffers.entry_format().bytes() as f64;
                 bail!(
-                    "the A-buffers would take up to {estimate:.3e} entries (the triangles' areas at M = {m}), more \
-                     than the {limit} this adapter's storage holds: lower --abuffer (entries grow with M²) or \
-                     simplify the scene",
+                    "the A-buffers would take up to {estimate:.3e} entries ({:.0} MiB; the triangles' areas at M = \
+                     {m}), more than the {:.0} MiB ({limit} entries) this adapter's storage holds: lower --abuffer \
+                     (entries grow with M²) or simplify the scene",
+                    estimate * bytes / (1 << 20) as f64,
+                    limit as f64 * bytes / (1 << 20) as f64,
                 );
             }
         }

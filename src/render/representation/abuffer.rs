@@ -112,6 +112,10 @@ pub struct StorageSettings {
     /// kept and the moving meshes' rebuilt each frame (paged: the static lists' heads kept and
     /// restored; packed: a second set of lists).
     pub moving: bool,
+    /// Packed: the most entries a frame stores (`None`: unknown). The entry store then
+    /// declares the chunk bindings these need and no more: on lavapipe the trace's entry loads
+    /// switch over the chunks, and 1 chunk instead of 16 made it 1.5–2× faster (BENCHMARKS.md).
+    pub expected_entries: Option<u64>,
 }
 
 /// What the trace needs to read the entries: its WGSL (group 1), that group's layout, and the
@@ -202,7 +206,7 @@ impl Abuffers {
             }
             AbufferLayout::Packed => {
                 let long_sort = storage.long_sort.unwrap_or_else(|| LongSort::for_adapter(gpu));
-                let lists = PackedLists::new(gpu, texels, long_sort, storage.moving)?;
+                let lists = PackedLists::new(gpu, texels, long_sort, storage.moving, storage.expected_entries)?;
                 let wgsl = lists.wgsl();
                 let count = raster(&wgsl, &lists.layout, "abuffer count", Some(false));
                 let fill = raster(&wgsl, &lists.layout, "abuffer fill", Some(true));

@@ -59,7 +59,8 @@ pub const MAX_CHUNKS: usize = 16;
 /// (its parameters, the voxel states, its counters, the vertices, its chunk of the pixel list,
 /// and the layout's two per-texel arrays). The store declares as many chunks as the adapter's
 /// storage bindings per stage leave beside these: one within WebGPU's 8 (128 MiB of entries),
-/// three on SwiftShader's 10, [`MAX_CHUNKS`] on lavapipe's 32.
+/// three on SwiftShader's 10, [`MAX_CHUNKS`] on lavapipe's 32 — or fewer, where the most entries a
+/// frame stores is known and needs fewer.
 pub const STORAGE_BESIDE_CHUNKS: u32 = 7;
 /// The binding of the first chunk in its group (the group's other bindings come before it).
 pub const FIRST_BINDING: u32 = 4;
@@ -90,7 +91,9 @@ pub fn storage_buffer(gpu: &Gpu, label: &str, size: u64) -> wgpu::Buffer {
 }
 
 impl EntryStore {
-    pub fn new(gpu: &Gpu, format: EntryFormat) -> Result<EntryStore> {
+    /// The store of `format` entries; `expected_entries`: the most a frame stores, if known
+    /// (then only the chunks these need are declared).
+    pub fn new(gpu: &Gpu, format: EntryFormat, expected_entries: Option<u64>) -> Result<EntryStore> {
         let binding = gpu
             .limits
             .max_storage_buffer_binding_size
@@ -102,10 +105,13 @@ impl EntryStore {
                 STORAGE_BESIDE_CHUNKS
             );
         }
+        let chunk_entries = (binding / format.bytes()).min(1 << 30) / 4 * 4;
+        let budget = ((per_stage - STORAGE_BESIDE_CHUNKS) as usize).min(MAX_CHUNKS);
+        let needed = expected_entries.map_or(budget, |e| e.div_ceil(chunk_entries).max(1) as usize);
         Ok(EntryStore {
             format,
-            bindings: ((per_stage - STORAGE_BESIDE_CHUNKS) as usize).min(MAX_CHUNKS),
-            chunk_entries: (binding / format.bytes()).min(1 << 30) / 4 * 4,
+            bindings: budget.min(needed),
+            chunk_entries,
             capacity: 0,
             chunks: Vec::new(),
             dummy: storage_buffer(gpu, "unused entry chunk", 16),

@@ -185,7 +185,15 @@ impl PackedLists {
 
     /// `long_sort`: how lists of more than 64 entries are sorted; `moving`: a second set of
     /// lists for the moving meshes (selective refresh).
-    pub fn new(gpu: &Gpu, texels_per_axis: u32, long_sort: LongSort, moving: bool) -> Result<PackedLists> {
+    /// `expected_entries`: the most entries a frame stores, if known (the chunks it needs are
+    /// all the store declares).
+    pub fn new(
+        gpu: &Gpu,
+        texels_per_axis: u32,
+        long_sort: LongSort,
+        moving: bool,
+        expected_entries: Option<u64>,
+    ) -> Result<PackedLists> {
         let device = &gpu.device;
         let texels = 3 * texels_per_axis as u64;
         let binding = gpu.limits.max_storage_buffer_binding_size;
@@ -196,7 +204,7 @@ impl PackedLists {
                 binding >> 20
             );
         }
-        let entries = EntryStore::new(gpu, EntryFormat::Lean)?;
+        let entries = EntryStore::new(gpu, EntryFormat::Lean, expected_entries)?;
         let layout = Self::make_layout(device, &entries, false);
         let read_layout = Self::make_layout(device, &entries, true);
         // The longest list one workgroup sorts: as many 8-byte keys as its memory holds (less a

@@ -134,7 +134,7 @@ impl Pool {
                 binding >> 20
             );
         }
-        let entries = EntryStore::new(gpu, ENTRY_FORMAT)?;
+        let entries = EntryStore::new(gpu, ENTRY_FORMAT, None)?;
         let layout = Self::make_layout(device, &entries, false);
         let read_layout = Self::make_layout(device, &entries, true);
         let module = gpu.shader("pool.wgsl", &[&Self::appends_wgsl(&entries)]);
