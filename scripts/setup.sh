@@ -2,8 +2,10 @@
 # Installs what srrt needs and is missing: a Vulkan loader, Mesa's software Vulkan (lavapipe)
 # when no Vulkan driver is installed at all, Embree 3 for the reference renderer (the default
 # `embree` feature), a C++ compiler (nv-flip and Embree's bindings build C++), and a virtual X
-# server (xvfb) with the X libraries the viewer opens, for the windowed test; then checks that
-# Rust is new enough for the crate (`rust-version` in Cargo.toml).
+# server (xvfb) with the X libraries the viewer opens, for the windowed test; on Debian,
+# SwiftShader (Google's CPU Vulkan, the suite's second Vulkan implementation: its driver and
+# manifest come in chromium-common, /usr/lib/chromium/vk_swiftshader_icd.json); then checks
+# that Rust is new enough for the crate (`rust-version` in Cargo.toml).
 # Debian/Ubuntu: packages are looked up with dpkg-query; apt-get runs only when something is
 # missing, as root or through sudo, and when it cannot, the exact command is printed. macOS: the
 # `brew install` line is printed instead.
@@ -52,6 +54,10 @@ command -v c++ >/dev/null || command -v g++ >/dev/null || need+=(g++)
 command -v xvfb-run >/dev/null || need+=(xvfb xauth)
 installed libxkbcommon-x11-0 || need+=(libxkbcommon-x11-0)
 installed libxcursor1 || need+=(libxcursor1)
+# Ubuntu has no chromium-common outside its snap: there tests/devices.rs skips SwiftShader.
+if grep -qs '^ID=debian' /etc/os-release; then
+    installed chromium-common || need+=(chromium-common)
+fi
 
 install() {
     [ $# -gt 0 ] || return 0

@@ -18,6 +18,18 @@ skipped=target/tmp/skipped-tests.txt
 mkdir -p target/tmp
 rm -f "$skipped"
 cargo test --quiet "${features[@]}"
+# The second Vulkan implementation: the representation's entries against the CPU's and the
+# appends and fills under contention again, on SwiftShader, whose fragment shaders run on many
+# threads at once (lavapipe's one at a time). tests/devices.rs renders on it beside lavapipe.
+swiftshader=/usr/lib/chromium/vk_swiftshader_icd.json
+if [[ -f $swiftshader ]]; then
+    echo "the representation and contention tests on SwiftShader:"
+    VK_ICD_FILENAMES=$swiftshader cargo test --quiet "${features[@]}" --test representation --test contention
+fi
+# The image tests once more within exactly WebGPU's default limits (the G-buffer in two passes,
+# one chunk of entries: docs/ARCHITECTURE.md, "Limits the renderer needs").
+echo "the image tests within WebGPU's default limits:"
+SRRT_LIMITS=webgpu cargo test --quiet "${features[@]}" --test gbuffer --test trace --test reference
 if [[ -s $skipped ]]; then
     echo "$(wc -l <"$skipped") tests skipped (what they need is not on this machine):"
     sort "$skipped" | sed 's/^/  /'
