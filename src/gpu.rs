@@ -329,6 +329,31 @@ impl Gpu {
         }
     }
 
+    /// A 2D texture of one mip level and one sample.
+    pub fn texture_2d(
+        &self,
+        label: &str,
+        (width, height): (u32, u32),
+        format: wgpu::TextureFormat,
+        usage: wgpu::TextureUsages,
+        view_formats: &[wgpu::TextureFormat],
+    ) -> wgpu::Texture {
+        self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats,
+        })
+    }
+
     /// A shader module from WGSL parts joined in order (shared modules first: WGSL has no
     /// imports).
     pub fn shader(&self, label: &str, parts: &[&str]) -> wgpu::ShaderModule {

@@ -44,20 +44,8 @@ pub struct Output {
 impl Output {
     pub fn new(gpu: &Gpu, width: u32, height: u32) -> Output {
         let target = |label, format, usage, view_formats| {
-            gpu.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC | usage,
-                view_formats,
-            })
+            let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC | usage;
+            gpu.texture_2d(label, (width, height), format, usage, view_formats)
         };
         let linear = target("linear output", LINEAR_FORMAT, wgpu::TextureUsages::empty(), &[]);
         let linear_view = linear.create_view(&Default::default());
@@ -128,21 +116,14 @@ impl ShadePass {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let no_reflections = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("no reflections"),
-                size: wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba32Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
+        let no_reflections = gpu
+            .texture_2d(
+                "no reflections",
+                (1, 1),
+                wgpu::TextureFormat::Rgba32Float,
+                wgpu::TextureUsages::TEXTURE_BINDING,
+                &[],
+            )
             .create_view(&Default::default());
         ShadePass {
             pipeline,

@@ -200,6 +200,23 @@ impl HitTextures {
     }
 }
 
+/// The bytes of `items` as one uniform array, or why one uniform binding of this adapter cannot
+/// hold them.
+fn uniform_array_bytes<T>(gpu: &Gpu, scene: &Scene, what: &str, items: &[T]) -> anyhow::Result<u64> {
+    let limit = gpu.limits.max_uniform_buffer_binding_size;
+    let bytes = std::mem::size_of_val(items) as u64;
+    if bytes > limit {
+        anyhow::bail!(
+            "scene '{}' has {} {what}; a uniform binding of this adapter ({} KiB) holds at most {}",
+            scene.name,
+            items.len(),
+            limit >> 10,
+            limit / std::mem::size_of::<T>() as u64
+        );
+    }
+    Ok(bytes)
+}
+
 /// Flattens the scene into the soup, grouped by material, the static meshes' triangles before
 /// the moving ones'; returns the vertices and the draws.
 pub fn build_vertices(scene: &Scene) -> (Vec<GpuVertex>, Vec<Draw>) {
@@ -348,17 +365,7 @@ impl SceneGpu {
                 ..GpuLight::zeroed()
             });
         }
-        let uniform_bytes = gpu.limits.max_uniform_buffer_binding_size;
-        let light_bytes = std::mem::size_of_val(lights.as_slice()) as u64;
-        if light_bytes > uniform_bytes {
-            anyhow::bail!(
-                "scene '{}' has {} lights; a uniform binding of this adapter ({} KiB) holds at most {}",
-                scene.name,
-                lights.len(),
-                uniform_bytes >> 10,
-                uniform_bytes / std::mem::size_of::<GpuLight>() as u64
-            );
-        }
+        let light_bytes = uniform_array_bytes(gpu, scene, "lights", &lights)?;
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("material sampler"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -388,16 +395,7 @@ impl SceneGpu {
                 ..GpuMaterial::zeroed()
             });
         }
-        let material_bytes = std::mem::size_of_val(materials.as_slice()) as u64;
-        if material_bytes > uniform_bytes {
-            anyhow::bail!(
-                "scene '{}' has {} materials; a uniform binding of this adapter ({} KiB) holds at most {}",
-                scene.name,
-                materials.len(),
-                uniform_bytes >> 10,
-                uniform_bytes / std::mem::size_of::<GpuMaterial>() as u64
-            );
-        }
+        let material_bytes = uniform_array_bytes(gpu, scene, "materials", &materials)?;
         // Group 0 is all uniforms (shading.wgsl), each bound at its exact size.
         let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let uniform = |binding, bytes: u64| wgpu::BindGroupLayoutEntry {

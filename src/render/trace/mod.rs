@@ -343,22 +343,13 @@ impl TracePass {
             wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         );
         let counters = buffer(gpu, "trace counters", COUNTER_WORDS * 4, storage);
-        let reflections = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("reflections"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: REFLECTIONS_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let reflections = gpu.texture_2d(
+            "reflections",
+            (width, height),
+            REFLECTIONS_FORMAT,
+            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            &[],
+        );
         let reflections_view = reflections.create_view(&Default::default());
         let view = |binding, target| wgpu::BindGroupEntry {
             binding,
