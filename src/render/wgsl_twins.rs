@@ -31,7 +31,12 @@ fn wgsl_struct_sizes(source: &str) -> Vec<(String, usize)> {
 fn rust_structs_have_the_sizes_of_their_wgsl_twins() {
     let twins: [(&str, &str, usize); 13] = [
         (
-            include_str!("trace/trace.wgsl"),
+            // TraceParams holds a Grid.
+            concat!(
+                include_str!("representation/grid.wgsl"),
+                "\n",
+                include_str!("trace/trace.wgsl")
+            ),
             "TraceParams",
             size_of::<super::trace::TraceParams>(),
         ),

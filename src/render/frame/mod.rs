@@ -475,19 +475,26 @@ impl<'g> Renderer<'g> {
         let keeps_static = builds == [Geometry::Moving];
         if let Some(rep) = representation.as_mut().filter(|_| builds.contains(&Geometry::Static)) {
             let moving = self.moving_bounds.map(|b| (self.scene_box, b));
-            rep.voxels.set_moving_bounds(gpu, &self.scene, &rep.grid, moving);
+            rep.voxels.set_moving_bounds(gpu, moving);
         }
         let mut moving_region = [Vec3::ZERO; 2];
         if let (Some(rep), Some(now), true) = (&representation, moved, moving_only) {
             moving_region = rep.abuffers.moving_region(self.scene_box, now);
         }
         if let Some(rep) = representation.as_mut().filter(|_| !builds.is_empty()) {
-            // 2. Coarse layer: conservative voxels with averaged |normals| (§3.2.1).
+            // 2. Coarse layer: conservative voxels with averaged |normals| (§3.2.1), summed in
+            //    buffers that only this build holds.
+            rep.voxels.prepare(gpu, builds);
             self.profiler.scope(gpu, &mut encoder, Pass::Voxels.name(), |enc| {
                 for &geometry in builds {
                     rep.voxels.record(enc, &self.scene, geometry);
                 }
             });
+            // Kept only where every frame rebuilds the whole grid (`--refresh all`): letting
+            // 256 MiB go and making it anew each frame cost Sponza's voxel pass 1.4 → 2.2 s.
+            if self.settings.refresh != Refresh::All {
+                rep.voxels.release_sums();
+            }
             // 3. Fine layer: every triangle rasterized once, conservatively, along its dominant
             //    axis; each fragment stored in its voxel's dominant A-buffer only (selective) or
             //    in all three (full, Hu et al.). Paged: appended to the lists. Packed: counted

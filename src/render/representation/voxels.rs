@@ -2,7 +2,10 @@
 //! paper's §3.1.1 and §3.2.1; `voxels.wgsl`), summed exactly in fixed point so that the grid
 //! does not depend on the order of the fragments. Rebuilt whole every frame (`--refresh all`,
 //! the paper), or — selective refresh — the static meshes' grid built once and, each frame,
-//! the moving meshes' sums over the box they stay inside resolved into it.
+//! the moving meshes' sums over the box they stay inside resolved into it. The whole grid's sums
+//! (16 bytes a voxel, 4× the states) need not outlive a build of the whole grid: where it is
+//! built once (selective refresh) what stays is the states, their occupancy level and one bit a
+//! voxel of static fragments.
 
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
@@ -52,17 +55,22 @@ pub struct Voxels {
     pub states: wgpu::Buffer,
     /// `[voxels whose sums may have wrapped, filled]`.
     pub counters: wgpu::Buffer,
-    /// Per voxel: the fixed-point sums of |normal| x and y, and the sum of z and the fragment
-    /// count (two words each; `voxels.wgsl`).
-    sums: [wgpu::Buffer; 2],
+    /// While a build of the whole grid needs them ([`Voxels::prepare`] to
+    /// [`Voxels::release_sums`]): per voxel the fixed-point sums of |normal| x and y, and the
+    /// sum of z and the fragment count (two words each; `voxels.wgsl`), and the build's group.
+    whole_sums: Option<([wgpu::Buffer; 2], wgpu::BindGroup)>,
+    /// One bit a voxel: it holds static fragments (the whole grid's resolve writes it, the
+    /// moving builds' resolves read it; `voxels.wgsl`).
+    static_mask: wgpu::Buffer,
+    /// What every build's group binds besides its sums: the scene's vertices and the grid.
+    vertices: wgpu::Buffer,
+    grid: wgpu::Buffer,
     pipeline: wgpu::RenderPipeline,
     resolve: wgpu::ComputePipeline,
     /// The occupancy level from the states (after each resolve).
     bricks: wgpu::ComputePipeline,
     /// The whole grid, as a build's region.
     whole: VoxelRegion,
-    /// Group 0 of the whole grid's build.
-    group: wgpu::BindGroup,
     layout: wgpu::BindGroupLayout,
     moving: Option<MovingVoxels>,
     target: StorageOnlyTarget,
@@ -96,14 +104,7 @@ impl Voxels {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let sums = [("voxel sums x y", sum_bytes), ("voxel sums z, counts", sum_bytes)].map(|(label, size)| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        });
+        let static_mask = entries::storage_buffer(gpu, "static voxels", (resolution as u64).pow(3).div_ceil(32) * 4);
         let entry = |binding, ty| {
             // Writable storage is not allowed in vertex shaders without an extra feature.
             let visibility = match ty {
@@ -124,7 +125,7 @@ impl Voxels {
                 entry(3, storage(false)),
                 entry(4, storage(false)),
                 entry(7, storage(false)),
-                entry(8, storage(true)),
+                entry(8, storage(false)),
                 layout::sized::<VoxelRegion>(entry(9, storage(true))),
             ],
         });
@@ -134,16 +135,6 @@ impl Voxels {
             size: [resolution; 3],
             _pad: 0,
         };
-        // Stands in for the static counts, which the whole grid's build does not read.
-        let dummy = entries::storage_buffer(gpu, "no static voxel counts", 16);
-        let group = Self::make_group(
-            gpu,
-            &layout,
-            [&scene.vertices, grid, &states, &counters],
-            &sums,
-            &dummy,
-            whole,
-        );
         let module = gpu.shader(
             "voxels.wgsl",
             &[grid::WGSL, scene_gpu::VERTEX_WGSL, include_str!("voxels.wgsl")],
@@ -160,11 +151,13 @@ impl Voxels {
             resolution,
             states,
             counters,
-            sums,
+            whole_sums: None,
+            static_mask,
+            vertices: scene.vertices.clone(),
+            grid: grid.clone(),
             pipeline,
             resolve,
             bricks,
-            group,
             whole,
             layout,
             moving: None,
@@ -172,15 +165,18 @@ impl Voxels {
         })
     }
 
-    /// Group 0 for sums over `region`; `[vertices, grid, states, counters]` are shared by all.
-    fn make_group(
-        gpu: &Gpu,
-        layout: &wgpu::BindGroupLayout,
-        [vertices, grid, states, counters]: [&wgpu::Buffer; 4],
-        sums: &[wgpu::Buffer; 2],
-        static_sums: &wgpu::Buffer,
-        region: VoxelRegion,
-    ) -> wgpu::BindGroup {
+    /// Sums over `region` (two buffers of two words a voxel) and the group of its build.
+    fn make_sums(&self, gpu: &Gpu, label: &str, region: VoxelRegion) -> ([wgpu::Buffer; 2], wgpu::BindGroup) {
+        let bytes = region.voxels() * 8;
+        let sums =
+            [" sums x y", " sums z, counts"].map(|what| entries::storage_buffer(gpu, &format!("{label}{what}"), bytes));
+        let group = self.make_group(gpu, &sums, region);
+        (sums, group)
+    }
+
+    /// Group 0 for `sums` over `region` (the states, counters, static voxels, vertices and grid
+    /// are shared by all).
+    fn make_group(&self, gpu: &Gpu, sums: &[wgpu::Buffer; 2], region: VoxelRegion) -> wgpu::BindGroup {
         use wgpu::util::DeviceExt;
         let region = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("voxel region"),
@@ -189,15 +185,15 @@ impl Voxels {
         });
         gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("voxels"),
-            layout,
+            layout: &self.layout,
             entries: &[
-                entries::bind(0, vertices),
-                entries::bind(1, grid),
-                entries::bind(2, states),
-                entries::bind(3, counters),
+                entries::bind(0, &self.vertices),
+                entries::bind(1, &self.grid),
+                entries::bind(2, &self.states),
+                entries::bind(3, &self.counters),
                 entries::bind(4, &sums[0]),
                 entries::bind(7, &sums[1]),
-                entries::bind(8, static_sums),
+                entries::bind(8, &self.static_mask),
                 entries::bind(9, &region),
             ],
         })
@@ -206,13 +202,7 @@ impl Voxels {
     /// Selective refresh: the moving meshes stay inside `bounds` of `scene_box`; sizes their
     /// sums to the voxels there (plus one around: the conservative rasterization's reach).
     /// `None`: every build is of the whole grid.
-    pub fn set_moving_bounds(
-        &mut self,
-        gpu: &Gpu,
-        scene: &SceneGpu,
-        grid: &wgpu::Buffer,
-        moving: Option<(SceneBox, Bounds)>,
-    ) {
+    pub fn set_moving_bounds(&mut self, gpu: &Gpu, moving: Option<(SceneBox, Bounds)>) {
         let Some((scene_box, bounds)) = moving else {
             self.moving = None;
             return;
@@ -231,14 +221,7 @@ impl Voxels {
         if self.moving.as_ref().is_some_and(|m| m.region == region) {
             return;
         }
-        let bytes = region.voxels() * 4;
-        let sums = [
-            ("moving voxel sums x y", 2 * bytes),
-            ("moving voxel sums z, counts", 2 * bytes),
-        ]
-        .map(|(label, size)| entries::storage_buffer(gpu, label, size));
-        let shared = [&scene.vertices, grid, &self.states, &self.counters];
-        let group = Self::make_group(gpu, &self.layout, shared, &sums, &self.sums[1], region);
+        let (sums, group) = self.make_sums(gpu, "moving voxel", region);
         self.moving = Some(MovingVoxels {
             region,
             sums,
@@ -247,12 +230,25 @@ impl Voxels {
         });
     }
 
+    /// Makes the whole grid's sums if `builds` build it (before [`Voxels::record`]).
+    pub fn prepare(&mut self, gpu: &Gpu, builds: &[Geometry]) {
+        if self.whole_sums.is_none() && builds.iter().any(|&g| g != Geometry::Moving) {
+            self.whole_sums = Some(self.make_sums(gpu, "voxel", self.whole));
+        }
+    }
+
+    /// Lets the whole grid's sums go once its builds are recorded (the GPU keeps them until the
+    /// commands that use them have run): the grid keeps only its states.
+    pub fn release_sums(&mut self) {
+        self.whole_sums = None;
+    }
+
     /// Builds `geometry`'s voxels. `All` (every frame under `--refresh all`) and `Static`:
     /// clears the sums, voxelizes the triangles and resolves the whole grid (`Static` then
-    /// keeps the counters for the moving builds). `Moving`: restores the static build's
-    /// counters and resolves the moving meshes' sums into the voxels they can reach.
+    /// keeps the counters for the moving builds), marking the voxels that hold fragments as
+    /// static; needs [`Voxels::prepare`]. `Moving`: restores the static build's counters and
+    /// resolves the moving meshes' sums into the voxels they can reach.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &SceneGpu, geometry: Geometry) {
-        let whole = (&self.group, &self.sums, self.whole);
         let (group, sums, region) = match (geometry, &self.moving) {
             (Geometry::Moving, Some(m)) => {
                 encoder.copy_buffer_to_buffer(&m.static_counters, 0, &self.counters, 0, 16);
@@ -261,7 +257,12 @@ impl Voxels {
             (Geometry::Moving, None) => return,
             _ => {
                 encoder.clear_buffer(&self.counters, 0, None);
-                whole
+                encoder.clear_buffer(&self.static_mask, 0, None);
+                let (sums, group) = self
+                    .whole_sums
+                    .as_ref()
+                    .expect("Voxels::prepare makes the whole grid's sums");
+                (group, sums, self.whole)
             }
         };
         for s in sums {
@@ -312,10 +313,15 @@ impl Voxels {
         )?))
     }
 
-    /// The states the trace reads and the sums that build them.
+    /// What the grid holds between frames: the states the trace reads (with their occupancy
+    /// level), the static voxels, the moving meshes' sums and the whole grid's sums if kept
+    /// (`--refresh all`).
     pub fn bytes(&self) -> u64 {
         let sums = |s: &[wgpu::Buffer; 2]| s.iter().map(|b| b.size()).sum::<u64>();
-        self.states.size() + sums(&self.sums) + self.moving.as_ref().map_or(0, |m| sums(&m.sums))
+        self.states.size()
+            + self.static_mask.size()
+            + self.whole_sums.as_ref().map_or(0, |(s, _)| sums(s))
+            + self.moving.as_ref().map_or(0, |m| sums(&m.sums))
     }
 
     /// The last build's figures: voxels filled, fixed-point sums that may have wrapped.

@@ -22,9 +22,10 @@
 // WebGPU's 8 per stage; two words a voxel, Sponza's 256³ grid fills one 128 MiB binding.)
 @group(0) @binding(4) var<storage, read_write> sums_xy: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> sums_z_count: array<atomic<u32>>;
-// Selective refresh: the static meshes' sums of z and counts, while the sums above are the
-// moving meshes' (a dummy otherwise).
-@group(0) @binding(8) var<storage, read> static_sums_z_count: array<u32>;
+// One bit a voxel: it holds static fragments. The whole grid's resolve sets it where a voxel
+// holds fragments (the static meshes', or all); the moving builds' resolves read it, so that
+// the whole grid's sums need not outlive its build (voxels.rs).
+@group(0) @binding(8) var<storage, read_write> static_mask: array<atomic<u32>>;
 @group(0) @binding(9) var<storage, read> region: VoxelRegion;
 
 // The voxels the sums cover: the whole grid, or (selective refresh) the box the moving meshes
@@ -150,7 +151,8 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
         let voxel = voxel_index(cell, grid.voxels);
         let count = atomicLoad(&sums_z_count[2u * index + 1u]);
         let moving = select(0u, MOVING_FRAGMENTS, region.keep_static != 0u && count > 0u);
-        if region.keep_static != 0u && static_sums_z_count[2u * voxel + 1u] > 0u {
+        let bit = 1u << (voxel % 32u);
+        if region.keep_static != 0u && (atomicLoad(&static_mask[voxel / 32u]) & bit) != 0u {
             atomicStore(&voxels[voxel], (atomicLoad(&voxels[voxel]) & ~MOVING_FRAGMENTS) | moving);
         } else {
             var state = 0u;
@@ -166,6 +168,9 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
                 let average = sum / (f32(count) * FIXED_ONE);
                 state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 127u) << 24u);
                 atomicAdd(&filled_in_group, 1u);
+                if region.keep_static == 0u {
+                    atomicOr(&static_mask[voxel / 32u], bit);
+                }
             }
             atomicStore(&voxels[voxel], state | moving);
         }
