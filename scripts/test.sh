@@ -31,8 +31,10 @@ fi
 echo "the image tests within WebGPU's default limits:"
 SRRT_LIMITS=webgpu cargo test --quiet "${features[@]}" --test gbuffer --test trace --test reference
 if [[ -s $skipped ]]; then
+    # Once each (the reruns above skip what the first run skipped).
+    sort -u "$skipped" -o "$skipped"
     echo "$(wc -l <"$skipped") tests skipped (what they need is not on this machine):"
-    sort "$skipped" | sed 's/^/  /'
+    sed 's/^/  /' "$skipped"
 else
     echo "0 tests skipped"
 fi
