@@ -73,7 +73,8 @@ fn grid_buffer(gpu: &Gpu) -> wgpu::Buffer {
     gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("grid"),
         size: std::mem::size_of::<GridUniform>() as u64,
-        // A uniform of the building passes; storage for the trace (see trace/mod.rs).
+        // A uniform of the building passes. (No pass binds it as storage since the trace takes
+        // the grid as a value, `TraceFrame`: STORAGE is a leftover.)
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })

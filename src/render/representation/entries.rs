@@ -70,7 +70,8 @@ pub const GUARD_WORD: u32 = 0xdead_beef;
 /// Up to [`MAX_CHUNKS`] buffers of entries, indexed as one array.
 pub struct EntryStore {
     pub format: EntryFormat,
-    /// The chunk bindings the groups declare (what this adapter's storage bindings leave).
+    /// The chunk bindings the groups declare: what the most entries a frame stores need, at most
+    /// what this adapter's storage bindings leave.
     pub bindings: usize,
     /// Entries per chunk (one storage binding of this adapter, a multiple of 4).
     pub chunk_entries: u64,
