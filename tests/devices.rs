@@ -42,7 +42,7 @@ fn render(scene: &str, scenario: &str, layout: &str, device: Device, dir: &Path)
     let (w, h) = (SIZE.0.to_string(), SIZE.1.to_string());
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_srrt"));
     cmd.args(["render", "--scene", scene, "--scenario", scenario, "--layout", layout])
-        .args(["--width", &w, "--height", &h, "--abuffer", "512"])
+        .args(["--width", &w, "--height", &h, "--abuffer", "512", "--snap-vertices"])
         .arg("--out")
         .arg(&png)
         .arg("--stats")
@@ -107,14 +107,14 @@ fn device_name(device: Device) -> &'static str {
 }
 
 /// Every scenario in both layouts (`none` and `bvh` build no A-buffers: once) on each device:
-/// within 0.1% perceptible pixels of the default device's image, and as close to the exact
-/// reference as that one (±0.1 points); the traced ones within the paper's 0.55% of it. The
-/// devices differ at silhouettes, where a pixel's centre lies on a triangle's edge and the two
-/// rasterizers give it to different triangles: on the teapot, 0.031% of the pixels in `none`
-/// (the G-buffer alone) and 0.085% in `full` (silhouettes seen in the mirror too) at 320×180,
-/// 0.014% and 0.045% at 640×360: a share of the image that halves as its side doubles. Within
-/// WebGPU's limits the entries have one 128 MiB binding: a frame that needs more is refused,
-/// saying so.
+/// within 0.05% perceptible pixels of the default device's image, and as close to the exact
+/// reference as that one (±0.05 points); the traced ones within the paper's 0.55% of it. Every
+/// frame snaps the G-buffer's vertices to 1/16 pixel (`--snap-vertices`), so that lavapipe
+/// (which rasterizes at 1/256) and SwiftShader (at 1/16) rasterize the same vertices: without
+/// it a silhouette pixel whose centre lies near a triangle's edge goes to different triangles,
+/// 0.085% of the teapot's pixels in `full` at 320×180 (0.045% at 640×360); with it, at most
+/// 0.009% (where the two drivers' arithmetic differs in the last bits). Within WebGPU's limits the entries have one 128 MiB binding: a frame that needs
+/// more is refused, saying so.
 fn check(scene_name: &str) {
     let swiftshader = swiftshader_icd();
     let mut devices = vec![Device::WebgpuLimits];
@@ -162,9 +162,9 @@ fn check(scene_name: &str) {
                 "{what}: {:.4}% perceptible against the default device's, {:.4}% against the reference ({:.4}% there)",
                 to_base.perceptible_percent, to_reference.perceptible_percent, base_to_reference.perceptible_percent
             );
-            assert!(to_base.perceptible_percent <= 0.1, "{what}: {to_base}");
+            assert!(to_base.perceptible_percent <= 0.05, "{what}: {to_base}");
             assert!(
-                (to_reference.perceptible_percent - base_to_reference.perceptible_percent).abs() <= 0.1,
+                (to_reference.perceptible_percent - base_to_reference.perceptible_percent).abs() <= 0.05,
                 "{what}: {to_reference} against the reference, the default device {base_to_reference}"
             );
         }

@@ -62,6 +62,12 @@ pub struct RepresentationArgs {
     /// this many rays, so that none runs for seconds on a GPU with a watchdog (64 to 4194240).
     #[arg(long, default_value_t = TRACE_CHUNK_RAYS, value_parser = clap::value_parser!(u32).range(64..=MAX_CHUNK_RAYS as i64))]
     pub trace_chunk: u32,
+    /// Snap the G-buffer's vertices to 1/16 pixel, the coarsest sub-pixel grid Vulkan allows
+    /// (SwiftShader's; lavapipe and most GPUs rasterize at 1/256), so that images from
+    /// different drivers agree at silhouettes: for comparing devices. It moves edges by up to
+    /// 1/32 pixel, away from the exact reference (Sponza 0.108% → 0.141% perceptible).
+    #[arg(long)]
+    pub snap_vertices: bool,
 }
 
 impl RepresentationArgs {
@@ -73,6 +79,7 @@ impl RepresentationArgs {
             bounces: self.bounces,
             refresh: self.refresh,
             trace_chunk: self.trace_chunk,
+            snap_vertices: self.snap_vertices,
             ..RenderSettings::new(size.width, size.height)
         }
     }

@@ -57,6 +57,10 @@ impl Target {
     }
 }
 
+/// `--snap-vertices`: the sub-pixel grid (per pixel) the G-buffer's vertices are snapped to,
+/// Vulkan's coarsest (`subPixelPrecisionBits` = 4), so that drivers rasterize alike.
+pub const SNAP_GRID: f32 = 16.0;
+
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 pub struct GBuffer {
@@ -175,6 +179,9 @@ impl GBuffer {
 pub(in crate::render) struct CameraUniform {
     view_proj: [[f32; 4]; 4],
     eye: [f32; 4],
+    /// The G-buffer's width and height, and the sub-pixel grid of its vertices (0: as given;
+    /// `snap_to_subpixels` in `gbuffer.wgsl`).
+    viewport: [f32; 4],
 }
 
 pub struct GBufferPass {
@@ -312,11 +319,18 @@ impl GBufferPass {
         self.passes.len()
     }
 
-    /// Uploads the camera for the next `record`.
-    pub fn prepare(&self, gpu: &Gpu, camera: &Camera) {
+    /// Uploads the camera for the next `record` into `gbuffer`; `snap_vertices`: to
+    /// [`SNAP_GRID`].
+    pub fn prepare(&self, gpu: &Gpu, camera: &Camera, gbuffer: &GBuffer, snap_vertices: bool) {
         let u = CameraUniform {
             view_proj: camera.view_proj().to_cols_array_2d(),
             eye: camera.eye.extend(1.0).into(),
+            viewport: [
+                gbuffer.width as f32,
+                gbuffer.height as f32,
+                if snap_vertices { SNAP_GRID } else { 0.0 },
+                0.0,
+            ],
         };
         gpu.queue.write_buffer(&self.camera, 0, bytemuck::bytes_of(&u));
     }

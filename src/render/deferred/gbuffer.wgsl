@@ -7,6 +7,9 @@
 struct Camera {
     view_proj: mat4x4<f32>,
     eye: vec4<f32>,
+    // The G-buffer's width and height in pixels, and the sub-pixel grid its vertices are
+    // snapped to (`--snap-vertices`: 16; 0: none).
+    viewport: vec4<f32>,
 }
 
 @group(1) @binding(0) var<uniform> camera: Camera;
@@ -21,10 +24,26 @@ struct VertexOut {
     @location(4) @interpolate(flat) material: u32,
 }
 
+// `--snap-vertices`: the vertex moved to the nearest point of a 1/`grid`-pixel grid (16: the
+// coarsest sub-pixel precision Vulkan allows, SwiftShader's; lavapipe's is 1/256), so that
+// every rasterizer gets the same fixed-point vertices and gives a silhouette's pixels to the
+// same triangles (0.085% → 0.009% of the teapot's pixels differed between the two at 320×180).
+// The 1/1024-pixel nudge keeps it on the grid whether a rasterizer rounds or truncates. A
+// vertex behind the eye is left to the clipper.
+fn snap_to_subpixels(clip: vec4<f32>, size: vec2<f32>, grid: f32) -> vec4<f32> {
+    if grid == 0.0 || clip.w <= 0.0 {
+        return clip;
+    }
+    let flip = vec2<f32>(0.5, -0.5);
+    let pixels = (clip.xy / clip.w * flip + 0.5) * size;
+    let snapped = round(pixels * grid) / grid + 1.0 / 1024.0;
+    return vec4<f32>((snapped / size - 0.5) / flip * clip.w, clip.zw);
+}
+
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
     var out: VertexOut;
-    out.clip = camera.view_proj * vec4<f32>(v.position, 1.0);
+    out.clip = snap_to_subpixels(camera.view_proj * vec4<f32>(v.position, 1.0), camera.viewport.xy, camera.viewport.z);
     out.world = v.position;
     out.normal = v.normal;
     out.uv = v.uv;

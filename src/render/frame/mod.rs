@@ -429,7 +429,8 @@ impl<'g> Renderer<'g> {
         } else {
             BvhStats::default()
         };
-        self.gbuffer_pass.prepare(gpu, camera);
+        self.gbuffer_pass
+            .prepare(gpu, camera, &self.gbuffer, self.settings.snap_vertices);
         let moving_only = self.refreshes_moving_only();
         let mut representation = mode.and(self.representation.as_mut());
         let bvh = self.bvh.as_ref().filter(|_| scenario == Scenario::Bvh);

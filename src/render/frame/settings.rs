@@ -88,6 +88,9 @@ pub struct RenderSettings {
     pub refresh: Refresh,
     /// Rays per submission of the trace ([`TRACE_CHUNK_RAYS`]: a GPU's watchdog).
     pub trace_chunk: u32,
+    /// Snap the G-buffer's vertices to 1/16 pixel, as the coarsest rasterizer would, so that
+    /// images from different drivers agree at silhouettes (`gbuffer.wgsl`).
+    pub snap_vertices: bool,
 }
 
 impl RenderSettings {
@@ -104,6 +107,7 @@ impl RenderSettings {
             bounces: 1,
             refresh: Refresh::Moving,
             trace_chunk: TRACE_CHUNK_RAYS,
+            snap_vertices: false,
         }
     }
 }
