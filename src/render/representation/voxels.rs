@@ -4,8 +4,8 @@
 //! the paper), or — selective refresh — the static meshes' grid built once and, each frame,
 //! the moving meshes' sums over the box they stay inside resolved into it. The whole grid's sums
 //! (16 bytes a voxel, 4× the states) need not outlive a build of the whole grid: where it is
-//! built once (selective refresh) what stays is the states, their occupancy level and one bit a
-//! voxel of static fragments.
+//! built once (selective refresh) what stays is the states, their occupancy level and, where
+//! something moves, one bit a voxel of static fragments.
 
 use super::{entries, grid};
 use crate::gpu::{Gpu, StorageOnlyTarget, layout};
@@ -23,7 +23,9 @@ pub(in crate::render) struct VoxelRegion {
     /// Whether voxels holding static fragments keep their state (the moving build).
     keep_static: u32,
     size: [u32; 3],
-    _pad: u32,
+    /// Whether the whole grid's build marks the voxels holding static fragments (for the
+    /// moving builds that follow it).
+    mark_static: u32,
 }
 
 impl VoxelRegion {
@@ -60,7 +62,8 @@ pub struct Voxels {
     /// sum of z and the fragment count (two words each; `voxels.wgsl`), and the build's group.
     whole_sums: Option<([wgpu::Buffer; 2], wgpu::BindGroup)>,
     /// One bit a voxel: it holds static fragments (the whole grid's resolve writes it, the
-    /// moving builds' resolves read it; `voxels.wgsl`).
+    /// moving builds' resolves read it; `voxels.wgsl`). Only where something moves: else the
+    /// smallest buffer, and nothing writes it.
     static_mask: wgpu::Buffer,
     /// What every build's group binds besides its sums: the scene's vertices and the grid.
     vertices: wgpu::Buffer,
@@ -104,7 +107,7 @@ impl Voxels {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let static_mask = entries::storage_buffer(gpu, "static voxels", (resolution as u64).pow(3).div_ceil(32) * 4);
+        let static_mask = entries::storage_buffer(gpu, "static voxels", 0);
         let entry = |binding, ty| {
             // Writable storage is not allowed in vertex shaders without an extra feature.
             let visibility = match ty {
@@ -133,7 +136,7 @@ impl Voxels {
             origin: [0; 3],
             keep_static: 0,
             size: [resolution; 3],
-            _pad: 0,
+            mark_static: 0,
         };
         let module = gpu.shader(
             "voxels.wgsl",
@@ -203,8 +206,20 @@ impl Voxels {
     /// sums to the voxels there (plus one around: the conservative rasterization's reach).
     /// `None`: every build is of the whole grid.
     pub fn set_moving_bounds(&mut self, gpu: &Gpu, moving: Option<(SceneBox, Bounds)>) {
-        let Some((scene_box, bounds)) = moving else {
+        // The static voxels' bits exist while something moves; the whole grid's group binds
+        // them (and says whether to write them), so it is made anew when they come or go.
+        if moving.is_some() != (self.whole.mark_static != 0) {
+            let bytes = if moving.is_some() {
+                (self.resolution as u64).pow(3).div_ceil(32) * 4
+            } else {
+                0
+            };
+            self.static_mask = entries::storage_buffer(gpu, "static voxels", bytes);
+            self.whole.mark_static = moving.is_some() as u32;
+            self.whole_sums = None;
             self.moving = None;
+        }
+        let Some((scene_box, bounds)) = moving else {
             return;
         };
         let n = self.resolution;
@@ -216,7 +231,7 @@ impl Voxels {
             origin,
             keep_static: 1,
             size: [0, 1, 2].map(|a| last(a).max(origin[a]) - origin[a] + 1),
-            _pad: 0,
+            mark_static: 0,
         };
         if self.moving.as_ref().is_some_and(|m| m.region == region) {
             return;

@@ -30,11 +30,12 @@
 
 // The voxels the sums cover: the whole grid, or (selective refresh) the box the moving meshes
 // stay inside. keep_static: the voxels that hold static fragments keep their state.
+// mark_static: the whole grid's build marks those voxels (where moving builds follow).
 struct VoxelRegion {
     origin: vec3<u32>,
     keep_static: u32,
     size: vec3<u32>,
-    _pad: u32,
+    mark_static: u32,
 }
 
 const OUTSIDE: u32 = 0xffffffffu;
@@ -168,7 +169,7 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
                 let average = sum / (f32(count) * FIXED_ONE);
                 state = (pack4x8unorm(vec4<f32>(average, 0.0)) & 0x00ffffffu) | (min(count, 127u) << 24u);
                 atomicAdd(&filled_in_group, 1u);
-                if region.keep_static == 0u {
+                if region.mark_static != 0u {
                     atomicOr(&static_mask[voxel / 32u], bit);
                 }
             }
