@@ -109,13 +109,15 @@ fn check_same_entries(scene: &Scene, sizes: (u32, u32), long_sort: LongSort) -> 
         assert_eq!(packed_stats.abuffer.layout, AbufferLayout::Packed);
         assert_eq!((packed_stats.abuffer.overflow, packed_stats.abuffer.gave_up), (0, 0));
         assert_eq!(packed_stats.abuffer.pool_bytes, packed_stats.abuffer.entries() * 8);
-        // The offsets (3·M² + 1 words, the counts too) and the sort queue (a word per texel of
-        // two or more entries; 16 bytes at least).
-        let sorted = (0..texels).filter(|&t| packed.len(t) >= 2).count() as u64;
-        assert_eq!(
-            packed_stats.abuffer.offsets_bytes,
-            (texels as u64 + 1) * 4 + (sorted * 4).max(16)
-        );
+        // Between frames the lists' index stays — two words per 32 texels, and a word per texel
+        // holding entries and one more per 32 texels holding any — while the build's offsets
+        // (3·M² + 1 words) and sort queue are let go, leaving the smallest buffers (16 bytes).
+        let blocks = texels.div_ceil(32);
+        let filled_blocks = (0..blocks)
+            .filter(|b| (32 * b..(32 * b + 32).min(texels)).any(|t| packed.len(t) > 0))
+            .count();
+        let index_words = 2 * blocks + nonempty + filled_blocks;
+        assert_eq!(packed_stats.abuffer.offsets_bytes, index_words as u64 * 4 + 16 + 16);
     }
     longest
 }

@@ -40,7 +40,7 @@ pub struct MemoryRow {
     pub all_axes_lost_mb: f64,
     pub all_axes_entries: u64,
     pub dominant_entries: u64,
-    /// The packed layout (entries × 8 bytes plus the offsets and the sort queue): all-axes,
+    /// The packed layout (entries × 8 bytes plus the lists' index): all-axes,
     /// dominant, saving.
     pub packed_all_axes_mb: f64,
     pub packed_dominant_mb: f64,

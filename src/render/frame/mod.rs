@@ -501,6 +501,9 @@ impl<'g> Renderer<'g> {
             //    axis; each fragment stored in its voxel's dominant A-buffer only (selective) or
             //    in all three (full, Hu et al.). Paged: appended to the lists. Packed: counted
             //    per texel…
+            if let Some(lists) = rep.abuffers.packed_mut() {
+                lists.prepare(gpu, builds);
+            }
             self.profiler.scope(gpu, &mut encoder, Pass::Abuffers.name(), |enc| {
                 for &geometry in builds {
                     rep.abuffers.record_build(enc, &self.scene, geometry);
@@ -523,12 +526,17 @@ impl<'g> Renderer<'g> {
                         rep.abuffers.record_fill(enc, &self.scene, geometry);
                     }
                 });
-                let lists = rep.abuffers.packed().expect("packed storage");
+                let lists = rep.abuffers.packed_mut().expect("packed storage");
                 self.profiler.scope(gpu, &mut encoder, Pass::AbufferSort.name(), |enc| {
                     for &geometry in builds {
                         lists.record_sort(enc, geometry);
                     }
                 });
+                // As the voxels' sums: the offsets and the sort queue are kept only where every
+                // frame builds the whole scene's lists; the trace reads their index.
+                if self.settings.refresh != Refresh::All {
+                    lists.release_build_buffers(gpu);
+                }
             }
             // Bookkeeping for the statistics (not part of the method): the paged lists' entries
             // (the voxels count theirs as they resolve; packed storage knows its count).

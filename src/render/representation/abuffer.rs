@@ -324,6 +324,13 @@ impl Abuffers {
         }
     }
 
+    pub fn packed_mut(&mut self) -> Option<&mut PackedLists> {
+        match &mut self.storage {
+            Storage::Packed { lists, .. } => Some(lists),
+            Storage::Paged { .. } => None,
+        }
+    }
+
     /// Selective refresh: where the moving meshes' lists are when the meshes are inside
     /// `bounds` of `scene_box`: the box (min, max; A-buffer texels) in which the packed
     /// layout's trace walks them (the paged lists hold them with the static entries).
@@ -445,9 +452,10 @@ pub struct AbufferStats {
     pub gave_up: u64,
     /// Bytes of entry storage held (its capacity; packed: exactly the entries).
     pub pool_bytes: u64,
-    /// Bytes of the packed layout's per-texel offsets (3·M² + 1 words, which are the counts
-    /// too) and sort queue (a word per texel of two or more entries), twice with selective
-    /// refresh of a moving scene; 0 for paged.
+    /// Bytes of the packed layout beside its entries between frames: the lists' index (about a
+    /// word per texel holding entries) and, where they are kept (`--refresh all`, and the
+    /// moving meshes' lists), the build's per-texel offsets (3·M² + 1 words) and sort queue (a
+    /// word per texel of two or more entries); 0 for paged.
     pub offsets_bytes: u64,
     /// Times this frame was re-run because the pool overflowed.
     pub regrowths: u32,

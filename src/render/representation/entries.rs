@@ -82,10 +82,13 @@ pub struct EntryStore {
     dummy: wgpu::Buffer,
 }
 
+/// The size of a storage buffer that holds nothing (yet).
+pub const SMALLEST_BUFFER: u64 = 16;
+
 pub fn storage_buffer(gpu: &Gpu, label: &str, size: u64) -> wgpu::Buffer {
     gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
-        size: size.max(16),
+        size: size.max(SMALLEST_BUFFER),
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })

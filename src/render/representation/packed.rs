@@ -1,5 +1,5 @@
 //! The packed A-buffers (`packed.wgsl`): the paged lists' entries stored contiguously per
-//! texel and sorted by depth — count, scan, fill, sort. The entry storage is sized exactly
+//! texel and sorted by depth — count, scan, fill, sort, index. The entry storage is sized exactly
 //! from the count: nothing is lost to races and nothing is wasted, and a search reads only
 //! the entries in its depth window (binary search, `packed_search.wgsl`).
 //! With selective refresh a second set of lists holds the moving meshes' entries, stored
@@ -14,10 +14,14 @@ use bytemuck::{Pod, Zeroable};
 /// Texels per scan block (`SCAN_BLOCK` in `packed.wgsl`).
 const SCAN_BLOCK: u64 = 1024;
 /// Counter words: `[overflowed, texels of two or more entries (the scan's count), short and
-/// long lists queued for the sort, entries before axis 0, 1, 2, total]` (`packed.wgsl`).
-const COUNTERS: u64 = 8;
+/// long lists queued for the sort, entries before axis 0, 1, 2, total, the index's words after
+/// its masks (the scan's count), those taken]` (`packed.wgsl`).
+const COUNTERS: u64 = 10;
 const QUEUE_NEEDED: usize = 1;
 const TOTAL: usize = 7;
+const LIST_WORDS: usize = 8;
+/// Texels per block of the lists' index (`INDEX_BLOCK` in `packed.wgsl`).
+const INDEX_BLOCK: u64 = 32;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -39,12 +43,16 @@ pub struct PackedCounters {
 }
 
 /// One set of per-texel lists over the entry store: counts, offsets and what the scan and the
-/// sort need. The scene's (or the static meshes') set, and with selective refresh the moving
-/// meshes' set.
+/// sort need, and the index the trace reads. The scene's (or the static meshes') set, and with
+/// selective refresh the moving meshes' set.
 struct ListSet {
     /// 3·M² + 1 words: texel t's count in word t + 1, then its start, then (after the fill) its
-    /// end: texel t holds entries `offsets[t] .. offsets[t + 1]`.
+    /// end: texel t holds entries `offsets[t] .. offsets[t + 1]`. The build's: a kept set lets
+    /// it go ([`PackedLists::release_build_buffers`]).
     offsets: wgpu::Buffer,
+    /// The lists' index (`list_index` in `packed.wgsl`), made from the offsets after the sort:
+    /// what the trace reads.
+    index: wgpu::Buffer,
     block_sums: wgpu::Buffer,
     /// The texels of two or more entries, for the sort (as long as the scan counts them).
     sort_queue: wgpu::Buffer,
@@ -58,8 +66,11 @@ impl ListSet {
         let buffer = |what: &str, bytes| entries::storage_buffer(gpu, &format!("{label} {what}"), bytes);
         ListSet {
             offsets: buffer("offsets", (texels + 1) * 4),
+            // Sized to what the scan counts (`reserve_counted`).
+            index: buffer("index", 0),
             block_sums: buffer("scan blocks", texels.div_ceil(SCAN_BLOCK) * 4),
-            sort_queue: buffer("sort queue", 4),
+            // Grown to what the scan counts (`reserve_counted`).
+            sort_queue: buffer("sort queue", 0),
             counters: buffer("counters", COUNTERS * 4),
             params: gpu.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(&format!("{label} params")),
@@ -76,7 +87,12 @@ impl ListSet {
     }
 
     fn bytes(&self) -> u64 {
-        self.offsets.size() + self.sort_queue.size()
+        self.offsets.size() + self.sort_queue.size() + self.index.size()
+    }
+
+    /// The index's words for `list_words` after the masks.
+    fn index_bytes(texels: u64, list_words: u64) -> u64 {
+        (2 * texels.div_ceil(INDEX_BLOCK) + list_words) * 4
     }
 }
 
@@ -103,6 +119,7 @@ pub struct PackedLists {
     sort: wgpu::ComputePipeline,
     sort_long: wgpu::ComputePipeline,
     sort_long_serial: wgpu::ComputePipeline,
+    index_lists: wgpu::ComputePipeline,
     long_sort: LongSort,
 }
 
@@ -145,10 +162,11 @@ impl PackedLists {
             entries.push(layout::buffer(3, stages, storage));
         } else {
             entries.push(layout::buffer(3, stages, storage));
-            // The scan's block sums and the sort queue: compute only, so that the A-buffer
-            // pass's fragment stage does not count them against its storage bindings.
-            entries.push(layout::buffer(20, wgpu::ShaderStages::COMPUTE, storage));
-            entries.push(layout::buffer(21, wgpu::ShaderStages::COMPUTE, storage));
+            // The scan's block sums, the sort queue and the index: compute only, so that the
+            // A-buffer pass's fragment stage does not count them against its storage bindings.
+            for binding in [20, 21, 22] {
+                entries.push(layout::buffer(binding, wgpu::ShaderStages::COMPUTE, storage));
+            }
         }
         entries.extend(entries_store.layout_entries(stages, read_only));
         device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -178,6 +196,7 @@ impl PackedLists {
             self.entries.format.wgsl(),
             &self.entries.wgsl(1, true),
             &format!("const MOVING_LISTS: bool = {};", self.moving.is_some()),
+            &format!("const INDEX_BLOCKS: u32 = {}u;", self.texels().div_ceil(INDEX_BLOCK)),
             include_str!("packed_read.wgsl"),
         ]
         .join("\n")
@@ -197,10 +216,12 @@ impl PackedLists {
         let device = &gpu.device;
         let texels = 3 * texels_per_axis as u64;
         let binding = gpu.limits.max_storage_buffer_binding_size;
-        if (texels + 1) * 4 > binding || texels + 1 > u32::MAX as u64 {
+        // The offsets, and the index at most (every texel holding entries).
+        let most = ListSet::index_bytes(texels, texels + texels.div_ceil(INDEX_BLOCK)).max((texels + 1) * 4);
+        if most > binding || texels + 1 > u32::MAX as u64 {
             bail!(
-                "three {texels_per_axis}-texel A-buffers need {} MiB of offsets in one binding; the adapter allows {} MiB",
-                ((texels + 1) * 4) >> 20,
+                "three {texels_per_axis}-texel A-buffers need up to {} MiB of offsets in one binding; the adapter allows {} MiB",
+                most >> 20,
                 binding >> 20
             );
         }
@@ -269,6 +290,7 @@ impl PackedLists {
                 )],
             ),
             sort_long_serial: pipeline("sort_long_serial"),
+            index_lists: pipeline("index_lists"),
             long_sort,
         };
         lists.resize(gpu, 0)?;
@@ -290,11 +312,11 @@ impl PackedLists {
     fn bind(&mut self, gpu: &Gpu) {
         let capacity = self.entries.capacity;
         let texels = self.texels();
-        let moving_offsets = &self.moving.as_deref().unwrap_or(&self.lists).offsets;
+        let moving_index = &self.moving.as_deref().unwrap_or(&self.lists).index;
         let mut read = vec![
             entries::bind(0, &self.lists.params),
-            entries::bind(2, &self.lists.offsets),
-            entries::bind(3, moving_offsets),
+            entries::bind(2, &self.lists.index),
+            entries::bind(3, moving_index),
         ];
         read.extend(self.entries.bind_entries());
         self.read_group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -317,6 +339,7 @@ impl PackedLists {
                 entries::bind(3, &set.counters),
                 entries::bind(20, &set.block_sums),
                 entries::bind(21, &set.sort_queue),
+                entries::bind(22, &set.index),
             ];
             bound.extend(self.entries.bind_entries());
             set.group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -386,7 +409,7 @@ impl PackedLists {
     }
 
     /// After the fill: copies the per-axis starts into `geometry`'s counters, queues the texels
-    /// of two or more entries and sorts each by depth.
+    /// of two or more entries, sorts each by depth and indexes the lists for the trace.
     pub fn record_sort(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
         let set = self.set(geometry);
         for axis in 0..=3u64 {
@@ -418,12 +441,16 @@ impl PackedLists {
                 pass.dispatch_workgroups_indirect(&self.sort_args, 16);
             }
         }
+        drop(pass);
+        let index_blocks = self.texels().div_ceil(INDEX_BLOCK);
+        self.dispatch(encoder, set, &self.index_lists, groups_for(index_blocks));
     }
 
-    /// What `set`'s scan counted: where its entries end, and its texels of two or more.
-    fn read_scan(gpu: &Gpu, set: &ListSet) -> Result<(u64, u64)> {
+    /// What `set`'s scan counted: where its entries end, its texels of two or more and the
+    /// words of its index after the masks.
+    fn read_scan(gpu: &Gpu, set: &ListSet) -> Result<(u64, u64, u64)> {
         let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&set.counters, 0, COUNTERS * 4)?);
-        Ok((w[TOTAL] as u64, w[QUEUE_NEEDED] as u64))
+        Ok((w[TOTAL] as u64, w[QUEUE_NEEDED] as u64, w[LIST_WORDS] as u64))
     }
 
     /// After the scans of `built` have run: grows the storage to what the counts need if it
@@ -431,18 +458,29 @@ impl PackedLists {
     /// built (the static entries were filled in an earlier frame) it grows keeping the entries;
     /// otherwise it is sized afresh (shrunk when it holds more than twice the count). The moving
     /// meshes' entries get room for twice as many as now, so that their frame-to-frame changes
-    /// seldom grow it. Each built set's sort queue grows to the texels it has to sort. Returns
-    /// the count.
+    /// seldom grow it. Each built set's sort queue grows to the texels it has to sort, and its
+    /// index is sized to what it will hold (the moving set's with room for twice that, as its
+    /// entries). Returns the count.
     pub fn reserve_counted(&mut self, gpu: &Gpu, built: &[Geometry]) -> Result<u64> {
         let mut queues_grew = false;
+        let texels = self.texels();
         for &geometry in built {
-            let needed = Self::read_scan(gpu, self.set(geometry))?.1 * 4;
+            let (_, sorted, list_words) = Self::read_scan(gpu, self.set(geometry))?;
             let set = match geometry {
                 Geometry::Moving => self.moving.as_deref_mut().expect("moving lists (selective refresh)"),
                 Geometry::All | Geometry::Static => &mut self.lists,
             };
-            if needed > set.sort_queue.size() {
-                set.sort_queue = entries::storage_buffer(gpu, "packed sort queue", needed);
+            if sorted * 4 > set.sort_queue.size() {
+                set.sort_queue = entries::storage_buffer(gpu, "packed sort queue", sorted * 4);
+                queues_grew = true;
+            }
+            let index = ListSet::index_bytes(texels, list_words);
+            let room = match geometry {
+                Geometry::Moving => ListSet::index_bytes(texels, 2 * list_words),
+                _ => index,
+            };
+            if index > set.index.size() || room < set.index.size() / 2 {
+                set.index = entries::storage_buffer(gpu, "packed index", room);
                 queues_grew = true;
             }
         }
@@ -471,6 +509,29 @@ impl PackedLists {
         Ok(total)
     }
 
+    /// Makes the scene's (or the static meshes') offsets anew if `builds` build them and they
+    /// were let go (before the A-buffer pass records).
+    pub fn prepare(&mut self, gpu: &Gpu, builds: &[Geometry]) {
+        let bytes = (self.texels() + 1) * 4;
+        if self.lists.offsets.size() < bytes && builds.iter().any(|&g| g != Geometry::Moving) {
+            self.lists.offsets = entries::storage_buffer(gpu, "packed offsets", bytes);
+            self.bind(gpu);
+        }
+    }
+
+    /// Lets the scene's (or the static meshes') offsets and sort queue go once the lists are
+    /// sorted and indexed (the GPU keeps them until those commands have run), where the lists
+    /// are kept rather than rebuilt each frame: the trace reads the index. At M = 1024 the
+    /// offsets are 12.6 MB, the sphere's queue 2 MB. The moving meshes' set, built every
+    /// frame, keeps both.
+    pub fn release_build_buffers(&mut self, gpu: &Gpu) {
+        if self.lists.offsets.size() > entries::SMALLEST_BUFFER {
+            self.lists.offsets = entries::storage_buffer(gpu, "packed offsets", 0);
+            self.lists.sort_queue = entries::storage_buffer(gpu, "packed sort queue", 0);
+            self.bind(gpu);
+        }
+    }
+
     pub fn read_counters(&self, gpu: &Gpu) -> Result<PackedCounters> {
         let mut sum = PackedCounters::default();
         for set in std::iter::once(&self.lists).chain(self.moving.as_deref()) {
@@ -483,7 +544,7 @@ impl PackedLists {
         Ok(sum)
     }
 
-    /// Bytes of the per-texel offsets (which are the counts too) and sort queues (the layout's
+    /// Bytes of the lists' indexes and of the offsets and sort queues still held (the layout's
     /// memory beside the entries).
     pub fn offsets_bytes(&self) -> u64 {
         self.lists.bytes() + self.moving.as_deref().map_or(0, ListSet::bytes)
@@ -495,38 +556,49 @@ impl PackedLists {
     }
 
     /// Offsets and entries, for tests and debug images: each texel's entries (with moving
-    /// lists, the static ones, then the moving ones).
+    /// lists, the static ones, then the moving ones), as the trace finds them through the
+    /// lists' index.
     pub fn read_back(&self, gpu: &Gpu) -> Result<AbufferReadback> {
-        let texels = self.texels() as usize;
-        let offsets = |set: &ListSet| -> Result<Vec<u32>> {
-            let mut o: Vec<u32> =
-                bytemuck::pod_collect_to_vec(&gpu.read_buffer(&set.offsets, 0, set.offsets.size())?);
-            o.truncate(texels + 1);
-            Ok(o)
+        let texels = self.texels();
+        let ranges = |set: &ListSet| -> Result<Vec<std::ops::Range<usize>>> {
+            let index: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&set.index, 0, set.index.size())?);
+            Ok(index_ranges(&index, texels))
         };
-        let lists = AbufferReadback {
-            texels_per_axis: self.texels_per_axis,
-            offsets: offsets(&self.lists)?,
-            entries: self.entries.read_entries(gpu)?,
-        };
-        let Some(moving) = &self.moving else {
-            return Ok(lists);
-        };
-        let moving = offsets(moving)?;
-        let mut merged = AbufferReadback {
+        let sets: Vec<_> = std::iter::once(&self.lists)
+            .chain(self.moving.as_deref())
+            .map(ranges)
+            .collect::<Result<_>>()?;
+        let stored = self.entries.read_entries(gpu)?;
+        let mut lists = AbufferReadback {
             texels_per_axis: self.texels_per_axis,
             offsets: vec![0],
             entries: Vec::new(),
         };
-        for t in 0..texels {
-            for set in [&lists.offsets, &moving] {
-                let range = set[t] as usize..set[t + 1] as usize;
-                merged.entries.extend_from_slice(&lists.entries[range]);
+        for t in 0..texels as usize {
+            for set in &sets {
+                lists.entries.extend_from_slice(&stored[set[t].clone()]);
             }
-            merged.offsets.push(merged.entries.len() as u32);
+            lists.offsets.push(lists.entries.len() as u32);
         }
-        Ok(merged)
+        Ok(lists)
     }
+}
+
+/// Each texel's entries from the lists' index (`list_index` in `packed.wgsl`; the twin of
+/// `texel_entries` in `packed_read.wgsl`).
+fn index_ranges(index: &[u32], texels: u64) -> Vec<std::ops::Range<usize>> {
+    let blocks = texels.div_ceil(INDEX_BLOCK) as usize;
+    (0..texels as usize)
+        .map(|t| {
+            let (mask, at) = (index[2 * (t / 32)], index[2 * (t / 32) + 1]);
+            let bit = 1u32 << (t % 32);
+            if mask & bit == 0 {
+                return 0..0;
+            }
+            let word = 2 * blocks + (at + (mask & (bit - 1)).count_ones()) as usize;
+            index[word] as usize..index[word + 1] as usize
+        })
+        .collect()
 }
 
 /// A-buffers on the CPU in the packed form (the paged lists walked into it): texel t

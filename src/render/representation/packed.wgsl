@@ -15,7 +15,9 @@
 // 4. queue_sorts queues the texels of two or more entries and sort_texels orders each one's
 //    entries by depth (then by triangle, so that the order does not depend on the order in
 //    which fragments arrived), one invocation per queued texel (indirect: about a fifth of the
-//    texels hold two or more entries).
+//    texels hold two or more entries);
+// 5. index_lists writes what the trace reads instead of the 3·M² + 1 offsets: the lists' index
+//    (below), so that the offsets, like the sort queue, need not outlive the build.
 // The entry storage (entries.rs) prepends this with the lean entry (entry_lean.wgsl: depth and
 // triangle, 8 bytes) and the chunks' accessors.
 
@@ -40,6 +42,13 @@ struct PackedParams {
 // The texels to sort: short lists from the front, long ones from the back (sized from the
 // scan's QUEUE_NEEDED).
 @group(1) @binding(21) var<storage, read_write> sort_queue: array<u32>;
+// The index of the lists (step 5; packed_read.wgsl reads it): for each block of 32 texels two
+// words, a mask of the texels that hold entries and where the block's words begin in the
+// rest, and there, for each texel of the mask in turn, its first entry, then after the last
+// one that texel's end (so texel k of the mask holds entries words[k] .. words[k + 1]).
+// 2·⌈3·M² / 32⌉ + (texels holding entries + blocks holding entries) words: about two thirds
+// of the offsets' where a third of the texels are empty (sized from the scan's LIST_WORDS).
+@group(1) @binding(22) var<storage, read_write> list_index: array<u32>;
 // The sort's indirect arguments; its own group, as the sort reads them as such.
 @group(2) @binding(0) var<storage, read_write> sort_args: array<u32>;
 
@@ -51,6 +60,11 @@ const QUEUED: u32 = 2u;
 const QUEUED_LONG: u32 = 3u;
 // Where the entries end (the scan's total, after the set's base).
 const TOTAL: u32 = 7u;
+// The index's words after the masks (the scan's count), and those handed out (index_lists).
+const LIST_WORDS: u32 = 8u;
+const LIST_WORDS_TAKEN: u32 = 9u;
+// Texels per block of the index.
+const INDEX_BLOCK: u32 = 32u;
 // Lists longer than this are sorted by a whole workgroup (sort_long).
 const LONG_LIST: u32 = 64u;
 const SCAN_BLOCK: u32 = 1024u;
@@ -90,9 +104,13 @@ fn workgroup_exclusive_scan(local: u32, value: u32) -> u32 {
 }
 
 var<workgroup> queue_count: atomic<u32>;
+var<workgroup> texels_filled: atomic<u32>;
+// The scan block's 32 index blocks (8 lanes of 4 texels each): whether each holds entries.
+var<workgroup> index_blocks_filled: array<atomic<u32>, 32>;
 
 // Step 2a: each block's local exclusive sums in place of its counts, its total into
-// block_sums; the texels of two or more entries counted (one atomic add per workgroup). A
+// block_sums; the texels of two or more entries counted (one atomic add per workgroup), and
+// the index's words (one per texel holding entries, one more per index block holding any). A
 // block reads and writes only its own texels' words.
 @compute @workgroup_size(256)
 fn scan_blocks(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32,
@@ -102,15 +120,22 @@ fn scan_blocks(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocatio
     var before = array<u32, 4>(0u, 0u, 0u, 0u);
     var sum = 0u;
     var sorted = 0u;
+    var filled = 0u;
     for (var k = 0u; k < 4u; k++) {
         before[k] = sum;
         if block < packed.blocks && base + k < packed.texels {
             let n = atomicLoad(&offsets[base + k + 1u]);
             sum += n;
             sorted += u32(n >= 2u);
+            filled += u32(n > 0u);
         }
     }
     atomicAdd(&queue_count, sorted);
+    atomicAdd(&texels_filled, filled);
+    if filled > 0u {
+        atomicOr(&index_blocks_filled[local / (INDEX_BLOCK / 4u)], 1u);
+    }
+    // (Its barriers make the adds above visible to the lanes that read them below.)
     let lane_base = workgroup_exclusive_scan(local, sum);
     if block < packed.blocks {
         for (var k = 0u; k < 4u; k++) {
@@ -121,6 +146,10 @@ fn scan_blocks(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocatio
         if local == 255u {
             block_sums[block] = scan_lanes[255];
             atomicAdd(&packed_counters[QUEUE_NEEDED], atomicLoad(&queue_count));
+            atomicAdd(&packed_counters[LIST_WORDS], atomicLoad(&texels_filled));
+        }
+        if local < SCAN_BLOCK / INDEX_BLOCK && atomicLoad(&index_blocks_filled[local]) != 0u {
+            atomicAdd(&packed_counters[LIST_WORDS], 1u);
         }
     }
 }
@@ -458,5 +487,42 @@ fn sort_long_serial(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_w
             store_entry(begin + p, load_entry(begin + source));
             p = source;
         }
+    }
+}
+
+// Step 5 (after the sort): the lists' index (list_index, above) from the offsets, one
+// invocation per index block. A block takes its words with one atomic add, so blocks lie in
+// the order they ran; each block's texels lie in texel order.
+@compute @workgroup_size(256)
+fn index_lists(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let block = id.x + id.y * groups.x * 256u;
+    let blocks = (packed.texels + INDEX_BLOCK - 1u) / INDEX_BLOCK;
+    if block >= blocks {
+        return;
+    }
+    let first = block * INDEX_BLOCK;
+    var mask = 0u;
+    for (var k = 0u; k < INDEX_BLOCK; k++) {
+        if first + k < packed.texels && list_length(first + k) > 0u {
+            mask |= 1u << k;
+        }
+    }
+    var at = 0u;
+    if mask != 0u {
+        at = atomicAdd(&packed_counters[LIST_WORDS_TAKEN], countOneBits(mask) + 1u);
+    }
+    list_index[2u * block] = mask;
+    list_index[2u * block + 1u] = at;
+    var word = 2u * blocks + at;
+    var end = 0u;
+    for (var k = 0u; k < INDEX_BLOCK; k++) {
+        if (mask & (1u << k)) != 0u {
+            list_index[word] = min(atomicLoad(&offsets[first + k]), packed.capacity);
+            end = min(atomicLoad(&offsets[first + k + 1u]), packed.capacity);
+            word++;
+        }
+    }
+    if mask != 0u {
+        list_index[word] = end;
     }
 }

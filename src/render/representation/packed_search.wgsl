@@ -7,12 +7,9 @@
 fn search_texel(axis: u32, texel: vec2<u32>, w: vec2<f32>, t_here: f32, t_exit: f32, moving: bool) -> Hit {
     let m = params.grid.abuffer;
     let t = axis * m * m + texel.y * m + texel.x;
-    var end = offsets[t + 1u];
-    var lo = offsets[t];
-    if moving {
-        end = moving_offsets[t + 1u];
-        lo = moving_offsets[t];
-    }
+    let entries = texel_entries(t, moving);
+    var lo = entries.x;
+    let end = entries.y;
     if lo == end {
         work_empty_texels += 1u;
     }
