@@ -503,6 +503,7 @@ impl<'g> Renderer<'g> {
             //    per texel…
             if let Some(lists) = rep.abuffers.packed_mut() {
                 lists.prepare(gpu, builds);
+                lists.set_moving_region(gpu, moving_region);
             }
             self.profiler.scope(gpu, &mut encoder, Pass::Abuffers.name(), |enc| {
                 for &geometry in builds {

@@ -31,6 +31,13 @@ pub(in crate::render) struct PackedParams {
     blocks: u32,
     /// Where the set's entries start (the moving set's: after the static ones).
     base: u32,
+    /// The box (A-buffer texels x, y, z; inclusive) whose texels the index holds: the whole
+    /// A-buffers, or the moving meshes' box now ([`PackedLists::set_moving_region`]).
+    index_min: [u32; 3],
+    /// M.
+    side: u32,
+    index_max: [u32; 3],
+    _pad: u32,
 }
 
 /// The packed layout's counters after a frame.
@@ -58,11 +65,14 @@ struct ListSet {
     sort_queue: wgpu::Buffer,
     counters: wgpu::Buffer,
     params: wgpu::Buffer,
+    /// `PackedParams::index_min`, `index_max`.
+    index_box: [[u32; 3]; 2],
     group: Option<wgpu::BindGroup>,
 }
 
 impl ListSet {
-    fn new(gpu: &Gpu, texels: u64, label: &str) -> ListSet {
+    fn new(gpu: &Gpu, side: u32, label: &str) -> ListSet {
+        let texels = 3 * side as u64 * side as u64;
         let buffer = |what: &str, bytes| entries::storage_buffer(gpu, &format!("{label} {what}"), bytes);
         ListSet {
             offsets: buffer("offsets", (texels + 1) * 4),
@@ -78,6 +88,7 @@ impl ListSet {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
+            index_box: [[0; 3], [side - 1; 3]],
             group: None,
         }
     }
@@ -215,6 +226,7 @@ impl PackedLists {
     ) -> Result<PackedLists> {
         let device = &gpu.device;
         let texels = 3 * texels_per_axis as u64;
+        let side = texels_per_axis.isqrt();
         let binding = gpu.limits.max_storage_buffer_binding_size;
         // The offsets, and the index at most (every texel holding entries).
         let most = ListSet::index_bytes(texels, texels + texels.div_ceil(INDEX_BLOCK)).max((texels + 1) * 4);
@@ -262,8 +274,8 @@ impl PackedLists {
         let mut lists = PackedLists {
             texels_per_axis,
             long_keys,
-            lists: ListSet::new(gpu, texels, "packed"),
-            moving: moving.then(|| Box::new(ListSet::new(gpu, texels, "packed moving"))),
+            lists: ListSet::new(gpu, side, "packed"),
+            moving: moving.then(|| Box::new(ListSet::new(gpu, side, "packed moving"))),
             sort_args,
             sort_args_group,
             entries,
@@ -297,6 +309,11 @@ impl PackedLists {
         Ok(lists)
     }
 
+    /// M (the A-buffers are M × M).
+    fn side(&self) -> u32 {
+        self.texels_per_axis.isqrt()
+    }
+
     fn texels(&self) -> u64 {
         3 * self.texels_per_axis as u64
     }
@@ -324,6 +341,7 @@ impl PackedLists {
             layout: &self.read_layout,
             entries: &read,
         }));
+        let side = self.side();
         for set in std::iter::once(&mut self.lists).chain(self.moving.as_deref_mut()) {
             let params = PackedParams {
                 capacity: capacity as u32,
@@ -331,6 +349,10 @@ impl PackedLists {
                 blocks: texels.div_ceil(SCAN_BLOCK) as u32,
                 // The moving set's is written by its scan (after the static entries).
                 base: 0,
+                index_min: set.index_box[0],
+                side,
+                index_max: set.index_box[1],
+                _pad: 0,
             };
             gpu.queue.write_buffer(&set.params, 0, bytemuck::bytes_of(&params));
             let mut bound = vec![
@@ -507,6 +529,28 @@ impl PackedLists {
             self.bind(gpu);
         }
         Ok(total)
+    }
+
+    /// Selective refresh: the moving meshes' lists hold entries only in `region` (A-buffer
+    /// texels, [`super::abuffer::Abuffers::moving_region`]), the box the trace walks them in,
+    /// so their index is made over its texels alone (elsewhere its masks are cleared).
+    pub fn set_moving_region(&mut self, gpu: &Gpu, region: [glam::Vec3; 2]) {
+        let side = self.side();
+        let Some(moving) = self.moving.as_deref_mut() else {
+            return;
+        };
+        // One texel around: the trace's walk may search the texel its boundary lies on.
+        let clamp = |c: f32| (c.max(0.0) as u32).min(side - 1);
+        let index_box = [
+            region[0].to_array().map(|c| clamp(c.floor() - 1.0)),
+            region[1].to_array().map(|c| clamp(c.floor() + 1.0)),
+        ];
+        if moving.index_box != index_box {
+            moving.index_box = index_box;
+            let at = std::mem::offset_of!(PackedParams, index_min) as u64;
+            let words = [&index_box[0][..], &[side], &index_box[1][..], &[0]].concat();
+            gpu.queue.write_buffer(&moving.params, at, bytemuck::cast_slice(&words));
+        }
     }
 
     /// Makes the scene's (or the static meshes') offsets anew if `builds` build them and they

@@ -31,6 +31,12 @@ struct PackedParams {
     // Where this set's entries start: 0, or (the moving meshes' lists, selective refresh)
     // after the static entries.
     base: u32,
+    // The box (A-buffer texels x, y, z; inclusive) whose texels index_lists indexes: the
+    // whole A-buffers, or the moving meshes' box now (the only one the trace walks them in).
+    index_min: vec3<u32>,
+    // M.
+    side: u32,
+    index_max: vec3<u32>,
 }
 
 @group(1) @binding(0) var<uniform> packed: PackedParams;
@@ -490,9 +496,45 @@ fn sort_long_serial(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_w
     }
 }
 
+// The box the index covers (PackedParams) in the projection down `axis` (grid.wgsl's
+// to_uvw): its (u, v) from, to, inclusive.
+fn index_box_uv(axis: u32) -> vec4<u32> {
+    switch axis {
+        case 0u: { return vec4<u32>(packed.index_min.yz, packed.index_max.yz); }
+        case 1u: { return vec4<u32>(packed.index_min.zx, packed.index_max.zx); }
+        default: { return vec4<u32>(packed.index_min.xy, packed.index_max.xy); }
+    }
+}
+
+// Texel t's axis and (u, v).
+fn texel_uv(t: u32) -> vec3<u32> {
+    let per_axis = packed.side * packed.side;
+    return vec3<u32>(t / per_axis, t % packed.side, (t % per_axis) / packed.side);
+}
+
+fn in_index_box(t: u32) -> bool {
+    let at = texel_uv(t);
+    let b = index_box_uv(at.x);
+    return all(at.yz >= b.xy) && all(at.yz <= b.zw);
+}
+
+// Whether index block `first` … `last` (texels) may hold texels of the box: where it lies in
+// one row (M a multiple of 32, as the paper's), whether its row and columns meet the box's,
+// without a test per texel (the moving meshes' box is a small part of the A-buffers).
+fn block_meets_index_box(first: u32, last: u32) -> bool {
+    let a = texel_uv(first);
+    let z = texel_uv(last);
+    if a.x != z.x || a.z != z.z {
+        return true;
+    }
+    let b = index_box_uv(a.x);
+    return a.z >= b.y && a.z <= b.w && z.y >= b.x && a.y <= b.z;
+}
+
 // Step 5 (after the sort): the lists' index (list_index, above) from the offsets, one
-// invocation per index block. A block takes its words with one atomic add, so blocks lie in
-// the order they ran; each block's texels lie in texel order.
+// invocation per index block, over the texels of the box the index covers (elsewhere the
+// masks are cleared). A block takes its words with one atomic add, so blocks lie in the
+// order they ran; each block's texels lie in texel order.
 @compute @workgroup_size(256)
 fn index_lists(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let block = id.x + id.y * groups.x * 256u;
@@ -502,8 +544,9 @@ fn index_lists(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgr
     }
     let first = block * INDEX_BLOCK;
     var mask = 0u;
-    for (var k = 0u; k < INDEX_BLOCK; k++) {
-        if first + k < packed.texels && list_length(first + k) > 0u {
+    let meets = block_meets_index_box(first, min(first + INDEX_BLOCK, packed.texels) - 1u);
+    for (var k = 0u; k < INDEX_BLOCK && meets; k++) {
+        if first + k < packed.texels && in_index_box(first + k) && list_length(first + k) > 0u {
             mask |= 1u << k;
         }
     }
