@@ -371,3 +371,62 @@ fn what_overflowed_is_rebuilt() {
     assert!(!built(&stats, scene.triangle_count() as u64) && stats.abuffer.regrowths == 0);
     assert_eq!(again, first);
 }
+
+/// At M = 512 a row of texels is two of the packed scan's workgroups of 256, so the box the
+/// moving meshes' lists are scanned, sorted and indexed over cuts rows between workgroups (at
+/// M = 256 every workgroup is a whole row): the kept static entries stay as they were and the
+/// image is the one a full rebuild gives, frame after frame.
+#[test]
+fn only_what_moves_is_rebuilt_packed_rows_longer_than_a_workgroup() {
+    let gpu = common::gpu();
+    let scene = srrt::scene::load("sphere-animated").unwrap();
+    let moving_ids: HashSet<u32> = scene
+        .triangles()
+        .filter(|t| t.mesh.motion.is_some())
+        .map(|t| t.id)
+        .collect();
+    let make = |refresh| {
+        let settings = RenderSettings {
+            voxels: Some(32),
+            abuffer: 512,
+            layout: AbufferLayout::Packed,
+            refresh,
+            ..RenderSettings::new(SIZE.0, SIZE.1)
+        };
+        Renderer::with_settings(&gpu, &scene, settings).unwrap()
+    };
+    let (mut moving, mut all) = (make(Refresh::Moving), make(Refresh::All));
+    let view = scene.view(None).unwrap().at(0.0);
+    let camera = Camera::new(&view, SIZE.0, SIZE.1, scene.bounds_at(0.0));
+    // Per texel, the static meshes' entries (depth bits, triangle), in stored order.
+    let static_entries = |r: &Renderer| {
+        let lists = r.last_representation().unwrap().abuffers.read_back(r.gpu()).unwrap();
+        (0..lists.offsets.len() - 1)
+            .map(|t| {
+                lists
+                    .list(t)
+                    .iter()
+                    .filter(|e| !moving_ids.contains(&e.triangle_id))
+                    .map(|e| (e.depth.to_bits(), e.triangle_id))
+                    .collect::<Vec<_>>()
+            })
+            .collect::<Vec<_>>()
+    };
+    let mut first = None;
+    for i in 0..4 {
+        let t = i as f32 * 0.73;
+        let mut shoot = |r: &mut Renderer| {
+            r.set_time(t);
+            let stats = r.render(&camera, &view.name, Scenario::Selective).unwrap();
+            assert_eq!(stats.abuffer.overflow, 0, "frame {i}");
+            r.read_output().unwrap()
+        };
+        let (image, expected) = (shoot(&mut moving), shoot(&mut all));
+        assert!(image == expected, "frame {i} (t = {t}): the image of a full rebuild");
+        let kept = static_entries(&moving);
+        match &first {
+            None => first = Some(kept),
+            Some(first) => assert!(first == &kept, "frame {i}: the kept static entries changed"),
+        }
+    }
+}

@@ -83,7 +83,9 @@ fn store_fragment(texel: u32, axis: u32, e: Entry) {
     if !FILL {
         return;
     }
-    if slot >= packed.capacity {
+    // Outside the box the scan skipped (the moving meshes' lists: where they are now) a slot
+    // would be no slot of this set's: counted as lost rather than written.
+    if slot >= packed.capacity || !in_index_box(texel) {
         atomicAdd(&packed_counters[OVERFLOWED], 1u);
         return;
     }
@@ -123,6 +125,15 @@ fn scan_blocks(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocatio
                @builtin(num_workgroups) groups: vec3<u32>) {
     let block = group.x + group.y * groups.x;
     let base = block * SCAN_BLOCK + local * 4u;
+    // Outside the box every count is 0 (as cleared) and so is every local sum: nothing to read
+    // or write but the block's total.
+    let first = block * SCAN_BLOCK;
+    if block < packed.blocks && !texels_meet_index_box(first, min(first + SCAN_BLOCK, packed.texels) - 1u) {
+        if local == 0u {
+            block_sums[block] = 0u;
+        }
+        return;
+    }
     var before = array<u32, 4>(0u, 0u, 0u, 0u);
     var sum = 0u;
     var sorted = 0u;
@@ -188,10 +199,17 @@ fn scan_block_sums(@builtin(local_invocation_index) local: u32) {
 }
 
 // Step 2c: the block offsets added to the local ones: offsets[t + 1] is texel t's start.
+// Only where something reads them: the box's texels and the one before each (whose word is
+// its start), and the axes' first texels (the per-axis counts; record_sort).
 @compute @workgroup_size(256)
-fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>,
+            @builtin(num_workgroups) groups: vec3<u32>) {
     let t = id.x + id.y * groups.x * 256u;
-    if t < packed.texels {
+    let first = (group.x + group.y * groups.x) * 256u;
+    let last = min(first + 256u, packed.texels - 1u);
+    let per_axis = packed.side * packed.side;
+    let needed = texels_meet_index_box(first, last) || (first + 256u) / per_axis != first / per_axis;
+    if t < packed.texels && needed {
         atomicAdd(&offsets[t + 1u], block_sums[t / SCAN_BLOCK] + packed.base);
     }
     if t == 0u {
@@ -205,11 +223,18 @@ var<workgroup> queue_base: u32;
 // per workgroup); long lists are few: one atomic add each.
 @compute @workgroup_size(256)
 fn queue_sorts(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
-               @builtin(num_workgroups) groups: vec3<u32>) {
+               @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let t = id.x + id.y * groups.x * 256u;
+    // Outside the box no list holds anything (and the scan left its offsets unread).
+    let first = (group.x + group.y * groups.x) * 256u;
+    if first < packed.texels && !texels_meet_index_box(first, min(first + 256u, packed.texels) - 1u) {
+        return;
+    }
     var queued = false;
     var slot = 0u;
-    if t < packed.texels {
+    // Per texel too: the scan leaves the words of texels outside the box unwritten, so a
+    // texel there has no length to read even where its neighbours in the row are inside.
+    if t < packed.texels && in_index_box(t) {
         let n = list_length(t);
         queued = n >= 2u && n <= LONG_LIST;
         if n > LONG_LIST {
@@ -518,16 +543,20 @@ fn in_index_box(t: u32) -> bool {
     return all(at.yz >= b.xy) && all(at.yz <= b.zw);
 }
 
-// Whether index block `first` … `last` (texels) may hold texels of the box: where it lies in
-// one row (M a multiple of 32, as the paper's), whether its row and columns meet the box's,
-// without a test per texel (the moving meshes' box is a small part of the A-buffers).
-fn block_meets_index_box(first: u32, last: u32) -> bool {
+// Whether texels `first` … `last` may include texels of the box, without a test per texel
+// (the moving meshes' box is a small part of the A-buffers): in one row, whether the row and
+// the columns meet the box's; over several rows of one axis, whether the rows do; over two
+// axes, yes.
+fn texels_meet_index_box(first: u32, last: u32) -> bool {
     let a = texel_uv(first);
     let z = texel_uv(last);
-    if a.x != z.x || a.z != z.z {
+    if a.x != z.x {
         return true;
     }
     let b = index_box_uv(a.x);
+    if a.z != z.z {
+        return z.z >= b.y && a.z <= b.w;
+    }
     return a.z >= b.y && a.z <= b.w && z.y >= b.x && a.y <= b.z;
 }
 
@@ -544,7 +573,7 @@ fn index_lists(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgr
     }
     let first = block * INDEX_BLOCK;
     var mask = 0u;
-    let meets = block_meets_index_box(first, min(first + INDEX_BLOCK, packed.texels) - 1u);
+    let meets = texels_meet_index_box(first, min(first + INDEX_BLOCK, packed.texels) - 1u);
     for (var k = 0u; k < INDEX_BLOCK && meets; k++) {
         if first + k < packed.texels && in_index_box(first + k) && list_length(first + k) > 0u {
             mask |= 1u << k;
