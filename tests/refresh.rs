@@ -415,7 +415,7 @@ fn only_what_moves_is_rebuilt_packed_rows_longer_than_a_workgroup() {
     let mut first = None;
     for i in 0..4 {
         let t = i as f32 * 0.73;
-        let mut shoot = |r: &mut Renderer| {
+        let shoot = |r: &mut Renderer| {
             r.set_time(t);
             let stats = r.render(&camera, &view.name, Scenario::Selective).unwrap();
             assert_eq!(stats.abuffer.overflow, 0, "frame {i}");
