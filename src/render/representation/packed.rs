@@ -533,7 +533,8 @@ impl PackedLists {
 
     /// Selective refresh: the moving meshes' lists hold entries only in `region` (A-buffer
     /// texels, [`super::abuffer::Abuffers::moving_region`]), the box the trace walks them in,
-    /// so their index is made over its texels alone (elsewhere its masks are cleared).
+    /// so they are scanned, queued for the sort and indexed over its texels alone (elsewhere
+    /// the index's masks are cleared; `in_index_box` in `packed.wgsl`).
     pub fn set_moving_region(&mut self, gpu: &Gpu, region: [glam::Vec3; 2]) {
         let side = self.side();
         let Some(moving) = self.moving.as_deref_mut() else {
