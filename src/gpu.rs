@@ -277,7 +277,12 @@ impl Gpu {
 
     /// Reads mip 0 of a 2D texture (which needs `COPY_SRC`) as tightly packed rows.
     pub fn read_texture(&self, texture: &wgpu::Texture) -> Result<Vec<u8>> {
-        let (w, h) = (texture.width(), texture.height());
+        self.read_texture_level(texture, 0)
+    }
+
+    /// Mip level `level` of a 2D texture, row-major, rows unpadded.
+    pub fn read_texture_level(&self, texture: &wgpu::Texture, level: u32) -> Result<Vec<u8>> {
+        let (w, h) = ((texture.width() >> level).max(1), (texture.height() >> level).max(1));
         let texel = texture
             .format()
             .block_copy_size(None)
@@ -292,7 +297,10 @@ impl Gpu {
         });
         let mut enc = self.device.create_command_encoder(&Default::default());
         enc.copy_texture_to_buffer(
-            texture.as_image_copy(),
+            wgpu::TexelCopyTextureInfo {
+                mip_level: level,
+                ..texture.as_image_copy()
+            },
             wgpu::TexelCopyBufferInfo {
                 buffer: &staging,
                 layout: wgpu::TexelCopyBufferLayout {
@@ -301,7 +309,11 @@ impl Gpu {
                     rows_per_image: Some(h),
                 },
             },
-            texture.size(),
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
         );
         self.queue.submit([enc.finish()]);
         let data = self.map_read(&staging)?;

@@ -68,6 +68,19 @@ pub struct RepresentationArgs {
     /// 1/32 pixel, away from the exact reference (Sponza 0.108% → 0.141% perceptible).
     #[arg(long)]
     pub snap_vertices: bool,
+    /// Screen space first: march each first-bounce reflection ray across the screen over a
+    /// depth pyramid, take the hit where the camera saw the way empty (the pixel's triangle met
+    /// exactly), and trace in world space only the rays the screen cannot answer, from where
+    /// the screen left them.
+    #[arg(long, value_enum, default_value_t = Switch::Off)]
+    pub screen_space: Switch,
+}
+
+/// A switch on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    On,
+    Off,
 }
 
 impl RepresentationArgs {
@@ -80,6 +93,7 @@ impl RepresentationArgs {
             refresh: self.refresh,
             trace_chunk: self.trace_chunk,
             snap_vertices: self.snap_vertices,
+            screen_space: self.screen_space == Switch::On,
             ..RenderSettings::new(size.width, size.height)
         }
     }

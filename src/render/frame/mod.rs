@@ -17,6 +17,7 @@
 
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
+use crate::render::deferred::depth_pyramid::DepthPyramid;
 use crate::render::deferred::gbuffer::{GBuffer, GBufferPass};
 use crate::render::deferred::shade::{Output, ShadePass};
 use crate::render::representation::abuffer::{
@@ -100,6 +101,8 @@ pub struct Renderer<'g> {
     gbuffer: GBuffer,
     output: Output,
     gbuffer_pass: GBufferPass,
+    /// The G-buffer's depths for the trace's screen-space stage.
+    depth_pyramid: DepthPyramid,
     shade_pass: ShadePass,
     representation: Option<Representation>,
     /// What scenario `bvh` builds its tree from, until it first runs; then its tree and trace.
@@ -131,6 +134,7 @@ impl<'g> Renderer<'g> {
         let scene_gpu = SceneGpu::new(gpu, scene)?;
         let animate = AnimatePass::new(gpu, scene, &scene_gpu);
         let (static_bounds, moving_bounds) = (scene.static_bounds(), scene.swept_moving_bounds());
+        let gbuffer = GBuffer::new(gpu, width, height, !scene_gpu.plain_blend);
         let renderer = Renderer {
             gpu,
             settings,
@@ -143,7 +147,8 @@ impl<'g> Renderer<'g> {
             triangles: scene.triangle_count(),
             degenerate_triangles: scene.report.degenerate_triangles,
             fragments: FragmentEstimate::of(scene),
-            gbuffer: GBuffer::new(gpu, width, height, !scene_gpu.plain_blend),
+            depth_pyramid: DepthPyramid::new(gpu, &gbuffer),
+            gbuffer,
             output: Output::new(gpu, width, height),
             gbuffer_pass: GBufferPass::new(gpu, &scene_gpu),
             shade_pass: ShadePass::new(gpu, &scene_gpu),
@@ -193,7 +198,7 @@ impl<'g> Renderer<'g> {
             let trace = TracePass::new(
                 self.gpu,
                 &self.scene,
-                &self.gbuffer,
+                (&self.gbuffer, &self.depth_pyramid),
                 Traversal::Representation {
                     voxels: &voxels,
                     entries: abuffers.read_access(),
@@ -226,6 +231,11 @@ impl<'g> Renderer<'g> {
         self.settings.refresh = refresh;
     }
 
+    /// Whether later frames march the first bounce on the screen first.
+    pub fn set_screen_space(&mut self, on: bool) {
+        self.settings.screen_space = on;
+    }
+
     /// Scenario `bvh`'s tree and trace, made on first use (its tree is built by the frame).
     fn bvh_trace(&mut self) -> &mut BvhTrace {
         if self.bvh.is_none() {
@@ -233,7 +243,8 @@ impl<'g> Renderer<'g> {
             let bvh = Bvh::new(self.gpu, geometry);
             let traversal = Traversal::Bvh(&bvh.layout);
             let chunk = self.settings.trace_chunk;
-            let trace = TracePass::new(self.gpu, &self.scene, &self.gbuffer, traversal, chunk);
+            let screen = (&self.gbuffer, &self.depth_pyramid);
+            let trace = TracePass::new(self.gpu, &self.scene, screen, traversal, chunk);
             self.bvh = Some(BvhTrace { bvh, trace });
         }
         self.bvh.as_mut().expect("just made")
@@ -553,6 +564,7 @@ impl<'g> Renderer<'g> {
             (None, None) => None,
         };
         if let Some((trace, traversal)) = tracer {
+            let screen_space = self.settings.screen_space;
             let offset = self.origin_offset * self.settings.abuffer as f32 / self.scene_box.size;
             trace.prepare(
                 gpu,
@@ -563,15 +575,26 @@ impl<'g> Renderer<'g> {
                     origin_offset: offset,
                     grid: trace_grid,
                     moving_region,
+                    screen_space,
+                    view_proj: camera.view_proj(),
                 },
             );
+            // The depths the screen-space stage marches over.
+            if screen_space {
+                self.depth_pyramid.prepare(gpu, camera);
+                self.profiler
+                    .scope(gpu, &mut encoder, Pass::DepthPyramid.name(), |enc| {
+                        self.depth_pyramid.record(enc)
+                    });
+            }
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,
             //    bvh), compacted into a list that sizes the trace's indirect dispatch.
             self.profiler.scope(gpu, &mut encoder, Pass::Compact.name(), |enc| {
                 trace.record_compaction(enc, &self.scene)
             });
-            // 5. Ray tracing: voxels, then the dominant A-buffer (§3.1.2); or the BVH. In chunks
-            //    of rays, each its own submission (a GPU's watchdog).
+            // 5. Ray tracing: with the screen-space stage, the first bounce on the screen first;
+            //    then voxels and the dominant A-buffer (§3.1.2), or the BVH. In chunks of rays,
+            //    each its own submission (a GPU's watchdog).
             self.profiler.scope(gpu, &mut encoder, Pass::Trace.name(), |enc| {
                 trace.record_trace(gpu, enc, &self.scene, traversal)
             });

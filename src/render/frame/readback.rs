@@ -154,6 +154,11 @@ impl<'g> Renderer<'g> {
         Ok(reflection_rays(&self.read_gbuffer()?, texel, self.origin_offset))
     }
 
+    /// The last frame's depth pyramid (the last frame that marched the screen built it).
+    pub fn read_depth_pyramid(&self) -> Result<Vec<crate::render::deferred::depth_pyramid::PyramidLevel>> {
+        self.depth_pyramid.read(self.gpu)
+    }
+
     /// The last frame's G-buffer.
     pub fn read_gbuffer(&self) -> Result<GBufferReadback> {
         self.gbuffer.read(self.gpu)

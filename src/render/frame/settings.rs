@@ -91,6 +91,9 @@ pub struct RenderSettings {
     /// Snap the G-buffer's vertices to 1/16 pixel, as the coarsest rasterizer would, so that
     /// images from different drivers agree at silhouettes (`gbuffer.wgsl`).
     pub snap_vertices: bool,
+    /// March each first-bounce ray on the screen first, over a depth pyramid, and trace in
+    /// world space only what the screen cannot tell (`trace/screen_space.wgsl`).
+    pub screen_space: bool,
 }
 
 impl RenderSettings {
@@ -108,6 +111,7 @@ impl RenderSettings {
             refresh: Refresh::Moving,
             trace_chunk: TRACE_CHUNK_RAYS,
             snap_vertices: false,
+            screen_space: false,
         }
     }
 }

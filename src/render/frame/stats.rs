@@ -85,6 +85,8 @@ pub enum Pass {
     /// On the CPU, in the frames that build scenario `bvh`'s tree.
     BvhBuild,
     Compact,
+    /// The screen-space stage's depth pyramid (with `--screen-space on`).
+    DepthPyramid,
     Trace,
     Shade,
 }
@@ -99,7 +101,7 @@ pub enum Table2Group {
 }
 
 impl Pass {
-    pub const ALL: [Pass; 12] = [
+    pub const ALL: [Pass; 13] = [
         Pass::Animate,
         Pass::Gbuffer,
         Pass::Voxels,
@@ -110,6 +112,7 @@ impl Pass {
         Pass::Census,
         Pass::BvhBuild,
         Pass::Compact,
+        Pass::DepthPyramid,
         Pass::Trace,
         Pass::Shade,
     ];
@@ -127,6 +130,7 @@ impl Pass {
             Pass::Census => "census",
             Pass::BvhBuild => "bvh_build",
             Pass::Compact => "compact",
+            Pass::DepthPyramid => "depth_pyramid",
             Pass::Trace => "trace",
             Pass::Shade => "shade",
         }
@@ -143,7 +147,8 @@ impl Pass {
             | Pass::AbufferSort
             | Pass::BvhBuild => Some(Construction),
             Pass::Gbuffer => Some(Deferred),
-            Pass::Trace => Some(RayTracing),
+            // The pyramid serves only the trace.
+            Pass::Trace | Pass::DepthPyramid => Some(RayTracing),
             Pass::Animate | Pass::Compact | Pass::Shade => Some(Others),
             Pass::Census => None,
         }

@@ -1,11 +1,13 @@
 //! Ray-traced reflections (the paper's §3.1.2, §3.2.2; `trace.wgsl`): compaction of the pixels
 //! to trace, indirect dispatch, and the trace — through voxels and A-buffers
 //! (`trace_grid.wgsl`, with the layout's search from `representation/`) or, for the peer
-//! scenario `bvh`, through a BVH (`trace_bvh.wgsl`, the tree built by `bvh`).
+//! scenario `bvh`, through a BVH (`trace_bvh.wgsl`, the tree built by `bvh`); with the
+//! screen-space stage (`screen_space.wgsl`), the first bounce is asked of the screen first.
 
 pub mod bvh;
 
 use crate::gpu::{Gpu, layout};
+use crate::render::deferred::depth_pyramid::DepthPyramid;
 use crate::render::deferred::gbuffer::{GBuffer, GBufferReadback, Target};
 use crate::render::representation::abuffer::ReadAccess;
 use crate::render::representation::entries;
@@ -15,7 +17,7 @@ use crate::render::scene_gpu::{GpuVertex, SceneGpu, VERTEX_WGSL};
 use crate::scene::Bounds;
 use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 use serde::Serialize;
 
 /// Closer than this (A-buffer texels) a plane is the one the ray leaves, not one it meets
@@ -74,7 +76,7 @@ pub fn reflection_rays(gbuffer: &GBufferReadback, texel: f32, offset: f32) -> Ve
 }
 
 /// Words of the trace's counters: pixels listed, then (low, high) pairs (`trace.wgsl`).
-const COUNTER_WORDS: u64 = 16;
+const COUNTER_WORDS: u64 = 20;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -90,11 +92,15 @@ pub(in crate::render) struct TraceParams {
     chunk_rays: u32,
     /// How far rays start off their surface (texels; [`origin_offset`]).
     origin_offset: f32,
-    _pad: [u32; 3],
+    /// 1: the screen-space stage first.
+    screen_space: u32,
+    _pad: [u32; 2],
     grid: GridUniform,
     /// Selective refresh of the packed layout: the box (min, max; A-buffer texels) of the
     /// moving meshes' lists.
     moving_region: [[f32; 4]; 2],
+    /// The G-buffer's camera.
+    view_proj: [[f32; 4]; 4],
 }
 
 /// Rays per submission of the trace, by default. The trace is split into submissions of at most
@@ -127,6 +133,11 @@ pub struct TraceFrame {
     /// Selective refresh of the packed layout: the box (min, max; A-buffer texels) that holds
     /// the moving meshes' fragments now (`Abuffers::moving_region`); unused otherwise.
     pub moving_region: [Vec3; 2],
+    /// Whether the first bounce is marched on the screen first (then the depth pyramid is this
+    /// frame's).
+    pub screen_space: bool,
+    /// The G-buffer's camera.
+    pub view_proj: Mat4,
 }
 
 /// Which pixels the compaction lists for the trace.
@@ -191,10 +202,17 @@ fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu:
 }
 
 impl TracePass {
-    /// The trace of the G-buffer's pixels through `traversal`; `chunk_rays`: rays per
-    /// submission (clamped to 64‥[`MAX_CHUNK_RAYS`], rounded up to whole dynamic-offset steps
-    /// of the pixel list).
-    pub fn new(gpu: &Gpu, scene: &SceneGpu, gbuffer: &GBuffer, traversal: Traversal, chunk_rays: u32) -> TracePass {
+    /// The trace of the G-buffer's pixels through `traversal`, with `pyramid` (the G-buffer's)
+    /// for the screen-space stage; `chunk_rays`: rays per submission (clamped to
+    /// 64‥[`MAX_CHUNK_RAYS`], rounded up to whole dynamic-offset steps of the pixel list).
+    pub fn new(
+        gpu: &Gpu,
+        scene: &SceneGpu,
+        screen: (&GBuffer, &DepthPyramid),
+        traversal: Traversal,
+        chunk_rays: u32,
+    ) -> TracePass {
+        let (gbuffer, pyramid) = screen;
         let device = &gpu.device;
         let (width, height) = (gbuffer.width, gbuffer.height);
         let pixels = width as u64 * height as u64;
@@ -209,11 +227,13 @@ impl TracePass {
         let constants = constants_wgsl();
         let common = [scene.shading_wgsl.as_str(), grid::WGSL, VERTEX_WGSL, &constants];
         let trace = include_str!("trace.wgsl");
+        let screen_space = include_str!("screen_space.wgsl");
         let (module, traversal_layout, voxels) = match &traversal {
             Traversal::Representation { voxels, entries } => {
                 let parts = [
                     &entries.wgsl,
                     trace,
+                    screen_space,
                     include_str!("trace_grid.wgsl"),
                     entries.search_wgsl,
                 ];
@@ -223,7 +243,7 @@ impl TracePass {
             Traversal::Bvh(layout) => {
                 let module = gpu.shader(
                     "trace.wgsl",
-                    &[&common[..], &[trace, include_str!("trace_bvh.wgsl")]].concat(),
+                    &[&common[..], &[trace, screen_space, include_str!("trace_bvh.wgsl")]].concat(),
                 );
                 (module, *layout, None)
             }
@@ -270,6 +290,7 @@ impl TracePass {
                 ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                 count: None,
             },
+            tex(16),
         ];
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("trace"),
@@ -375,6 +396,10 @@ impl TracePass {
                 binding: 15,
                 resource: wgpu::BindingResource::Sampler(&scene.hit_textures.sampler),
             },
+            wgpu::BindGroupEntry {
+                binding: 16,
+                resource: wgpu::BindingResource::TextureView(&pyramid.view),
+            },
         ];
         let states = voxels.map(|v| entries::bind(2, &v.states));
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -410,6 +435,8 @@ impl TracePass {
             origin_offset,
             grid,
             moving_region,
+            screen_space,
+            view_proj,
         } = *frame;
         let (all_covered, region_rows, region_period) = match set {
             TraceSet::Reflective => (false, 1, 1),
@@ -426,9 +453,11 @@ impl TracePass {
             pixel_angle,
             chunk_rays: self.chunk_rays,
             origin_offset,
-            _pad: [0; 3],
+            screen_space: screen_space as u32,
+            _pad: [0; 2],
             grid,
             moving_region: moving_region.map(|p| p.extend(0.0).into()),
+            view_proj: view_proj.to_cols_array_2d(),
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
     }
@@ -495,6 +524,8 @@ impl TracePass {
                 nodes_visited: pair(10),
                 voxels_visited: pair(12),
                 empty_texels: pair(14),
+                screen_space_hits: pair(16),
+                screen_space_steps: pair(18),
                 submissions: 0,
             },
         ))
@@ -522,6 +553,10 @@ pub struct TraceStats {
     /// Of `texels_visited`: texels whose list (in the searched layout, or the moving meshes'
     /// lists) held no entry.
     pub empty_texels: u64,
+    /// First-bounce rays the screen-space stage resolved (the rest went on in world space).
+    pub screen_space_hits: u64,
+    /// Depth-pyramid lookups of the screen-space stage.
+    pub screen_space_steps: u64,
     /// Submissions the trace was split into (chunks of at most `RenderSettings::trace_chunk`
     /// rays; a GPU's watchdog).
     pub submissions: u64,
@@ -538,6 +573,8 @@ impl std::ops::Add for TraceStats {
             nodes_visited: self.nodes_visited + o.nodes_visited,
             voxels_visited: self.voxels_visited + o.voxels_visited,
             empty_texels: self.empty_texels + o.empty_texels,
+            screen_space_hits: self.screen_space_hits + o.screen_space_hits,
+            screen_space_steps: self.screen_space_steps + o.screen_space_steps,
             submissions: self.submissions + o.submissions,
         }
     }
@@ -553,15 +590,24 @@ impl TraceStats {
     /// One line for people: the work per traced ray.
     pub fn summary(&self, rays: u64) -> String {
         let per = |v: u64| v as f64 / rays.max(1) as f64;
+        let screen = if self.screen_space_steps > 0 {
+            format!(
+                "screen space: {:.1}% of the rays resolved, {:.1} pyramid lookups per ray; ",
+                100.0 * per(self.screen_space_hits),
+                per(self.screen_space_steps)
+            )
+        } else {
+            String::new()
+        };
         if self.nodes_visited > 0 {
             return format!(
-                "trace per ray: {:.1} BVH nodes visited, {:.1} triangle tests",
+                "{screen}trace per ray: {:.1} BVH nodes visited, {:.1} triangle tests",
                 per(self.nodes_visited),
                 per(self.exact_tests)
             );
         }
         format!(
-            "trace per ray: {:.1} voxels, {:.1} texels ({:.1} empty), {:.1} entries loaded, {:.1} in the depth window, {:.1} exact tests",
+            "{screen}trace per ray: {:.1} voxels, {:.1} texels ({:.1} empty), {:.1} entries loaded, {:.1} in the depth window, {:.1} exact tests",
             per(self.voxels_visited),
             per(self.texels_visited),
             per(self.empty_texels),

@@ -6,8 +6,11 @@
 // not the screen. `trace` reflects the eye ray about the G-buffer normal and follows it with
 // `trace_ray`, which the traversal that follows this file defines: through the voxels and
 // A-buffers (trace_grid.wgsl, with the layout's texel search) or through a BVH
-// (trace_bvh.wgsl); the hit is shaded here, the same way for both. Every loop has a fixed bound.
-// Prepended by shading.wgsl (group 0), grid.wgsl, vertex.wgsl and the traversal's group 1.
+// (trace_bvh.wgsl); the hit is shaded here, the same way for both. With the screen-space stage
+// on, the first bounce asks the screen first (screen_space.wgsl) and the traversal only where
+// the screen cannot tell, from where the screen left the ray. Every loop has a fixed bound.
+// Prepended by shading.wgsl (group 0), grid.wgsl, vertex.wgsl and the traversal's group 1;
+// followed by screen_space.wgsl and the traversal.
 
 struct TraceParams {
     width: u32,
@@ -24,12 +27,16 @@ struct TraceParams {
     chunk_rays: u32,
     // Rays start this far (texels) off their surface: the reference's ε (trace/mod.rs).
     origin_offset: f32,
+    // 1: the first bounce is marched on the screen first (screen_space.wgsl).
+    screen_space: u32,
     // The scene box and the texel units the rays are measured in (the voxels' grid, copied:
     // one binding for all the trace's parameters).
     grid: Grid,
     // Selective refresh of the packed layout: the box (min, max; A-buffer texels) that holds
     // the moving meshes now, which the trace walks apart (trace_grid.wgsl).
     moving_region: array<vec4<f32>, 2>,
+    // The G-buffer's camera (the screen-space stage projects the rays with it).
+    view_proj: mat4x4<f32>,
 }
 
 // Storage, not uniform: see trace/mod.rs (lavapipe's inline uniforms).
@@ -40,7 +47,8 @@ struct TraceParams {
 @group(2) @binding(6) var g_ray_origin_power: texture_2d<f32>;
 // [0]: pixels listed; then 64-bit (low, high) frame totals of the trace's work: entries loaded
 // (TRACE_LOADED), entries in a ray's depth window, exact triangle tests, texels visited, BVH
-// nodes visited, voxels visited (3D-DDA steps), texels searched that held no entry.
+// nodes visited, voxels visited (3D-DDA steps), texels searched that held no entry, rays the
+// screen resolved, depth-pyramid lookups.
 @group(2) @binding(8) var<storage, read_write> trace_counters: array<atomic<u32>>;
 // Group 3 of compact and prepare_dispatch. Per chunk of the list, 4 words: its indirect
 // dispatch arguments (its own group: the trace reads it as its indirect arguments, which
@@ -77,6 +85,8 @@ const TRACE_TEXELS: u32 = 8u;
 const TRACE_NODES: u32 = 10u;
 const TRACE_VOXELS: u32 = 12u;
 const TRACE_EMPTY_TEXELS: u32 = 14u;
+const TRACE_SCREEN_HITS: u32 = 16u;
+const TRACE_SCREEN_STEPS: u32 = 18u;
 
 // This invocation's work, added to the frame's totals once, at its end.
 var<private> work_loaded: u32;
@@ -242,14 +252,15 @@ struct SurfaceHit {
 // re-casts up to 64 times; a ray through 8 holes counts as a miss here).
 const ALPHA_RECASTS: u32 = 8u;
 
-// The first hit along o + t·d (texels) that passes its alpha test, and its surface. An
+// The first hit along o + t·d (texels), t past `start`, that passes its alpha test, and its
+// surface. An
 // A-buffer fragment of a cut-out surface (leaves, chains) was kept or dropped by the alpha at
 // one point of its texel; the hit's own alpha decides here, filtered as the reference filters
 // it, and a ray that met a hole goes on from there. The test reuses the hit's texture sample,
 // so opaque hits cost nothing more (testing every candidate in the texel search instead made
 // the trace 1.35× slower on lavapipe for the same result).
-fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32) -> SurfaceHit {
-    var start = 0.0;
+fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32, t_start: f32) -> SurfaceHit {
+    var start = t_start;
     var past = skip;
     for (var i = 0u; i < ALPHA_RECASTS; i++) {
         var h = trace_ray(o + d * start, d, past);
@@ -292,8 +303,24 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
     // weighs the first).
     var weight = vec3<f32>(1.0);
     path_length = length(pid.xyz - ray.xyz);
+    var screen_hits = 0u;
     for (var bounce = 0u; bounce < min(params.bounces, MAX_BOUNCES); bounce++) {
-        let found = first_opaque_hit(o, d, skip, to_texels);
+        var found: SurfaceHit;
+        var screen_resolved = false;
+        var t_start = 0.0;
+        if bounce == 0u && params.screen_space != 0u {
+            let march = screen_march(xy, o, d, skip, to_texels);
+            screen_resolved = march.resolved;
+            found = march.hit;
+            // A texel back from the last point known free: the traversal's start is not
+            // rounded past a surface there.
+            t_start = max(march.t_free - 1.0, 0.0);
+        }
+        if screen_resolved {
+            screen_hits = 1u;
+        } else {
+            found = first_opaque_hit(o, d, skip, to_texels, t_start);
+        }
         let h = found.hit;
         if !h.found {
             colour += weight * lighting.background;
@@ -325,4 +352,6 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
     add_work(TRACE_NODES, work_nodes);
     add_work(TRACE_VOXELS, work_voxels);
     add_work(TRACE_EMPTY_TEXELS, work_empty_texels);
+    add_work(TRACE_SCREEN_HITS, screen_hits);
+    add_work(TRACE_SCREEN_STEPS, work_screen_steps);
 }

@@ -46,6 +46,30 @@ struct BvhBest {
     barycentric: vec3<f32>,
 }
 
+// Where o + t·d (world) meets triangle `id` (Möller & Trumbore 1997): (t, barycentric) if
+// inside it (within INSIDE), else t = NO_HIT.
+fn moller_trumbore(id: u32, o: vec3<f32>, d: vec3<f32>) -> BvhBest {
+    var none = BvhBest(NO_HIT, id, vec3<f32>(0.0));
+    work_exact_tests += 1u;
+    let v = first_vertex(id);
+    let a = vertices[v].position;
+    let e1 = vertices[v + 1u].position - a;
+    let e2 = vertices[v + 2u].position - a;
+    let p = cross(d, e2);
+    let det = dot(e1, p);
+    if abs(det) < 1e-30 {
+        return none;
+    }
+    let s = o - a;
+    let u = dot(s, p) / det;
+    let q = cross(s, e1);
+    let w = dot(d, q) / det;
+    if u < -INSIDE || w < -INSIDE || u + w > 1.0 + INSIDE {
+        return none;
+    }
+    return BvhBest(dot(e2, q) / det, id, vec3<f32>(1.0 - u - w, u, w));
+}
+
 // Meets o + t·d (world) with the leaf's triangles; `t_min`: world distance below which a hit is
 // the surface the ray leaves.
 fn test_leaf(best: ptr<function, BvhBest>, first: u32, count: u32, o: vec3<f32>, d: vec3<f32>, t_min: f32, skip: u32) {
@@ -54,39 +78,34 @@ fn test_leaf(best: ptr<function, BvhBest>, first: u32, count: u32, o: vec3<f32>,
         if id == skip {
             continue;
         }
-        work_exact_tests += 1u;
+        let hit = moller_trumbore(id, o, d);
+        if hit.t <= t_min || hit.t >= (*best).t {
+            continue;
+        }
         let v = first_vertex(id);
         let a = vertices[v];
-        let b = vertices[v + 1u];
-        let c = vertices[v + 2u];
-        let e1 = b.position - a.position;
-        let e2 = c.position - a.position;
-        let p = cross(d, e2);
-        let det = dot(e1, p);
-        if abs(det) < 1e-30 {
-            continue;
-        }
-        let s = o - a.position;
-        let u = dot(s, p) / det;
-        let q = cross(s, e1);
-        let w = dot(d, q) / det;
-        let t = dot(e2, q) / det;
-        if u < -INSIDE || w < -INSIDE || u + w > 1.0 + INSIDE || t <= t_min || t >= (*best).t {
-            continue;
-        }
-        let bary = vec3<f32>(1.0 - u - w, u, w);
         let material = materials[a.material];
         if material.alpha_cutoff > 0.0 && material.texture_layer != NO_LAYER {
             // The hit layer's alpha is the material's mask (scene_gpu.rs), filtered with the
             // pixel's cone at this distance.
-            if texture_at(a, b, c, material.texture_layer, bary, t).a < material.alpha_cutoff {
+            if texture_at(a, vertices[v + 1u], vertices[v + 2u], material.texture_layer, hit.barycentric, hit.t).a
+                < material.alpha_cutoff {
                 continue;
             }
         }
-        (*best).t = t;
-        (*best).id = id;
-        (*best).barycentric = bary;
+        *best = hit;
     }
+}
+
+// The ray o + t·d (texels) met with triangle `id` exactly, t > MIN_T (the screen-space stage's
+// test of a pixel's triangle; its alpha is the caller's).
+fn meet_triangle(id: u32, o_texels: vec3<f32>, d: vec3<f32>) -> Hit {
+    let to_texels = f32(params.grid.abuffer) / params.grid.box_size;
+    let hit = moller_trumbore(id, o_texels / to_texels + params.grid.box_min, d);
+    if hit.t >= NO_HIT || hit.t * to_texels <= MIN_T {
+        return miss();
+    }
+    return Hit(true, hit.t * to_texels, id, hit.barycentric);
 }
 
 // The first surface along o + t·d (texel units, as trace.wgsl gives it; d unit length), t > 0.

@@ -60,6 +60,18 @@ fn on_triangle(id: u32, o: vec3<f32>, d: vec3<f32>, t_along: f32) -> PlaneHit {
     return h;
 }
 
+// The ray o + t·d (texels) met with triangle `id` exactly, t > MIN_T (the screen-space stage's
+// test of a pixel's triangle: the same plane and barycentrics as an entry's).
+fn meet_triangle(id: u32, o: vec3<f32>, d: vec3<f32>) -> Hit {
+    work_exact_tests += 1u;
+    let plane = on_triangle(id, o, d, 0.0);
+    let b = plane.barycentric;
+    if !plane.met || plane.t <= MIN_T || min(b.x, min(b.y, b.z)) < -INSIDE {
+        return miss();
+    }
+    return hit_on(id, plane.t, b);
+}
+
 // What a texel search looks for: the ray o + t·d (texels), the voxel's span [t0, t1] and depth
 // layer, the triangle to skip; set by search_voxel for the texels it visits.
 struct SearchContext {

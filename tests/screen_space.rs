@@ -1,0 +1,201 @@
+//! The screen-space stage (`--screen-space on`): its depth pyramid against the CPU's, and the
+//! frames it makes against the world-space trace's and the exact reference's.
+
+mod common;
+use srrt::scene::Scene;
+use srrt::{Camera, FrameStats, RenderSettings, Renderer, Scenario};
+use std::path::Path;
+
+const FAR: f32 = 3.0e38;
+
+fn render<'g>(
+    gpu: &'g srrt::Gpu,
+    scene: &Scene,
+    scenario: Scenario,
+    (w, h): (u32, u32),
+    on: bool,
+) -> (Renderer<'g>, FrameStats) {
+    let view = scene.view(None).unwrap();
+    let camera = Camera::new(view, w, h, scene.bounds());
+    let settings = RenderSettings {
+        abuffer: 512,
+        screen_space: on,
+        ..RenderSettings::new(w, h)
+    };
+    let mut r = Renderer::with_settings(gpu, scene, settings).unwrap();
+    let stats = r.render(&camera, &view.name, scenario).unwrap();
+    (r, stats)
+}
+
+/// Level 0 holds each pixel's camera depth (clip w) and every level above the nearest and
+/// farthest of the texels below it, the last column and row of an odd level below included:
+/// 150×90 halves to 75×45, 37×22, 18×11, … (odd sizes at three levels).
+#[test]
+fn the_depth_pyramid_holds_each_cells_nearest_and_farthest() {
+    let gpu = common::gpu();
+    let scene = srrt::scene::load("teapot").unwrap();
+    let (w, h) = (150, 90);
+    let (r, _) = render(&gpu, &scene, Scenario::Bvh, (w, h), true);
+    let levels = r.read_depth_pyramid().unwrap();
+    assert_eq!(levels.len(), 8, "150 → 75 → 37 → 18 → 9 → 4 → 2 → 1");
+    let g = r.read_gbuffer().unwrap();
+    let view_proj = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds()).view_proj();
+    let (mut covered, mut empty) = (0, 0);
+    for (i, p) in g.position_id.iter().enumerate() {
+        let got = levels[0].depths[i];
+        if p[3] < 0.0 {
+            assert_eq!(got, [FAR, FAR], "pixel {i} shows no surface");
+            empty += 1;
+            continue;
+        }
+        let want = (view_proj * glam::Vec4::new(p[0], p[1], p[2], 1.0)).w;
+        assert!(
+            (got[0] - want).abs() <= 1e-5 * want && got[0] == got[1],
+            "pixel {i}: {got:?}, CPU {want}"
+        );
+        covered += 1;
+    }
+    assert!(covered > 1000 && empty == 0, "{covered} covered, {empty} empty");
+    for k in 1..levels.len() {
+        let (below, level) = (&levels[k - 1], &levels[k]);
+        let (bw, bh) = below.size;
+        let (lw, lh) = level.size;
+        assert_eq!((lw, lh), ((w >> k).max(1), (h >> k).max(1)));
+        for y in 0..lh {
+            for x in 0..lw {
+                // The texels below: 2×2, and 3 wide (high) on the last column (row) over an odd size.
+                let span = |c: u32, last: u32, size: u32| if c == last && size % 2 == 1 { 3 } else { 2 };
+                let (sx, sy) = (span(x, lw - 1, bw), span(y, lh - 1, bh));
+                let (mut near, mut far) = (FAR, 0.0f32);
+                for dy in 0..sy {
+                    for dx in 0..sx {
+                        let (bx, by) = (2 * x + dx, 2 * y + dy);
+                        if bx < bw && by < bh {
+                            let d = below.depths[(by * bw + bx) as usize];
+                            near = near.min(d[0]);
+                            far = far.max(d[1]);
+                        }
+                    }
+                }
+                assert_eq!(
+                    level.depths[(y * lw + x) as usize],
+                    [near, far],
+                    "level {k} texel ({x}, {y})"
+                );
+            }
+        }
+    }
+}
+
+/// The share of pixels whose colour differs by more than 8 levels in a channel.
+fn differing(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    let n = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|c| (p.0[c] as i32 - q.0[c] as i32).abs() > 8))
+        .count();
+    n as f64 / (a.width() * a.height()) as f64
+}
+
+/// The screen answers only where the camera saw the way: the frame is the world-space
+/// trace's, up to the pixels' sampling (measured: 7 of 230,400 pixels on the teapot at
+/// 640×360), and the counters say the screen took part.
+fn check_same_as_world_space(scene: &Scene, scenario: Scenario) {
+    let gpu = common::gpu();
+    let size = (320, 180);
+    let (off, off_stats) = render(&gpu, scene, scenario, size, false);
+    let (on, on_stats) = render(&gpu, scene, scenario, size, true);
+    let share = differing(&off.read_output().unwrap(), &on.read_output().unwrap());
+    assert!(
+        share <= 5e-4,
+        "{} {scenario}: {:.4}% of the pixels differ",
+        scene.name,
+        100.0 * share
+    );
+    let t = &on_stats.trace;
+    assert_eq!(on_stats.traced_pixels, off_stats.traced_pixels);
+    assert!(
+        t.screen_space_hits > 0 && t.screen_space_hits <= on_stats.traced_pixels,
+        "{} of {} rays resolved on the screen",
+        t.screen_space_hits,
+        on_stats.traced_pixels
+    );
+    assert!(t.screen_space_steps >= t.screen_space_hits);
+    assert_eq!(
+        (off_stats.trace.screen_space_hits, off_stats.trace.screen_space_steps),
+        (0, 0)
+    );
+    assert!(on_stats.timings_ms.get("depth_pyramid").is_some() && off_stats.timings_ms.get("depth_pyramid").is_none());
+}
+
+#[test]
+fn screen_space_first_changes_nothing_but_the_cost_mirror() {
+    let scene = common::scene_from_toml(&common::mirror(), Path::new("."));
+    check_same_as_world_space(&scene, Scenario::Selective);
+    check_same_as_world_space(&scene, Scenario::Bvh);
+}
+
+#[test]
+fn screen_space_first_changes_nothing_but_the_cost_teapot() {
+    let scene = srrt::scene::load("teapot").unwrap();
+    check_same_as_world_space(&scene, Scenario::Selective);
+    check_same_as_world_space(&scene, Scenario::Bvh);
+    check_same_as_world_space(&scene, Scenario::Full);
+}
+
+/// A scene made to fool a thickness guess: thin pillars a little in front of a wall, seen
+/// reflected in a mirror floor (a screen march that took the wall behind them for a thick
+/// surface would show wall where the pillars stand, or pillars where their gaps are).
+fn pillars() -> Scene {
+    let mut parts = vec![
+        "background = [0.1, 0.2, 0.6]\n".to_string(),
+        common::snippet::MIRROR_FLOOR.to_string(),
+        common::snippet::mirror_material(0.3, 0.7),
+        common::snippet::LIGHT.to_string(),
+        common::snippet::view_v([0.0, 0.6, -1.0]),
+        "[[object]]\nshape = \"quad\"\nmaterial = \"wall\"\nscale = [8.0, 1.0, 3.0]\nrotate = [90.0, 0.0, 0.0]\ntranslate = [0.0, 1.5, -3.0]\n"
+            .to_string(),
+        "[material.wall]\ndiffuse = [0.2, 0.5, 0.2]\n[material.pillar]\ndiffuse = [0.9, 0.8, 0.1]\n".to_string(),
+    ];
+    for k in 0..7 {
+        let x = -1.5 + 0.5 * k as f32;
+        parts.push(format!(
+            "[[object]]\nshape = \"cube\"\nmaterial = \"pillar\"\nscale = [0.12, 2.0, 0.12]\ntranslate = [{x:?}, 1.0, -2.6]\n"
+        ));
+    }
+    common::scene_from_toml(&parts.concat(), Path::new("."))
+}
+
+/// Against the exact reference the stage costs nothing: the perceptible pixels with it on stay
+/// within 0.01 points of the world-space trace's (the target), on the pillars and the
+/// teapot.
+#[test]
+fn screen_space_first_is_as_close_to_the_reference() {
+    let gpu = common::gpu();
+    let (w, h) = (320, 180);
+    for scene in [pillars(), srrt::scene::load("teapot").unwrap()] {
+        let reference = common::reference(&scene, w, h);
+        let perceptible = |on: bool| {
+            let (r, stats) = render(&gpu, &scene, Scenario::Selective, (w, h), on);
+            let image = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
+            let (c, _) = srrt::metrics::compare(&reference, &image, None).unwrap();
+            image.save(format!("/tmp/ss/pillars_{on}.png")).unwrap();
+            reference.save("/tmp/ss/pillars_ref.png").unwrap();
+            (c.perceptible_percent / 100.0, stats)
+        };
+        let (off, _) = perceptible(false);
+        let (on, stats) = perceptible(true);
+        assert!(
+            on <= off + 1e-4,
+            "{}: {:.4}% perceptible with the screen first, {:.4}% without",
+            scene.name,
+            100.0 * on,
+            100.0 * off
+        );
+        assert!(
+            stats.trace.screen_space_hits > 0,
+            "{}: the screen resolved no ray",
+            scene.name
+        );
+    }
+}
