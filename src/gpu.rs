@@ -629,6 +629,18 @@ pub mod layout {
         buffer(binding, visibility, BufferBindingType::Storage { read_only })
     }
 
+    /// A 2D depth texture, for `textureLoad`.
+    pub fn depth_texture(binding: u32, visibility: ShaderStages) -> BindGroupLayoutEntry {
+        BindGroupLayoutEntry {
+            ty: BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            ..texture(binding, visibility, false)
+        }
+    }
+
     /// A 2D float texture; `filterable` for sampling, not for `textureLoad` of 32-bit floats.
     pub fn texture(binding: u32, visibility: ShaderStages, filterable: bool) -> BindGroupLayoutEntry {
         BindGroupLayoutEntry {

@@ -6,8 +6,6 @@ use srrt::scene::Scene;
 use srrt::{Camera, FrameStats, RenderSettings, Renderer, Scenario};
 use std::path::Path;
 
-const FAR: f32 = 3.0e38;
-
 fn render<'g>(
     gpu: &'g srrt::Gpu,
     scene: &Scene,
@@ -27,9 +25,10 @@ fn render<'g>(
     (r, stats)
 }
 
-/// Level 0 holds each pixel's camera depth (clip w) and every level above the nearest and
-/// farthest of the texels below it, the last column and row of an odd level below included:
-/// 150×90 halves to 75×45, 37×22, 18×11, … (odd sizes at three levels).
+/// Level 0 is the depth buffer; level 1 holds the nearest (greatest: reversed depth) and
+/// farthest of each 2×2 of it, here against the CPU's projection of the G-buffer's positions,
+/// and every level above those of the texels below it, the last column and row of an odd level
+/// below included: 150×90 halves to 75×45, 37×22, 18×11, … (odd sizes at three levels).
 #[test]
 fn the_depth_pyramid_holds_each_cells_nearest_and_farthest() {
     let gpu = common::gpu();
@@ -37,53 +36,52 @@ fn the_depth_pyramid_holds_each_cells_nearest_and_farthest() {
     let (w, h) = (150, 90);
     let (r, _) = render(&gpu, &scene, Scenario::Bvh, (w, h), true);
     let levels = r.read_depth_pyramid().unwrap();
-    assert_eq!(levels.len(), 8, "150 → 75 → 37 → 18 → 9 → 4 → 2 → 1");
+    assert_eq!(levels.len(), 7, "(150 →) 75 → 37 → 18 → 9 → 4 → 2 → 1");
     let g = r.read_gbuffer().unwrap();
     let view_proj = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds()).view_proj();
-    let (mut covered, mut empty) = (0, 0);
-    for (i, p) in g.position_id.iter().enumerate() {
-        let got = levels[0].depths[i];
-        if p[3] < 0.0 {
-            assert_eq!(got, [FAR, FAR], "pixel {i} shows no surface");
-            empty += 1;
-            continue;
-        }
-        let want = (view_proj * glam::Vec4::new(p[0], p[1], p[2], 1.0)).w;
-        assert!(
-            (got[0] - want).abs() <= 1e-5 * want && got[0] == got[1],
-            "pixel {i}: {got:?}, CPU {want}"
-        );
-        covered += 1;
-    }
-    assert!(covered > 1000 && empty == 0, "{covered} covered, {empty} empty");
-    for k in 1..levels.len() {
-        let (below, level) = (&levels[k - 1], &levels[k]);
-        let (bw, bh) = below.size;
+    // Level 0 as the CPU projects the G-buffer's surfaces (0: none).
+    let depth: Vec<[f32; 2]> = g
+        .position_id
+        .iter()
+        .map(|p| {
+            let c = view_proj * glam::Vec4::new(p[0], p[1], p[2], 1.0);
+            let z = if p[3] < 0.0 { 0.0 } else { c.z / c.w };
+            [z, z]
+        })
+        .collect();
+    assert!(depth.iter().all(|d| d[0] > 0.0), "the teapot's room fills the view");
+    let mut below = (&depth[..], (w, h));
+    for (k, level) in levels.iter().enumerate() {
+        let (bw, bh) = below.1;
         let (lw, lh) = level.size;
-        assert_eq!((lw, lh), ((w >> k).max(1), (h >> k).max(1)));
+        assert_eq!((lw, lh), ((w >> (k + 1)).max(1), (h >> (k + 1)).max(1)));
         for y in 0..lh {
             for x in 0..lw {
-                // The texels below: 2×2, and 3 wide (high) on the last column (row) over an odd size.
+                // 2×2 below, 3 wide (high) on the last column (row) over an odd size.
                 let span = |c: u32, last: u32, size: u32| if c == last && size % 2 == 1 { 3 } else { 2 };
-                let (sx, sy) = (span(x, lw - 1, bw), span(y, lh - 1, bh));
-                let (mut near, mut far) = (FAR, 0.0f32);
-                for dy in 0..sy {
-                    for dx in 0..sx {
+                let (mut near, mut far) = (0.0f32, 1.0f32);
+                for dy in 0..span(y, lh - 1, bh) {
+                    for dx in 0..span(x, lw - 1, bw) {
                         let (bx, by) = (2 * x + dx, 2 * y + dy);
                         if bx < bw && by < bh {
-                            let d = below.depths[(by * bw + bx) as usize];
-                            near = near.min(d[0]);
-                            far = far.max(d[1]);
+                            let d = below.0[(by * bw + bx) as usize];
+                            near = near.max(d[0]);
+                            far = far.min(d[1]);
                         }
                     }
                 }
-                assert_eq!(
-                    level.depths[(y * lw + x) as usize],
-                    [near, far],
-                    "level {k} texel ({x}, {y})"
+                let got = level.depths[(y * lw + x) as usize];
+                // Level 1 from the rasterizer's depths, the CPU's projection beside them.
+                let tolerance = if k == 0 { 1e-4 * near } else { 0.0 };
+                assert!(
+                    (got[0] - near).abs() <= tolerance && (got[1] - far).abs() <= tolerance,
+                    "level {} texel ({x}, {y}): {got:?}, expected {:?}",
+                    k + 1,
+                    [near, far]
                 );
             }
         }
+        below = (&level.depths[..], level.size);
     }
 }
 

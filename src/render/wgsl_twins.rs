@@ -29,7 +29,7 @@ fn wgsl_struct_sizes(source: &str) -> Vec<(String, usize)> {
 
 #[test]
 fn rust_structs_have_the_sizes_of_their_wgsl_twins() {
-    let twins: [(&str, &str, usize); 14] = [
+    let twins: [(&str, &str, usize); 13] = [
         (
             // TraceParams holds a Grid.
             concat!(
@@ -54,11 +54,6 @@ fn rust_structs_have_the_sizes_of_their_wgsl_twins() {
             include_str!("deferred/gbuffer.wgsl"),
             "Camera",
             size_of::<crate::render::deferred::gbuffer::CameraUniform>(),
-        ),
-        (
-            include_str!("deferred/depth_pyramid.wgsl"),
-            "PyramidParams",
-            size_of::<crate::render::deferred::depth_pyramid::PyramidParams>(),
         ),
         (
             include_str!("deferred/shade.wgsl"),

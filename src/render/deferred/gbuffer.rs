@@ -111,10 +111,11 @@ impl GBuffer {
             })
             .collect();
         let views = targets.iter().map(|t| t.create_view(&Default::default())).collect();
+        // Also read: the depth pyramid's level 0 (`depth_pyramid.rs`).
         let depth = make(
             "depth",
             DEPTH_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             (width, height),
         )
         .create_view(&Default::default());

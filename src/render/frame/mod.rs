@@ -581,7 +581,6 @@ impl<'g> Renderer<'g> {
             );
             // The depths the screen-space stage marches over.
             if screen_space {
-                self.depth_pyramid.prepare(gpu, camera);
                 self.profiler
                     .scope(gpu, &mut encoder, Pass::DepthPyramid.name(), |enc| {
                         self.depth_pyramid.record(enc)

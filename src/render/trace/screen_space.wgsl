@@ -1,24 +1,24 @@
 // The screen-space stage (issue 32): a first-bounce reflection ray is marched across the screen
 // over the depth pyramid (deferred/depth_pyramid.wgsl) before any world-space traversal. Where
 // the camera saw the way empty, the screen answers exactly: the march skips a pyramid cell only
-// when the ray passes in front of every surface sample under it, and at the first pixel whose
+// when the ray passes in front of every depth sample under it, and at the first pixel whose
 // surface the ray reaches it meets that pixel's triangle (the G-buffer's id) with the
 // traversal's own exact test (`meet_triangle`). That hit is taken only when every sample passed
 // before it lay behind the ray, so no nearer surface can hide there (up to the pixels'
-// sampling). Everything else — the ray leaves the screen, the view or the scene box, passes
-// behind a surface, misses the pixel's triangle, meets a cut-out's hole, runs past the bound —
-// goes on in world space from the last point known free (`t_free`). Screen points are
-// perspective-correct: along the ray's image 1/w (the camera depth) is linear, so the ray's
-// depth over a cell lies between its depths where it enters and leaves.
+// sampling). Everything else — the ray leaves the view or the scene box, passes behind a
+// surface, misses the pixel's triangle, meets a cut-out's hole, runs past the bound — goes on
+// in world space from the last point known free (`t_free`). Depths are the depth buffer's
+// (reversed: greater is nearer), which is linear along the ray's image as its screen position
+// is, so the ray's depth over a cell lies between its depths where it enters and leaves.
 // Appended to trace.wgsl.
 
+// Level 0 of the pyramid, and levels 1 and up (mip k is level k + 1): nearest, farthest.
 @group(2) @binding(16) var depth_pyramid: texture_2d<f32>;
+@group(2) @binding(17) var g_depth: texture_depth_2d;
 
 // Pyramid lookups one ray may make: a bound, not a tuning (a ray that has not ended by then
 // goes on in world space from where it got to).
-const SCREEN_STEPS: u32 = 128u;
-// The depth of pixels that show no surface (as depth_pyramid.wgsl).
-const FAR: f32 = 3.0e38;
+const SCREEN_STEPS: u32 = 64u;
 
 // This invocation's pyramid lookups (trace.wgsl adds them to the frame's total).
 var<private> work_screen_steps: u32;
@@ -31,11 +31,13 @@ struct ScreenMarch {
     t_free: f32,
 }
 
-// The ray's segment as the screen sees it: pixels at its ends, 1/w (camera depth) at its ends,
-// and its length (texels).
+// The ray's segment as the screen sees it: its image (pixels, y down: from s0 by delta), its
+// depth at its ends, 1/w (the camera distance's inverse) at its ends, its length (texels).
 struct ScreenSegment {
     s0: vec2<f32>,
     delta: vec2<f32>,
+    z0: f32,
+    z1: f32,
     q0: f32,
     q1: f32,
     length: f32,
@@ -47,7 +49,8 @@ fn to_screen(h: vec4<f32>) -> vec2<f32> {
     return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * vec2<f32>(f32(params.width), f32(params.height));
 }
 
-// Along the ray (texels) at fraction u of the segment's image: perspective-correct.
+// Along the ray (texels) at fraction u of the segment's image: perspective-correct (1/w is
+// linear on the screen).
 fn t_at(seg: ScreenSegment, u: f32) -> f32 {
     return seg.length * u * seg.q1 / mix(seg.q0, seg.q1, u);
 }
@@ -63,51 +66,62 @@ fn cell_exit(seg: ScreenSegment, cell: vec2<i32>, size: f32) -> f32 {
     return min(min(ux, uy), 1.0);
 }
 
-// The camera depth of the surface at `pixel` (FAR where none, or off the screen).
+// The depth at `pixel` (0: no surface, or off the screen).
 fn depth_at(pixel: vec2<i32>) -> f32 {
     let inside = all(pixel >= vec2<i32>(0)) && all(pixel < vec2<i32>(i32(params.width), i32(params.height)));
-    return select(FAR, textureLoad(depth_pyramid, pixel, 0).x, inside);
+    return select(0.0, textureLoad(g_depth, pixel, 0), inside);
 }
 
-// Whether the surface at `pixel` runs on smoothly into its four neighbours: in each direction
-// the depth's second difference is small beside its first (a plane or a gentle curve), so the
-// pixel is no silhouette with hidden space behind it.
-fn smooth_at(pixel: vec2<i32>) -> bool {
-    let w = depth_at(pixel);
+// Whether the surface at `pixel` runs on evenly into its four neighbours: in each direction
+// the depth's second difference is small beside its first (a plane has none: depth is linear
+// on the screen over a plane), so the pixel is no silhouette with hidden space behind it.
+fn even_at(pixel: vec2<i32>) -> bool {
+    let z = depth_at(pixel);
     var even = true;
     for (var axis = 0; axis < 2; axis++) {
         let step = select(vec2<i32>(0, 1), vec2<i32>(1, 0), axis == 0);
         let before = depth_at(pixel - step);
         let after = depth_at(pixel + step);
-        let bend = abs(before + after - 2.0 * w);
-        even = even && before < FAR && after < FAR && bend <= 0.25 * (abs(before - w) + abs(after - w)) + 1e-5 * w;
+        let bend = abs(before + after - 2.0 * z);
+        even = even && before > 0.0 && after > 0.0 && bend <= 0.25 * (abs(before - z) + abs(after - z)) + 1e-5 * z;
     }
     return even;
 }
 
 // The depth of the nearest neighbour (of four) of `pixel` that stands out of the surface at it:
-// nearer by a step, not by the slope the opposite neighbour shows; FAR if none. A ray that
+// nearer by a step, not by the slope the opposite neighbour shows; 0 if none. A ray that
 // passes such a pixel deeper than that might pass behind the nearer surface's edge, which can
 // reach over the pixel between the samples (a pillar's side seen edge-on).
 fn nearer_edge(pixel: vec2<i32>) -> f32 {
-    let w = depth_at(pixel);
-    var edge = FAR;
+    let z = depth_at(pixel);
+    var edge = 0.0;
     for (var axis = 0; axis < 2; axis++) {
         let step = select(vec2<i32>(0, 1), vec2<i32>(1, 0), axis == 0);
         let before = depth_at(pixel - step);
         let after = depth_at(pixel + step);
-        let slope_tolerance = 1e-5 * w;
-        if w - before > 2.0 * abs(after - w) + slope_tolerance {
-            edge = min(edge, before);
+        let slope_tolerance = 1e-5 * z;
+        if before - z > 2.0 * abs(after - z) + slope_tolerance {
+            edge = max(edge, before);
         }
-        if w - after > 2.0 * abs(before - w) + slope_tolerance {
-            edge = min(edge, after);
+        if after - z > 2.0 * abs(before - z) + slope_tolerance {
+            edge = max(edge, after);
         }
     }
     return edge;
 }
 
-// The first bounce's ray o + t·d (texels) leaving triangle `skip` at `pixel`, on the screen.
+// The nearest and farthest depth under `cell` of `level` (a cell past a level's last texel is
+// under that texel: depth_pyramid.wgsl). Not textureDimensions at a varying level: lavapipe
+// answered some other level's size.
+fn cell_depths(cell: vec2<i32>, level: u32, screen: vec2<i32>) -> vec2<f32> {
+    if level == 0u {
+        return vec2<f32>(textureLoad(g_depth, cell, 0));
+    }
+    let last = max(screen >> vec2<u32>(level), vec2<i32>(1)) - 1;
+    return textureLoad(depth_pyramid, min(cell, last), i32(level) - 1).xy;
+}
+
+// The first bounce's ray o + t·d (texels) leaving triangle `skip` at `pixel_xy`, on the screen.
 fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32) -> ScreenMarch {
     var result: ScreenMarch;
     result.resolved = false;
@@ -140,6 +154,8 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
     var seg: ScreenSegment;
     seg.s0 = to_screen(h0);
     seg.delta = to_screen(h1) - seg.s0;
+    seg.z0 = h0.z / h0.w;
+    seg.z1 = h1.z / h1.w;
     seg.q0 = 1.0 / h0.w;
     seg.q1 = 1.0 / h1.w;
     seg.length = t_end * to_texels;
@@ -148,17 +164,18 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
     let pixel_u = 1.0 / max(max(abs(seg.delta.x), abs(seg.delta.y)), 1e-3);
     let nudge = 1e-3 * pixel_u;
     let screen = vec2<i32>(i32(params.width), i32(params.height));
-    let top = textureNumLevels(depth_pyramid) - 1u;
+    let top = textureNumLevels(depth_pyramid);
     // The origin's own pixel holds its own surface, which the ray leaves towards the camera's
-    // side: where the surface runs on smoothly, the ray is in space the pixel saw while it
-    // stays in it. At a silhouette, space behind the sample's depth is hidden: there the ray
-    // may not go deeper before it leaves the pixel.
+    // side: where the surface runs on evenly, the ray is in space the pixel saw while it stays
+    // in it. At a silhouette, space behind the sample's depth is hidden: there the ray may not
+    // go deeper before it leaves the pixel.
     let home = vec2<i32>(pixel_xy);
     var u = cell_exit(seg, home, 1.0);
-    if 1.0 / mix(seg.q0, seg.q1, u) > depth_at(home) && !smooth_at(home) {
+    if mix(seg.z0, seg.z1, u) < depth_at(home) && !even_at(home) {
         return result;
     }
     var level = 0u;
+    var climb = true;
     for (var lookup = 0u; lookup < SCREEN_STEPS; lookup++) {
         if u >= 1.0 {
             break;
@@ -169,27 +186,28 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
         }
         let cell = pixel >> vec2<u32>(level);
         let u_exit = cell_exit(seg, cell, f32(1u << level));
-        // A cell past a level's last texel is under that texel (depth_pyramid.wgsl). (Not
-        // textureDimensions at a varying level: lavapipe answered some other level's size.)
-        let last = max(screen >> vec2<u32>(level), vec2<i32>(1)) - 1;
-        let surfaces = textureLoad(depth_pyramid, min(cell, last), i32(level)).xy;
+        let surfaces = cell_depths(cell, level, screen);
         work_screen_steps += 1u;
-        let w_enter = 1.0 / mix(seg.q0, seg.q1, u);
-        let w_leave = 1.0 / mix(seg.q0, seg.q1, u_exit);
-        if max(w_enter, w_leave) < surfaces.x {
+        let z_enter = mix(seg.z0, seg.z1, u);
+        let z_leave = mix(seg.z0, seg.z1, u_exit);
+        if min(z_enter, z_leave) > surfaces.x {
             // In front of every surface sample under the cell: empty, as the camera saw it;
             // unless, beside a nearer surface's edge, the ray goes deeper than that surface.
-            if level == 0u && max(w_enter, w_leave) > nearer_edge(pixel) {
+            if level == 0u && min(z_enter, z_leave) < nearer_edge(pixel) {
                 break;
             }
             u = u_exit;
-            level = min(level + 1u, top);
+            // Up a level, but only every other step after a cell that was not free (a ray
+            // along a surface would go up and down at every step).
+            level = select(level, min(level + 1u, top), climb);
+            climb = true;
             continue;
         }
         if level > 0u {
             // Behind every sample under the cell, the ray went behind a surface at the cell's
             // edge, where only that pixel can tell: down to it at once; else one level finer.
-            level = select(level - 1u, 0u, min(w_enter, w_leave) > surfaces.y);
+            level = select(level - 1u, 0u, max(z_enter, z_leave) < surfaces.y);
+            climb = false;
             continue;
         }
         // The ray reaches this pixel's surface, or passed behind it since the last sample:
