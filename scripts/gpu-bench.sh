@@ -4,7 +4,7 @@
 # statistics JSON and images into OUTDIR, each image checked against an expected one, and one
 # table, OUTDIR/summary.md.
 #
-#   scripts/gpu-bench.sh [--quick] [--expected DIR] [--bin SRRT] [--scenes a,b] OUTDIR
+#   scripts/gpu-bench.sh [--quick] [--expected DIR] [--bin SRRT] [--scenes a,b] [--screen-space on|off] OUTDIR
 #   scripts/gpu-bench.sh [--quick] --make-expected DIR       (the reference images, with Embree)
 #
 # Runs, per scene: none; full and selective in each layout (packed, paged); bvh — each with
@@ -26,7 +26,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 usage() { sed -n '7,8p' "$0" | sed 's/^# *//'; }
 die() { echo "gpu-bench.sh: $*" >&2; exit 2; }
 
-quick=0 expected="" make_expected="" bin="${SRRT_BIN:-}" scenes="" bound=0.55 out=""
+quick=0 expected="" make_expected="" bin="${SRRT_BIN:-}" scenes="" bound=0.55 out="" screen_space=off
 while [ $# -gt 0 ]; do
     case "$1" in
         --quick) quick=1 ;;
@@ -35,6 +35,7 @@ while [ $# -gt 0 ]; do
         --bin) [ $# -ge 2 ] || die "--bin needs a path"; bin="$2"; shift ;;
         --scenes) [ $# -ge 2 ] || die "--scenes needs a list"; scenes="$2"; shift ;;
         --bound) [ $# -ge 2 ] || die "--bound needs a number"; bound="$2"; shift ;;
+        --screen-space) [ $# -ge 2 ] || die "--screen-space needs on or off"; screen_space="$2"; shift ;;
         -h|--help) usage; exit 0 ;;
         -*) usage >&2; die "unknown option $1" ;;
         *) [ -z "$out" ] || die "one OUTDIR only (got $out and $1)"; out="$1" ;;
@@ -42,6 +43,7 @@ while [ $# -gt 0 ]; do
     shift
 done
 [ -n "$out" ] || [ -n "$make_expected" ] || { usage >&2; die "OUTDIR is missing"; }
+case "$screen_space" in on|off) ;; *) die "--screen-space takes on or off, not '$screen_space'" ;; esac
 [ -z "$expected" ] || [ -d "$expected" ] || die "--expected $expected is not a folder"
 
 if [ "$quick" = 1 ]; then
@@ -89,7 +91,7 @@ run() {
     rm -f "$out/$name.stats.json" "$out/$name.compare.json"
     echo "== $name"
     if ! "$bin" render --scene "$scene" "${size[@]}" --abuffer "$abuffer" --warmup "$warmup" --repeat "$repeat" \
-        "$@" --out "$out/$name.png" --stats "$out/$name.stats.json" >"$out/$name.log" 2>&1; then
+        --screen-space "$screen_space" "$@" --out "$out/$name.png" --stats "$out/$name.stats.json" >"$out/$name.log" 2>&1; then
         tail -n 3 "$out/$name.log"
         rm -f "$out/$name.stats.json"
         return 0

@@ -36,12 +36,18 @@ const SIZE: (u32, u32) = (320, 180);
 /// One frame of `scene`'s default view rendered by `srrt render` on `device` and its
 /// statistics (checked to say that it ran where it was sent), or what `srrt` said when it
 /// refused.
-fn render(scene: &str, scenario: &str, layout: &str, device: Device, dir: &Path) -> Result<(RgbImage, Value), String> {
-    let name = format!("{scene}-{scenario}-{layout}-{}", device_name(device));
+fn render(
+    scene: &str,
+    (scenario, layout, screen_space): (&str, &str, &str),
+    device: Device,
+    dir: &Path,
+) -> Result<(RgbImage, Value), String> {
+    let name = format!("{scene}-{scenario}-{layout}-{screen_space}-{}", device_name(device));
     let (png, json) = (dir.join(format!("{name}.png")), dir.join(format!("{name}.json")));
     let (w, h) = (SIZE.0.to_string(), SIZE.1.to_string());
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_srrt"));
     cmd.args(["render", "--scene", scene, "--scenario", scenario, "--layout", layout])
+        .args(["--screen-space", screen_space])
         .args(["--width", &w, "--height", &h, "--abuffer", "512", "--snap-vertices"])
         .arg("--out")
         .arg(&png)
@@ -128,16 +134,20 @@ fn check(scene_name: &str) {
     let scene = srrt::scene::load(scene_name).unwrap();
     let reference = common::reference(&scene, SIZE.0, SIZE.1);
     let dir = tempfile::tempdir().unwrap();
+    // (Scenario, layout, screen space first.)
     let runs = [
-        ("none", "packed"),
-        ("full", "packed"),
-        ("full", "paged"),
-        ("selective", "packed"),
-        ("selective", "paged"),
-        ("bvh", "packed"),
+        ("none", "packed", "off"),
+        ("full", "packed", "off"),
+        ("full", "paged", "off"),
+        ("selective", "packed", "off"),
+        ("selective", "paged", "off"),
+        ("bvh", "packed", "off"),
+        ("selective", "packed", "on"),
+        ("bvh", "packed", "on"),
     ];
-    for (scenario, layout) in runs {
-        let (base, base_stats) = render(scene_name, scenario, layout, Device::Default, dir.path()).unwrap();
+    for run in runs {
+        let (scenario, layout, screen_space) = run;
+        let (base, base_stats) = render(scene_name, run, Device::Default, dir.path()).unwrap();
         let (base_to_reference, _) = compare(&reference, &base, None).unwrap();
         if scenario != "none" {
             assert!(
@@ -146,7 +156,7 @@ fn check(scene_name: &str) {
             );
         }
         for &device in &devices {
-            let image = match render(scene_name, scenario, layout, device, dir.path()) {
+            let image = match render(scene_name, run, device, dir.path()) {
                 Ok((image, _)) => image,
                 Err(refusal) if device == Device::WebgpuLimits && entry_bytes(&base_stats) > 128 << 20 => {
                     eprintln!("{refusal}");
@@ -157,7 +167,10 @@ fn check(scene_name: &str) {
             };
             let (to_base, _) = compare(&base, &image, None).unwrap();
             let (to_reference, _) = compare(&reference, &image, None).unwrap();
-            let what = format!("{scene_name} {scenario} {layout} on {}", device_name(device));
+            let what = format!(
+                "{scene_name} {scenario} {layout} (screen space {screen_space}) on {}",
+                device_name(device)
+            );
             eprintln!(
                 "{what}: {:.4}% perceptible against the default device's, {:.4}% against the reference ({:.4}% there)",
                 to_base.perceptible_percent, to_reference.perceptible_percent, base_to_reference.perceptible_percent

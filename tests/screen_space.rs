@@ -197,3 +197,38 @@ fn screen_space_first_is_as_close_to_the_reference() {
         );
     }
 }
+
+/// `render --debug screen-space` pictures which rays the screen answered: green where it found
+/// the hit, orange where the world-space trace did.
+#[test]
+fn the_debug_picture_shows_where_the_screen_answered() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("teapot.png");
+    let out_arg = out.to_str().unwrap();
+    let size = ["--width", "160", "--height", "90", "--abuffer", "256"];
+    let args = [
+        &[
+            "render",
+            "--scene",
+            "teapot",
+            "--scenario",
+            "bvh",
+            "--screen-space",
+            "on",
+        ][..],
+        &size,
+        &["--debug", "screen-space", "--out", out_arg],
+    ]
+    .concat();
+    let run = common::srrt(&args);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let picture = image::open(dir.path().join("teapot_screen_space.png"))
+        .unwrap()
+        .to_rgb8();
+    let count = |c: [u8; 3]| picture.pixels().filter(|p| p.0 == c).count();
+    let (screen, world) = (count([40, 200, 70]), count([230, 140, 30]));
+    assert!(
+        screen > 50 && world > 50,
+        "{screen} pixels answered on the screen, {world} in world space"
+    );
+}

@@ -1,6 +1,6 @@
 //! `srrt bench`: the paper's experiments (§4) into a folder of tables, charts and report.md.
 
-use super::args::frame_count;
+use super::args::{Switch, frame_count};
 use anyhow::Result;
 use srrt::experiments::BenchSettings;
 use srrt::render::representation::abuffer::AbufferLayout;
@@ -54,6 +54,9 @@ pub struct BenchArgs {
     /// (quick: 2).
     #[arg(long)]
     flythrough_frames: Option<u32>,
+    /// Screen space first in every frame (`render --screen-space`): on or off (the paper's).
+    #[arg(long, value_enum, default_value_t = Switch::Off)]
+    screen_space: Switch,
     /// Output folder (created; existing files in it are replaced).
     #[arg(long)]
     out: PathBuf,
@@ -76,6 +79,7 @@ pub fn run(choice: &AdapterChoice, args: BenchArgs) -> Result<()> {
     settings.scenario = args.scenario;
     settings.flythrough = args.flythrough.unwrap_or(settings.flythrough);
     settings.flythrough_frames = args.flythrough_frames.unwrap_or(settings.flythrough_frames);
+    settings.screen_space = args.screen_space == Switch::On;
     let gpu = Gpu::new(choice)?;
     log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
     let command: Vec<String> = std::env::args().collect();

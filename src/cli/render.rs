@@ -26,7 +26,9 @@ pub struct RenderArgs {
     #[command(flatten)]
     representation: RepresentationArgs,
     /// Also write pictures of the representation: `voxels` (occupancy coloured by dominant
-    /// axis, seen down x, y and z) or `abuffer` (per-axis list-length heat maps), next to --out.
+    /// axis, seen down x, y and z) or `abuffer` (per-axis list-length heat maps), or of the
+    /// rays: `screen-space` (green where the screen found the hit, orange where the world-space
+    /// trace did), next to --out.
     #[arg(long, value_enum)]
     debug: Vec<DebugPicture>,
     /// Frames rendered and discarded first, so timings exclude shader compilation.
@@ -183,7 +185,15 @@ fn write_frame(renderer: &Renderer, camera: &Camera, args: &RenderArgs, format: 
     }
     for &which in &args.debug {
         let Some(picture) = renderer.debug_picture(which)? else {
-            anyhow::bail!("--debug needs a scenario that builds the representation (full or selective)");
+            anyhow::bail!(
+                "--debug {} needs a scenario that {}",
+                which.name(),
+                if which == DebugPicture::ScreenSpace {
+                    "traces (full, selective or bvh)"
+                } else {
+                    "builds the representation (full or selective)"
+                }
+            );
         };
         let path = beside(which.name());
         save_png(&path, &picture)?;

@@ -54,6 +54,8 @@ pub struct BenchSettings {
     /// motion, and over how many frames (spread over [`FLYTHROUGH_SECONDS`]); 0 frames: none.
     pub flythrough: String,
     pub flythrough_frames: u32,
+    /// Every frame's first bounce on the screen first (`--screen-space on`; the paper: off).
+    pub screen_space: bool,
     /// `quick` or `paper`.
     pub preset: String,
 }
@@ -78,6 +80,7 @@ impl BenchSettings {
             scenario: Scenario::Selective,
             flythrough: "sponza-animated".into(),
             flythrough_frames: 5,
+            screen_space: false,
             preset: "paper".into(),
         }
     }
@@ -403,6 +406,7 @@ fn run_scene(
         abuffer: settings.abuffer,
         layout: settings.layout,
         refresh: Refresh::All,
+        screen_space: settings.screen_space,
         ..RenderSettings::new(settings.width, settings.height)
     };
     let mut renderer = Renderer::with_settings(gpu, &scene, render_settings)?;
@@ -585,6 +589,7 @@ fn run_flythrough(gpu: &Gpu, settings: &BenchSettings, name: &str, bar: &indicat
         voxels: settings.voxels,
         abuffer: settings.abuffer,
         refresh: Refresh::All,
+        screen_space: settings.screen_space,
         ..RenderSettings::new(settings.width, settings.height)
     };
     let other = other_layout(settings.layout);

@@ -94,7 +94,7 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
         md,
         "- settings (preset `{}`): {}×{}, A-buffers {}², voxels {}, one bounce, default views, \
          static camera, {} warm-up frame(s) (they grow the pools), median of {} frame(s); \
-         coverage in steps of 1/{} of the screen",
+         coverage in steps of 1/{} of the screen; screen space first: {}",
         s.preset,
         s.width,
         s.height,
@@ -103,7 +103,8 @@ pub fn markdown(r: &BenchResults, t: &Tables, paper: &Paper) -> String {
             .map_or("per scene (64³ / 64³ / 256³)".to_string(), |n| format!("{n}³")),
         s.warmup,
         s.repeat,
-        s.coverage_steps
+        s.coverage_steps,
+        if s.screen_space { "on" } else { "off" }
     );
     let source = r.scenes.first().map(|x| format!("{:?}", x.selective.timing_source));
     let _ = writeln!(

@@ -351,6 +351,11 @@ impl State {
             let scale = (available.x / size.x).min(available.y / size.y).max(0.05);
             ui.image(egui::load::SizedTexture::new(id, size * scale));
         });
+        if settings.screen_space != self.settings.screen_space {
+            // The stage needs no rebuild: the next frame asks the screen first, or not.
+            self.renderer.set_screen_space(settings.screen_space);
+            self.settings.screen_space = settings.screen_space;
+        }
         (settings.voxels != self.settings.voxels
             || settings.abuffer != self.settings.abuffer
             || settings.bounces != self.settings.bounces
@@ -394,11 +399,13 @@ impl State {
             ui.radio_value(&mut settings.layout, AbufferLayout::Paged, "paged");
         });
         ui.add(egui::Slider::new(&mut settings.bounces, 1..=4).text("bounces"));
+        ui.checkbox(&mut settings.screen_space, "screen space first (the first bounce)");
         ui.horizontal(|ui| {
             ui.label("show");
             ui.radio_value(&mut self.debug, None, "image");
             ui.radio_value(&mut self.debug, Some(DebugPicture::Voxels), "voxels");
             ui.radio_value(&mut self.debug, Some(DebugPicture::Abuffer), "A-buffers");
+            ui.radio_value(&mut self.debug, Some(DebugPicture::ScreenSpace), "screen");
         });
         ui.separator();
         let mut view_index = self.view_index;

@@ -1,4 +1,5 @@
-//! Pictures of the representation, so a user can look at what the rays will see.
+//! Pictures of the representation, so a user can look at what the rays will see, and of
+//! which rays the screen-space stage answered.
 
 use super::Representation;
 use crate::gpu::Gpu;
@@ -15,6 +16,9 @@ pub enum DebugPicture {
     Voxels,
     /// Per-axis list-length heat maps.
     Abuffer,
+    /// The traced pixels: green where the screen-space stage found the first bounce's hit,
+    /// orange where the world-space trace did (`--screen-space on`).
+    ScreenSpace,
 }
 
 impl DebugPicture {
@@ -23,16 +27,40 @@ impl DebugPicture {
         match self {
             DebugPicture::Voxels => "voxels",
             DebugPicture::Abuffer => "abuffer",
+            DebugPicture::ScreenSpace => "screen_space",
         }
     }
 
-    /// The picture of `rep` as the GPU holds it now.
+    /// The picture of `rep` as the GPU holds it now (not [`DebugPicture::ScreenSpace`]: that
+    /// one is [`screen_space_picture`]'s).
     pub fn draw(self, gpu: &Gpu, rep: &Representation) -> Result<RgbImage> {
         Ok(match self {
             DebugPicture::Voxels => voxel_picture(&rep.voxels.read_states(gpu)?, rep.voxels.resolution),
             DebugPicture::Abuffer => abuffer_picture(&rep.abuffers.read_back(gpu)?, rep.abuffers.resolution),
+            DebugPicture::ScreenSpace => anyhow::bail!("the screen-space picture is of the frame's rays"),
         })
     }
+}
+
+/// Which rays the screen answered, over the frame in grey: per pixel `traced` (the trace's
+/// list), the trace's reflections, whose alpha says where the hit came from (`trace.wgsl`: 2 the
+/// screen, 1 the world-space trace), and the frame's own colour.
+pub fn screen_space_picture(
+    width: u32,
+    traced: &[bool],
+    reflections: &[[f32; 4]],
+    frame: &image::RgbaImage,
+) -> RgbImage {
+    let height = (traced.len() as u32).div_ceil(width.max(1));
+    RgbImage::from_fn(width, height, |x, y| {
+        let i = (y * width + x) as usize;
+        let grey = frame.get_pixel(x, y).0.iter().take(3).map(|&c| c as u32).sum::<u32>() / 3 / 3;
+        match (traced[i], reflections[i][3] > 1.5) {
+            (true, true) => Rgb([40, 200, 70]),
+            (true, false) => Rgb([230, 140, 30]),
+            (false, _) => Rgb([grey as u8; 3]),
+        }
+    })
 }
 
 /// Axis colours: x red, y green, z blue.

@@ -101,8 +101,27 @@ impl<'g> Renderer<'g> {
             .filter(|_| self.last_scenario.is_some_and(Scenario::builds_representation))
     }
 
-    /// A picture of the last frame's representation (`None`: its scenario built none).
+    /// A picture of the last frame's representation, or of its rays (`None`: its scenario
+    /// built none, or traced none).
     pub fn debug_picture(&self, which: DebugPicture) -> Result<Option<image::RgbImage>> {
+        if which == DebugPicture::ScreenSpace {
+            let Some(reflections) = self.read_reflections()? else {
+                return Ok(None);
+            };
+            // The pixels the trace lists (trace.wgsl's `compact`).
+            let all_covered = self.last_scenario == Some(Scenario::Full);
+            let g = self.read_gbuffer()?;
+            let traced: Vec<bool> = (0..g.position_id.len())
+                .map(|i| g.position_id[i][3] >= 0.0 && (all_covered || g.diffuse_reflectivity[i][3] > 0.0))
+                .collect();
+            let frame = self.read_output()?;
+            return Ok(Some(super::debug::screen_space_picture(
+                self.gbuffer.width,
+                &traced,
+                &reflections,
+                &frame,
+            )));
+        }
         self.last_representation()
             .map(|rep| which.draw(self.gpu, rep))
             .transpose()

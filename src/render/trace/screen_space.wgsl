@@ -5,7 +5,7 @@
 // surface the ray reaches it meets that pixel's triangle (the G-buffer's id) with the
 // traversal's own exact test (`meet_triangle`). That hit is taken only when every sample passed
 // before it lay behind the ray, so no nearer surface can hide there (up to the pixels'
-// sampling). Everything else — the ray leaves the view or the scene box, passes behind a
+// sampling; trace.wgsl checks the last stretch before it in world space). Everything else — the ray leaves the view or the scene box, passes behind a
 // surface, misses the pixel's triangle, meets a cut-out's hole, runs past the bound — goes on
 // in world space from the last point known free (`t_free`). Depths are the depth buffer's
 // (reversed: greater is nearer), which is linear along the ray's image as its screen position
@@ -19,6 +19,9 @@
 // Pyramid lookups one ray may make: a bound, not a tuning (a ray that has not ended by then
 // goes on in world space from where it got to).
 const SCREEN_STEPS: u32 = 64u;
+
+// No triangle (an empty slot of the candidates tested).
+const NO_TRIANGLE: u32 = 0xffffffffu;
 
 // This invocation's pyramid lookups (trace.wgsl adds them to the frame's total).
 var<private> work_screen_steps: u32;
@@ -210,19 +213,37 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
             climb = false;
             continue;
         }
-        // The ray reaches this pixel's surface, or passed behind it since the last sample:
-        // the pixel's triangle, met exactly, is the hit if the ray meets it by this pixel.
-        let id = textureLoad(g_position_id, pixel, 0).w;
-        if id >= 0.0 && u32(id) != skip {
-            let h = meet_triangle(u32(id), o, d);
-            if h.found && h.t <= t_at(seg, u_exit) * (1.0 + 1e-4) + MIN_T {
-                let s = surface_at(h, o, d, to_texels);
-                if s.opaque {
-                    result.resolved = true;
-                    result.hit = SurfaceHit(h, s);
-                    return result;
-                }
+        // The ray reaches this pixel's surface, or passed behind it since the last sample: the
+        // hit is the nearest of the triangles this pixel and its four neighbours show, met
+        // exactly, if the ray meets it by the end of this pixel (a surface of many triangles:
+        // the ray may meet the neighbour's where it reaches this pixel's sample).
+        let t_by = t_at(seg, u_exit) * (1.0 + 1e-4) + MIN_T;
+        var best = miss();
+        var tested = array<u32, 5>(NO_TRIANGLE, NO_TRIANGLE, NO_TRIANGLE, NO_TRIANGLE, NO_TRIANGLE);
+        for (var k = 0u; k < 5u; k++) {
+            let around = pixel + array<vec2<i32>, 5>(vec2<i32>(0), vec2<i32>(1, 0), vec2<i32>(-1, 0), vec2<i32>(0, 1), vec2<i32>(0, -1))[k];
+            if any(around < vec2<i32>(0)) || any(around >= screen) {
+                continue;
             }
+            let id_f = textureLoad(g_position_id, around, 0).w;
+            let id = u32(max(id_f, 0.0));
+            var seen = id_f < 0.0 || id == skip;
+            for (var j = 0u; j < k; j++) {
+                seen = seen || tested[j] == id;
+            }
+            if seen {
+                continue;
+            }
+            tested[k] = id;
+            let h = meet_triangle(id, o, d);
+            if h.found && h.t <= t_by && (!best.found || h.t < best.t) {
+                best = h;
+            }
+        }
+        if best.found {
+            let s = surface_at(best, o, d, to_texels);
+            result.resolved = s.opaque;
+            result.hit = SurfaceHit(best, s);
         }
         break;
     }

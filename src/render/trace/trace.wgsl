@@ -67,6 +67,8 @@ struct TraceParams {
 @group(2) @binding(15) var hit_sampler: sampler;
 
 const GROUP: u32 = 64u;
+// No bound on how far a ray goes (past the scene box).
+const NO_LIMIT: f32 = 3.4e38;
 const MAX_BOUNCES: u32 = 8u;
 // The list's words past its end, up to the next whole workgroup.
 const NO_PIXEL: u32 = 0xffffffffu;
@@ -252,18 +254,18 @@ struct SurfaceHit {
 // re-casts up to 64 times; a ray through 8 holes counts as a miss here).
 const ALPHA_RECASTS: u32 = 8u;
 
-// The first hit along o + t·d (texels), t past `start`, that passes its alpha test, and its
-// surface. An
+// The first hit along o + t·d (texels), t past `t_start` and before `t_max` (the traversal's
+// bound: a hit past it may come back), that passes its alpha test, and its surface. An
 // A-buffer fragment of a cut-out surface (leaves, chains) was kept or dropped by the alpha at
 // one point of its texel; the hit's own alpha decides here, filtered as the reference filters
 // it, and a ray that met a hole goes on from there. The test reuses the hit's texture sample,
 // so opaque hits cost nothing more (testing every candidate in the texel search instead made
 // the trace 1.35× slower on lavapipe for the same result).
-fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32, t_start: f32) -> SurfaceHit {
+fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32, t_start: f32, t_max: f32) -> SurfaceHit {
     var start = t_start;
     var past = skip;
     for (var i = 0u; i < ALPHA_RECASTS; i++) {
-        var h = trace_ray(o + d * start, d, past);
+        var h = trace_ray(o + d * start, d, past, t_max - start);
         if !h.found {
             break;
         }
@@ -317,9 +319,17 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
             t_start = max(march.t_free - 1.0, 0.0);
         }
         if screen_resolved {
-            screen_hits = 1u;
+            // The last stretch before the screen's hit, which the pixels' sampling cannot
+            // vouch for (a cut-out's leaf, a decal, a thin edge between the samples): the
+            // traversal from where the screen last knew the way free, up to the hit.
+            let nearer = first_opaque_hit(o, d, skip, to_texels, t_start, found.hit.t);
+            if nearer.hit.found && nearer.hit.t < found.hit.t - MIN_T {
+                found = nearer;
+                screen_resolved = false;
+            }
+            screen_hits = u32(screen_resolved);
         } else {
-            found = first_opaque_hit(o, d, skip, to_texels, t_start);
+            found = first_opaque_hit(o, d, skip, to_texels, t_start, NO_LIMIT);
         }
         let h = found.hit;
         if !h.found {
@@ -344,7 +354,9 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
         o = p_texels + hn * params.origin_offset;
         skip = h.triangle_id;
     }
-    textureStore(reflections, xy, vec4<f32>(colour, 1.0));
+    // Alpha: where the first bounce's hit came from (2: the screen; 1: the world-space trace),
+    // for the screen-space debug picture; the shade pass reads the colour only.
+    textureStore(reflections, xy, vec4<f32>(colour, f32(1u + screen_hits)));
     add_work(TRACE_LOADED, work_loaded);
     add_work(TRACE_IN_WINDOW, work_in_window);
     add_work(TRACE_EXACT_TESTS, work_exact_tests);

@@ -108,13 +108,14 @@ fn meet_triangle(id: u32, o_texels: vec3<f32>, d: vec3<f32>) -> Hit {
     return Hit(true, hit.t * to_texels, id, hit.barycentric);
 }
 
-// The first surface along o + t·d (texel units, as trace.wgsl gives it; d unit length), t > 0.
-fn trace_ray(o_texels: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
+// The first surface along o + t·d (texel units, as trace.wgsl gives it; d unit length),
+// 0 < t < t_max.
+fn trace_ray(o_texels: vec3<f32>, d: vec3<f32>, skip: u32, t_max: f32) -> Hit {
     let to_texels = f32(params.grid.abuffer) / params.grid.box_size;
     let o = o_texels / to_texels + params.grid.box_min;
     let inv = 1.0 / select(d, vec3<f32>(1e-30), abs(d) < vec3<f32>(1e-30));
     let t_min = MIN_T / to_texels;
-    var best = BvhBest(NO_HIT, 0u, vec3<f32>(0.0));
+    var best = BvhBest(min(t_max / to_texels, NO_HIT), 0u, vec3<f32>(0.0));
     var node = 0u;
     var depth = 0u;
     for (var visit = 0u; visit < BVH_MAX_VISITS; visit++) {
@@ -149,7 +150,7 @@ fn trace_ray(o_texels: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
             node = bvh_stack[depth];
         }
     }
-    if best.t >= NO_HIT {
+    if best.t >= min(t_max / to_texels, NO_HIT) {
         return miss();
     }
     var h: Hit;

@@ -204,15 +204,16 @@ fn search_voxel(cell: vec3<u32>, axis: u32, o: vec3<f32>, d: vec3<f32>, t0: f32,
 // and only inside the box that holds the moving meshes now and before the scene's hit: the
 // nearer hit wins. (Searching both lists at every texel made llvmpipe's whole trace 1.2–1.5×
 // slower, though the moving lists are almost always empty; the second walk is code after the
-// first, which leaves the first one's loop as it was.)
-fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32) -> Hit {
+// first, which leaves the first one's loop as it was.) Voxels past `t_max` are not walked (a
+// hit in the last one may lie past it).
+fn trace_ray(o: vec3<f32>, d: vec3<f32>, skip: u32, t_max: f32) -> Hit {
     search.o = o;
     search.d = d;
     search.skip = skip;
-    let h = walk(o, d, vec3<f32>(0.0), vec3<f32>(f32(params.grid.abuffer)), 3.4e38, false);
+    let h = walk(o, d, vec3<f32>(0.0), vec3<f32>(f32(params.grid.abuffer)), t_max, false);
     if MOVING_LISTS {
         let b = params.moving_region;
-        let moved = walk(o, d, b[0].xyz, b[1].xyz, select(3.4e38, h.t, h.found), true);
+        let moved = walk(o, d, b[0].xyz, b[1].xyz, select(t_max, h.t, h.found), true);
         if moved.found && (!h.found || moved.t < h.t) {
             return moved;
         }
