@@ -11,11 +11,14 @@
 @group(0) @binding(1) var below: texture_2d<f32>;
 @group(0) @binding(2) var level: texture_storage_2d<rg32float, write>;
 
-// The texels below texel `id` of `level` over a level of `size`: 2×2, or 3 wide (high) on the
-// last column (row) over an odd size; at most 3×3.
-fn span(id: vec2<u32>, size: vec2<u32>) -> vec2<u32> {
+// Texel `k` (of at most 3×3) below texel `id` of `level`, over a level of `size`: 2×2, or 3 wide
+// (high) on the last column (row) over an odd size; .z: 1 if it is one.
+fn child(id: vec2<u32>, size: vec2<u32>, k: u32) -> vec3<u32> {
     let odd_edge = (id == textureDimensions(level) - 1u) & ((size & vec2<u32>(1u)) == vec2<u32>(1u));
-    return select(vec2<u32>(2u), vec2<u32>(3u), odd_edge);
+    let span = select(vec2<u32>(2u), vec2<u32>(3u), odd_edge);
+    let step = vec2<u32>(k % 3u, k / 3u);
+    let at = id * 2u + step;
+    return vec3<u32>(at, u32(all(step < span) && all(at < size)));
 }
 
 @compute @workgroup_size(8, 8)
@@ -23,15 +26,12 @@ fn from_depth(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id.xy >= textureDimensions(level)) {
         return;
     }
-    let size = textureDimensions(depth);
-    let n = span(id.xy, size);
     var nearest = 0.0;
     var farthest = 1.0;
     for (var k = 0u; k < 9u; k++) {
-        let step = vec2<u32>(k % 3u, k / 3u);
-        let at = id.xy * 2u + step;
-        if all(step < n) && all(at < size) {
-            let d = textureLoad(depth, at, 0);
+        let c = child(id.xy, textureDimensions(depth), k);
+        if c.z == 1u {
+            let d = textureLoad(depth, c.xy, 0);
             nearest = max(nearest, d);
             farthest = min(farthest, d);
         }
@@ -44,15 +44,12 @@ fn from_below(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id.xy >= textureDimensions(level)) {
         return;
     }
-    let size = textureDimensions(below);
-    let n = span(id.xy, size);
     var nearest = 0.0;
     var farthest = 1.0;
     for (var k = 0u; k < 9u; k++) {
-        let step = vec2<u32>(k % 3u, k / 3u);
-        let at = id.xy * 2u + step;
-        if all(step < n) && all(at < size) {
-            let d = textureLoad(below, at, 0).xy;
+        let c = child(id.xy, textureDimensions(below), k);
+        if c.z == 1u {
+            let d = textureLoad(below, c.xy, 0).xy;
             nearest = max(nearest, d.x);
             farthest = min(farthest, d.y);
         }
