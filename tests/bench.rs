@@ -77,8 +77,9 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
     assert_eq!(t1["paper_gain_percent"], 64.11);
 
     // The peers: per scene (static) and the flythrough, the representation in both layouts, the
-    // GPU BVH and Embree; selective, bvh and Embree trace the same rays, full more; ratios are
-    // over the first row, selective.
+    // GPU BVH and Embree, and (static) selective and bvh with the screen-space stage on;
+    // selective, bvh and Embree trace the same rays, full more; ratios are over the first row,
+    // selective.
     let peers = json(&out, "peers");
     let names: Vec<&str> = peers.iter().map(|r| r["peer"].as_str().unwrap()).collect();
     let each = [
@@ -89,13 +90,20 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
         "bvh",
         "embree",
     ];
+    let screen = ["selective (packed), screen space on", "bvh, screen space on"];
     let mut moving = each.to_vec();
     moving.insert(5, "selective (packed), refresh moving");
-    assert_eq!(names, [&each[..], &moving].concat(), "static, then flythrough");
+    assert_eq!(names, [&each[..], &screen, &moving].concat(), "static, then flythrough");
     let motions: Vec<&str> = peers.iter().map(|r| r["motion"].as_str().unwrap()).collect();
-    assert_eq!(motions, [vec!["static"; 6], vec!["flythrough"; 7]].concat());
-    let (fixed, flythrough) = peers.split_at(6);
-    for rows in [fixed.to_vec(), [&flythrough[..5], &flythrough[6..]].concat()] {
+    assert_eq!(motions, [vec!["static"; 8], vec!["flythrough"; 7]].concat());
+    let (fixed, flythrough) = peers.split_at(8);
+    for screen_row in &fixed[6..] {
+        assert_eq!(screen_row["rays"], fixed[0]["rays"]);
+        let share = screen_row["screen_space_share"].as_f64().unwrap();
+        assert!(share > 0.0 && share <= 1.0, "{screen_row}");
+    }
+    assert!(fixed[0]["screen_space_share"].is_null());
+    for rows in [fixed[..6].to_vec(), [&flythrough[..5], &flythrough[6..]].concat()] {
         let rays: Vec<u64> = rows.iter().map(|r| r["rays"].as_u64().unwrap()).collect();
         assert!(
             rays[0] > 0 && rays[1] > rays[0] && rays[4] == rays[0] && rays[5] == rays[0],
@@ -107,7 +115,7 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
     }
     // A static BVH is built once (in the warm-up); a moving one every frame.
     assert_eq!(peers[4]["construction_ms"], 0.0);
-    assert!(peers[10]["construction_ms"].as_f64().unwrap() > 0.0);
+    assert!(peers[12]["construction_ms"].as_f64().unwrap() > 0.0);
     // --refresh moving in the flythrough traces what --refresh all does.
     assert_eq!(flythrough[5]["rays"], flythrough[0]["rays"]);
 

@@ -164,6 +164,58 @@ fn pillars() -> Scene {
     common::scene_from_toml(&parts.concat(), Path::new("."))
 }
 
+/// A red cube on a mirror floor that a board hovering before it hides from the camera, though
+/// the floor shows it under the board: the screen saw nothing of it, so the rays that meet it
+/// must go on in world space (the march passes behind the board's depths).
+fn hidden_cube() -> Scene {
+    let parts = [
+        "background = [0.1, 0.2, 0.6]\n",
+        common::snippet::MIRROR_FLOOR,
+        &common::snippet::mirror_material(0.3, 0.7),
+        common::snippet::LIGHT,
+        &common::snippet::view_v([0.0, 0.3, -1.0]),
+        "[[object]]\nname = \"cube\"\nshape = \"cube\"\nmaterial = \"red\"\nscale = [0.2, 0.2, 0.2]\ntranslate = [0.0, 0.1, 1.0]\n",
+        "[[object]]\nshape = \"cube\"\nmaterial = \"board\"\nscale = [2.0, 0.5, 0.2]\ntranslate = [0.0, 0.65, 2.0]\n",
+        "[material.red]\ndiffuse = [0.9, 0.1, 0.05]\n[material.board]\ndiffuse = [0.5, 0.5, 0.45]\n",
+    ];
+    common::scene_from_toml(&parts.concat(), Path::new("."))
+}
+
+/// The hidden cube is hidden (no pixel shows it) and seen in the mirror (the reference's
+/// reflections are red there), and the stage's frame shows it as the reference does.
+#[test]
+fn a_cube_hidden_from_the_camera_is_seen_in_the_mirror() {
+    let gpu = common::gpu();
+    let scene = hidden_cube();
+    let (w, h) = (320, 180);
+    let red = scene.materials.iter().position(|m| m.diffuse.x > 0.8).unwrap() as f32;
+    let (r, _) = render(&gpu, &scene, Scenario::Selective, (w, h), true);
+    let g = r.read_gbuffer().unwrap();
+    assert!(
+        g.normal_material
+            .iter()
+            .zip(&g.position_id)
+            .all(|(n, p)| p[3] < 0.0 || n[3] != red),
+        "the board hides the cube"
+    );
+    let reference = common::reference(&scene, w, h);
+    let image = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
+    let reddish = |img: &image::RgbImage| {
+        img.pixels()
+            .filter(|p| p.0[0] as i32 > p.0[1] as i32 + 40 && p.0[0] as i32 > p.0[2] as i32 + 40)
+            .count()
+    };
+    let (want, got) = (reddish(&reference), reddish(&image));
+    assert!(
+        want > 20,
+        "the reference shows the cube in the mirror ({want} red pixels)"
+    );
+    assert!(
+        got.abs_diff(want) * 20 <= want,
+        "{got} red pixels with the screen first, {want} in the reference"
+    );
+}
+
 /// Against the exact reference the stage costs nothing: the perceptible pixels with it on stay
 /// within 0.01 points of the world-space trace's (the target), on the pillars and the
 /// teapot.
@@ -171,7 +223,13 @@ fn pillars() -> Scene {
 fn screen_space_first_is_as_close_to_the_reference() {
     let gpu = common::gpu();
     let (w, h) = (320, 180);
-    for scene in [pillars(), srrt::scene::load("teapot").unwrap()] {
+    // (The hidden cube's scene has no ray the screen can answer: its mirror shows the sky, the
+    // cube and the board's underside, none of which the camera sees.)
+    for (scene, answers) in [
+        (pillars(), true),
+        (hidden_cube(), false),
+        (srrt::scene::load("teapot").unwrap(), true),
+    ] {
         let reference = common::reference(&scene, w, h);
         let perceptible = |on: bool| {
             let (r, stats) = render(&gpu, &scene, Scenario::Selective, (w, h), on);
@@ -190,9 +248,10 @@ fn screen_space_first_is_as_close_to_the_reference() {
             100.0 * on,
             100.0 * off
         );
-        assert!(
+        assert_eq!(
             stats.trace.screen_space_hits > 0,
-            "{}: the screen resolved no ray",
+            answers,
+            "{}: whether the screen answers rays",
             scene.name
         );
     }

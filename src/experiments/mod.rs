@@ -103,8 +103,8 @@ impl BenchSettings {
     /// Progress units (frames, and one for each reference image) that one scene takes.
     fn units_per_scene(&self) -> u64 {
         // None, full and selective, full and selective in the other layout, bvh, selective
-        // with --refresh moving; Embree.
-        let scenarios = 7 * (self.warmup + self.repeat) as u64 + 1;
+        // with --refresh moving, selective and bvh with the screen-space stage switched; Embree.
+        let scenarios = 9 * (self.warmup + self.repeat) as u64 + 1;
         let sweep = self.warmup as u64 + (self.coverage_steps as u64 + 1) * self.repeat as u64;
         scenarios + sweep + 1
     }
@@ -194,6 +194,11 @@ pub struct SceneResults {
     pub reference_seconds: f64,
     /// The method and its peers on this static view.
     pub peers: Peers,
+}
+
+/// How the peers table names a run with the screen-space stage on or off.
+fn screen_label(on: bool) -> &'static str {
+    if on { "screen space on" } else { "screen space off" }
 }
 
 /// The method and its peers on one scene: the representation's scenarios in each layout, the
@@ -437,6 +442,14 @@ fn run_scene(
         || bar.inc(1),
     )?;
     renderer.set_refresh(Refresh::All);
+    // The peers table's screen-space rows: selective and bvh with the stage switched the other
+    // way from the run's `--screen-space`.
+    let switched = !settings.screen_space;
+    renderer.set_screen_space(switched);
+    let selective_switched = measure(&mut renderer, Scenario::Selective)?;
+    let bvh_switched = measure(&mut renderer, Scenario::Bvh)?;
+    renderer.set_screen_space(settings.screen_space);
+    // (The G-buffer, whose mask and rays follow, is every scenario's.)
     let mask = renderer.read_gbuffer()?.reflective_mask();
     save_png(&image("selective"), &selective_image)?;
     save_png(&image("bvh"), &bvh_image)?;
@@ -493,6 +506,15 @@ fn run_scene(
             PeerRun::of_frame(layout_label(Scenario::Full, other), &other_layout.full),
             PeerRun::of_frame("bvh".into(), &bvh),
             PeerRun::of_embree(&embree, false),
+            PeerRun::of_frame(
+                format!(
+                    "{}, {}",
+                    layout_label(Scenario::Selective, settings.layout),
+                    screen_label(switched)
+                ),
+                &selective_switched,
+            ),
+            PeerRun::of_frame(format!("bvh, {}", screen_label(switched)), &bvh_switched),
         ],
     };
 

@@ -30,7 +30,10 @@ fn peers_section(md: &mut String, r: &BenchResults, t: &Tables) {
          frame, flythrough rows the mean over {} frames in motion. Ratios are over the first \
          row of each scene (`selective`, main layout). Per ray: the trace's work as its counters \
          (`trace.*`) count it — voxels the 3D-DDA stepped through, texels searched and those of \
-         them that held nothing, entries loaded, exact triangle tests, BVH nodes.\n",
+         them that held nothing, entries loaded, exact triangle tests, BVH nodes; with the \
+         screen-space stage on, the % of rays the screen answered (`trace.screen_space_hits`). \
+         The last two rows of a static view switch the stage the other way from the run's \
+         `--screen-space`.\n",
         r.settings.flythrough_frames
     );
     table(
@@ -58,6 +61,9 @@ fn peers_section(md: &mut String, r: &BenchResults, t: &Tables) {
             ("entries / ray", |r| opt(r.entries_per_ray, 1)),
             ("tests / ray", |r| opt(r.exact_tests_per_ray, 1)),
             ("nodes / ray", |r| opt(r.nodes_per_ray, 1)),
+            ("answered on the screen", |r| {
+                opt(r.screen_space_share.map(|s| 100.0 * s), 1)
+            }),
         ],
     );
     let _ = writeln!(md);

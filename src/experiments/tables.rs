@@ -101,6 +101,8 @@ pub struct PeerRow {
     pub entries_per_ray: Option<f64>,
     pub exact_tests_per_ray: Option<f64>,
     pub nodes_per_ray: Option<f64>,
+    /// The share of the rays the screen-space stage answered (runs with it on).
+    pub screen_space_share: Option<f64>,
 }
 
 /// Figure 5: per-axis used and wasted (paging) memory.
@@ -418,6 +420,8 @@ fn peer_rows(p: &Peers) -> Vec<PeerRow> {
             entries_per_ray: per_ray(r, |w| w.entries_loaded),
             exact_tests_per_ray: per_ray(r, |w| w.exact_tests),
             nodes_per_ray: per_ray(r, |w| w.nodes_visited),
+            screen_space_share: per_ray(r, |w| w.screen_space_hits)
+                .filter(|_| r.work.as_ref().is_some_and(|w| w.screen_space_steps > 0)),
         })
         .collect()
 }
