@@ -11,8 +11,6 @@ use crate::render::scene_gpu::Geometry;
 use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
 
-/// Texels per scan block (`SCAN_BLOCK` in `packed.wgsl`).
-const SCAN_BLOCK: u64 = 1024;
 /// Counter words: `[overflowed, texels of two or more entries (the scan's count), short and
 /// long lists queued for the sort, entries before axis 0, 1, 2, total, the index's words after
 /// its masks (the scan's count), those taken]` (`packed.wgsl`).
@@ -20,7 +18,8 @@ const COUNTERS: u64 = 10;
 const QUEUE_NEEDED: usize = 1;
 const TOTAL: usize = 7;
 const LIST_WORDS: usize = 8;
-/// Texels per block of the lists' index (`INDEX_BLOCK` in `packed.wgsl`).
+/// Texels per block of the lists' index and of the scan (`INDEX_BLOCK` in `packed.wgsl`): one
+/// invocation's share of the passes over the texels.
 const INDEX_BLOCK: u64 = 32;
 
 #[repr(C)]
@@ -78,7 +77,8 @@ impl ListSet {
             offsets: buffer("offsets", (texels + 1) * 4),
             // Sized to what the scan counts (`reserve_counted`).
             index: buffer("index", 0),
-            block_sums: buffer("scan blocks", texels.div_ceil(SCAN_BLOCK) * 4),
+            // Per block: its total, its texels to sort, its index words.
+            block_sums: buffer("scan blocks", texels.div_ceil(INDEX_BLOCK) * 3 * 4),
             // Grown to what the scan counts (`reserve_counted`).
             sort_queue: buffer("sort queue", 0),
             counters: buffer("counters", COUNTERS * 4),
@@ -125,7 +125,6 @@ pub struct PackedLists {
     scan_blocks: wgpu::ComputePipeline,
     scan_block_sums: wgpu::ComputePipeline,
     scan_add: wgpu::ComputePipeline,
-    queue_sorts: wgpu::ComputePipeline,
     prepare_sort: wgpu::ComputePipeline,
     sort: wgpu::ComputePipeline,
     sort_long: wgpu::ComputePipeline,
@@ -285,7 +284,6 @@ impl PackedLists {
             scan_blocks: pipeline("scan_blocks"),
             scan_block_sums: pipeline("scan_block_sums"),
             scan_add: pipeline("scan_add"),
-            queue_sorts: pipeline("queue_sorts"),
             prepare_sort: gpu.compute_pipeline(&prepare_layout, &module, "prepare_sort"),
             sort: pipeline("sort_texels"),
             // On CPUs one invocation sorts what it can (up to 256 entries), a workgroup the rest.
@@ -346,7 +344,7 @@ impl PackedLists {
             let params = PackedParams {
                 capacity: capacity as u32,
                 texels: texels as u32,
-                blocks: texels.div_ceil(SCAN_BLOCK) as u32,
+                blocks: texels.div_ceil(INDEX_BLOCK) as u32,
                 // The moving set's is written by its scan (after the static entries).
                 base: 0,
                 index_min: set.index_box[0],
@@ -419,26 +417,26 @@ impl PackedLists {
             let total_at = TOTAL as u64 * 4;
             encoder.copy_buffer_to_buffer(&self.lists.counters, total_at, &set.params, base_at, 4);
         }
-        let blocks = self.texels().div_ceil(SCAN_BLOCK);
-        self.dispatch(
-            encoder,
-            set,
-            &self.scan_blocks,
-            (blocks.min(65535) as u32, blocks.div_ceil(65535) as u32),
-        );
+        let blocks = groups_for(self.texels().div_ceil(INDEX_BLOCK));
+        self.dispatch(encoder, set, &self.scan_blocks, blocks);
         self.dispatch(encoder, set, &self.scan_block_sums, (1, 1));
-        self.dispatch(encoder, set, &self.scan_add, groups_for(self.texels()));
+        self.dispatch(encoder, set, &self.scan_add, blocks);
     }
 
-    /// After the fill: copies the per-axis starts into `geometry`'s counters, queues the texels
-    /// of two or more entries, sorts each by depth and indexes the lists for the trace.
+    /// After the fill: copies the per-axis starts into `geometry`'s counters, indexes the lists
+    /// for the trace, queues the texels of two or more entries and sorts each by depth.
     pub fn record_sort(&self, encoder: &mut wgpu::CommandEncoder, geometry: Geometry) {
         let set = self.set(geometry);
         for axis in 0..=3u64 {
             let at = axis * self.texels_per_axis as u64 * 4;
             encoder.copy_buffer_to_buffer(&set.offsets, at, &set.counters, (4 + axis) * 4, 4);
         }
-        self.dispatch(encoder, set, &self.queue_sorts, groups_for(self.texels()));
+        self.dispatch(
+            encoder,
+            set,
+            &self.index_lists,
+            groups_for(self.texels().div_ceil(INDEX_BLOCK)),
+        );
         let group = set.group();
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -463,9 +461,6 @@ impl PackedLists {
                 pass.dispatch_workgroups_indirect(&self.sort_args, 16);
             }
         }
-        drop(pass);
-        let index_blocks = self.texels().div_ceil(INDEX_BLOCK);
-        self.dispatch(encoder, set, &self.index_lists, groups_for(index_blocks));
     }
 
     /// What `set`'s scan counted: where its entries end, its texels of two or more and the
@@ -621,7 +616,14 @@ impl PackedLists {
         };
         for t in 0..texels as usize {
             for set in &sets {
-                lists.entries.extend_from_slice(&stored[set[t].clone()]);
+                let Some(list) = stored.get(set[t].clone()) else {
+                    bail!(
+                        "packed A-buffers: texel {t}'s index names entries {:?} of {}",
+                        set[t],
+                        stored.len()
+                    );
+                };
+                lists.entries.extend_from_slice(list);
             }
             lists.offsets.push(lists.entries.len() as u32);
         }
@@ -640,8 +642,10 @@ fn index_ranges(index: &[u32], texels: u64) -> Vec<std::ops::Range<usize>> {
             if mask & bit == 0 {
                 return 0..0;
             }
+            // (A word past the index, which only a broken build could name, reads as empty.)
             let word = 2 * blocks + (at + (mask & (bit - 1)).count_ones()) as usize;
-            index[word] as usize..index[word + 1] as usize
+            let at = |w: usize| index.get(w).map_or(0, |&e| e as usize);
+            at(word)..at(word + 1)
         })
         .collect()
 }

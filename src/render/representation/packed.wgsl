@@ -6,18 +6,23 @@
 //    offsets[t + 1];
 // 2. an exclusive prefix sum over the 3·M² counts, in place, leaves texel t's start in
 //    offsets[t + 1] and the total in the counters (scan_blocks, scan_block_sums, scan_add:
-//    blocks of 1024 counts), and counts the texels of two or more entries (the sort queue's
-//    length);
+//    blocks of 32 counts, one invocation each), and counts the texels of two or more entries
+//    (the sort queue's length) and the index's words;
 // 3. the A-buffer pass runs again with FILL true and writes each fragment at the slot an
 //    atomic increment of offsets[t + 1] hands it (no race can lose an entry, and nothing is
 //    wasted); the fill leaves offsets[t + 1] at texel t's end, which is texel t + 1's start,
 //    so texel t holds entries offsets[t] .. offsets[t + 1];
-// 4. queue_sorts queues the texels of two or more entries and sort_texels orders each one's
-//    entries by depth (then by triangle, so that the order does not depend on the order in
-//    which fragments arrived), one invocation per queued texel (indirect: about a fifth of the
-//    texels hold two or more entries);
-// 5. index_lists writes what the trace reads instead of the 3·M² + 1 offsets: the lists' index
-//    (below), so that the offsets, like the sort queue, need not outlive the build.
+// 4. index_lists writes what the trace reads instead of the 3·M² + 1 offsets, the lists' index
+//    (below), so that the offsets, like the sort queue, need not outlive the build; and queues
+//    the texels of two or more entries for the sort (the index holds where lists begin and
+//    end, which the sort does not change);
+// 5. sort_texels orders each queued texel's entries by depth (then by triangle, so that the
+//    order does not depend on the order in which fragments arrived), one invocation per
+//    queued texel (indirect: about a fifth of the texels hold two or more entries).
+// Every pass over the texels takes a block of 32 per invocation, in order: on llvmpipe an
+// invocation costs about what a texel's loads do (an empty dispatch of 3·M² invocations took
+// 38 ms at M = 1024), and a workgroup's barriers more (the scan of 3·1024² counts in blocks of
+// 1024 by workgroups of 256 lanes took 175 ms, in blocks of 32 one invocation each 33 ms).
 // The entry storage (entries.rs) prepends this with the lean entry (entry_lean.wgsl: depth and
 // triangle, 8 bytes) and the chunks' accessors.
 
@@ -26,7 +31,7 @@ struct PackedParams {
     capacity: u32,
     // 3·M² (texels of all three projections).
     texels: u32,
-    // Scan blocks of 1024 texels.
+    // Blocks of INDEX_BLOCK texels (the scan's and the index's).
     blocks: u32,
     // Where this set's entries start: 0, or (the moving meshes' lists, selective refresh)
     // after the static entries.
@@ -48,7 +53,7 @@ struct PackedParams {
 // The texels to sort: short lists from the front, long ones from the back (sized from the
 // scan's QUEUE_NEEDED).
 @group(1) @binding(21) var<storage, read_write> sort_queue: array<u32>;
-// The index of the lists (step 5; packed_read.wgsl reads it): for each block of 32 texels two
+// The index of the lists (step 4; packed_read.wgsl reads it): for each block of 32 texels two
 // words, a mask of the texels that hold entries and where the block's words begin in the
 // rest, and there, for each texel of the mask in turn, its first entry, then after the last
 // one that texel's end (so texel k of the mask holds entries words[k] .. words[k + 1]).
@@ -71,9 +76,12 @@ const LIST_WORDS: u32 = 8u;
 const LIST_WORDS_TAKEN: u32 = 9u;
 // Texels per block of the index.
 const INDEX_BLOCK: u32 = 32u;
-// Lists longer than this are sorted by a whole workgroup (sort_long).
+// Lists longer than this are sorted by a whole workgroup (sort_long) or one invocation
+// (sort_long_serial).
 const LONG_LIST: u32 = 64u;
-const SCAN_BLOCK: u32 = 1024u;
+// Texels per block of the scan: one index block, so that the scan counts each block's index
+// words.
+const SCAN_BLOCK: u32 = INDEX_BLOCK;
 
 override FILL: bool = false;
 
@@ -111,146 +119,97 @@ fn workgroup_exclusive_scan(local: u32, value: u32) -> u32 {
     return scan_lanes[local] - value;
 }
 
-var<workgroup> queue_count: atomic<u32>;
-var<workgroup> texels_filled: atomic<u32>;
-// The scan block's 32 index blocks (8 lanes of 4 texels each): whether each holds entries.
-var<workgroup> index_blocks_filled: array<atomic<u32>, 32>;
-
-// Step 2a: each block's local exclusive sums in place of its counts, its total into
-// block_sums; the texels of two or more entries counted (one atomic add per workgroup), and
-// the index's words (one per texel holding entries, one more per index block holding any). A
-// block reads and writes only its own texels' words.
+// Step 2a: each block's counts into their exclusive sums in place, one invocation per block
+// of 32 texels, in order; its total, its texels of two or more entries and its index words
+// (one per texel holding entries, one more if any does) into block_sums (packed.blocks words
+// each, in that order). A block reads and writes only its own texels' words; outside the box
+// every count is 0 (as cleared): nothing to read or write but its totals.
 @compute @workgroup_size(256)
-fn scan_blocks(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32,
-               @builtin(num_workgroups) groups: vec3<u32>) {
-    let block = group.x + group.y * groups.x;
-    let base = block * SCAN_BLOCK + local * 4u;
-    // Outside the box every count is 0 (as cleared) and so is every local sum: nothing to read
-    // or write but the block's total.
-    let first = block * SCAN_BLOCK;
-    if block < packed.blocks && !texels_meet_index_box(first, min(first + SCAN_BLOCK, packed.texels) - 1u) {
-        if local == 0u {
-            block_sums[block] = 0u;
-        }
+fn scan_blocks(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let block = id.x + id.y * groups.x * 256u;
+    if block >= packed.blocks {
         return;
     }
-    var before = array<u32, 4>(0u, 0u, 0u, 0u);
+    let first = block * SCAN_BLOCK;
+    let texels = min(SCAN_BLOCK, packed.texels - first);
     var sum = 0u;
     var sorted = 0u;
     var filled = 0u;
-    for (var k = 0u; k < 4u; k++) {
-        before[k] = sum;
-        if block < packed.blocks && base + k < packed.texels {
-            let n = atomicLoad(&offsets[base + k + 1u]);
+    if texels_meet_index_box(first, first + texels - 1u) {
+        for (var k = 0u; k < texels; k++) {
+            let n = atomicLoad(&offsets[first + k + 1u]);
+            atomicStore(&offsets[first + k + 1u], sum);
             sum += n;
             sorted += u32(n >= 2u);
             filled += u32(n > 0u);
         }
     }
-    atomicAdd(&queue_count, sorted);
-    atomicAdd(&texels_filled, filled);
-    if filled > 0u {
-        atomicOr(&index_blocks_filled[local / (INDEX_BLOCK / 4u)], 1u);
-    }
-    // (Its barriers make the adds above visible to the lanes that read them below.)
-    let lane_base = workgroup_exclusive_scan(local, sum);
-    if block < packed.blocks {
-        for (var k = 0u; k < 4u; k++) {
-            if base + k < packed.texels {
-                atomicStore(&offsets[base + k + 1u], lane_base + before[k]);
-            }
-        }
-        if local == 255u {
-            block_sums[block] = scan_lanes[255];
-            atomicAdd(&packed_counters[QUEUE_NEEDED], atomicLoad(&queue_count));
-            atomicAdd(&packed_counters[LIST_WORDS], atomicLoad(&texels_filled));
-        }
-        if local < SCAN_BLOCK / INDEX_BLOCK && atomicLoad(&index_blocks_filled[local]) != 0u {
-            atomicAdd(&packed_counters[LIST_WORDS], 1u);
-        }
-    }
+    block_sums[block] = sum;
+    block_sums[packed.blocks + block] = sorted;
+    block_sums[2u * packed.blocks + block] = filled + u32(filled > 0u);
 }
 
-// Step 2b (one workgroup): the blocks' totals into their exclusive sums; the grand total into
-// the counters.
+// A lane's share of the blocks in scan_block_sums, at most: 3·8192² / 32 / 256 (A-buffers as
+// large as WebGPU's largest render target).
+const BLOCKS_PER_LANE: u32 = 24576u;
+
+// Step 2b (one workgroup): the blocks' totals into their exclusive sums; the grand total, the
+// texels to sort and the index's words into the counters.
 @compute @workgroup_size(256)
 fn scan_block_sums(@builtin(local_invocation_index) local: u32) {
     let per_lane = (packed.blocks + 255u) / 256u;
     let first = local * per_lane;
+    let last = min(first + per_lane, packed.blocks);
     var sum = 0u;
-    for (var k = 0u; k < per_lane; k++) {
-        let b = first + k;
-        if b < packed.blocks {
-            let total = block_sums[b];
-            block_sums[b] = sum;
-            sum += total;
-        }
+    var sorted = 0u;
+    var words = 0u;
+    for (var b = first; b < last && b - first < BLOCKS_PER_LANE; b++) {
+        let total = block_sums[b];
+        block_sums[b] = sum;
+        sum += total;
+        sorted += block_sums[packed.blocks + b];
+        words += block_sums[2u * packed.blocks + b];
     }
     let lane_base = workgroup_exclusive_scan(local, sum);
-    for (var k = 0u; k < per_lane; k++) {
-        let b = first + k;
-        if b < packed.blocks {
-            block_sums[b] += lane_base;
-        }
+    let total = scan_lanes[255];
+    workgroupBarrier();
+    let sorted_before = workgroup_exclusive_scan(local, sorted);
+    let sorted_total = scan_lanes[255];
+    workgroupBarrier();
+    let words_before = workgroup_exclusive_scan(local, words);
+    for (var b = first; b < last && b - first < BLOCKS_PER_LANE; b++) {
+        block_sums[b] += lane_base;
     }
     if local == 255u {
-        atomicStore(&packed_counters[TOTAL], scan_lanes[255] + packed.base);
+        atomicStore(&packed_counters[TOTAL], total + packed.base);
+        atomicStore(&packed_counters[QUEUE_NEEDED], sorted_total);
+        atomicStore(&packed_counters[LIST_WORDS], words_before + words);
     }
 }
 
-// Step 2c: the block offsets added to the local ones: offsets[t + 1] is texel t's start.
-// Only where something reads them: the box's texels and the one before each (whose word is
-// its start), and the axes' first texels (the per-axis counts; record_sort).
+// Step 2c: each block's start added to its texels' local ones: offsets[t + 1] is texel t's
+// start. Only where something reads them: the box's texels and the one before each (whose
+// word is its start), and the axes' first texels (the per-axis counts; record_sort).
 @compute @workgroup_size(256)
-fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>,
-            @builtin(num_workgroups) groups: vec3<u32>) {
-    let t = id.x + id.y * groups.x * 256u;
-    let first = (group.x + group.y * groups.x) * 256u;
-    let last = min(first + 256u, packed.texels - 1u);
-    let per_axis = packed.side * packed.side;
-    let needed = texels_meet_index_box(first, last) || (first + 256u) / per_axis != first / per_axis;
-    if t < packed.texels && needed {
-        atomicAdd(&offsets[t + 1u], block_sums[t / SCAN_BLOCK] + packed.base);
-    }
-    if t == 0u {
+fn scan_add(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let block = id.x + id.y * groups.x * 256u;
+    if block == 0u {
         atomicStore(&offsets[0], packed.base);
     }
-}
-
-var<workgroup> queue_base: u32;
-
-// Step 4a (after the fill): texels of two or more entries queued for the sort (one atomic add
-// per workgroup); long lists are few: one atomic add each.
-@compute @workgroup_size(256)
-fn queue_sorts(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32,
-               @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let t = id.x + id.y * groups.x * 256u;
-    // Outside the box no list holds anything (and the scan left its offsets unread).
-    let first = (group.x + group.y * groups.x) * 256u;
-    if first < packed.texels && !texels_meet_index_box(first, min(first + 256u, packed.texels) - 1u) {
+    if block >= packed.blocks {
         return;
     }
-    var queued = false;
-    var slot = 0u;
-    // Per texel too: the scan leaves the words of texels outside the box unwritten, so a
-    // texel there has no length to read even where its neighbours in the row are inside.
-    if t < packed.texels && in_index_box(t) {
-        let n = list_length(t);
-        queued = n >= 2u && n <= LONG_LIST;
-        if n > LONG_LIST {
-            sort_queue[arrayLength(&sort_queue) - 1u - atomicAdd(&packed_counters[QUEUED_LONG], 1u)] = t;
-        }
-        if queued {
-            slot = atomicAdd(&queue_count, 1u);
-        }
-    }
-    workgroupBarrier();
-    if local == 0u {
-        queue_base = atomicAdd(&packed_counters[QUEUED], atomicLoad(&queue_count));
-    }
-    workgroupBarrier();
-    if queued {
-        sort_queue[queue_base + slot] = t;
+    let first = block * SCAN_BLOCK;
+    let texels = min(SCAN_BLOCK, packed.texels - first);
+    let last = first + texels - 1u;
+    // The box's texels and the one before each (hence one texel past the block), and the
+    // texel before each axis's first.
+    let per_axis = packed.side * packed.side;
+    let around = texels_meet_index_box(first, min(last + 1u, packed.texels - 1u));
+    let needed = around || (last + 1u) / per_axis != first / per_axis;
+    let start = block_sums[block] + packed.base;
+    for (var k = 0u; k < texels && needed; k++) {
+        atomicAdd(&offsets[first + k + 1u], start);
     }
 }
 
@@ -288,11 +247,10 @@ fn list_length(t: u32) -> u32 {
     return min(atomicLoad(&offsets[t + 1u]), packed.capacity) - min(atomicLoad(&offsets[t]), packed.capacity);
 }
 
-// Step 4: each queued short list (2 to LONG_LIST entries) sorted in place, one invocation per
-// texel: up to PRIVATE_SORT entries by insertion in private memory (each entry read and
-// written once), longer ones by Shell sort. Every loop is bounded by the list's length.
-const PRIVATE_SORT: u32 = 16u;
-
+// Step 5: each queued short list (2 to LONG_LIST entries) sorted in place, one invocation per
+// texel, by insertion in private memory: each entry read and written once (a Shell sort in
+// the entries, which lists of 17 to 64 took before, cost Sponza's sort about 200 ms more on
+// llvmpipe). Every loop is bounded by the list's length.
 @compute @workgroup_size(256)
 fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let k = id.x + id.y * groups.x * 256u;
@@ -302,25 +260,21 @@ fn sort_texels(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgr
     let t = sort_queue[k];
     let begin = atomicLoad(&offsets[t]);
     let n = list_length(t);
-    if n < 2u {
+    if n < 2u || n > LONG_LIST {
         return;
     }
-    if n <= PRIVATE_SORT {
-        var list: array<Entry, PRIVATE_SORT>;
-        for (var i = 0u; i < n; i++) {
-            let e = load_entry(begin + i);
-            var j = i;
-            for (; j > 0u && entry_before(e, list[j - 1u]); j--) {
-                list[j] = list[j - 1u];
-            }
-            list[j] = e;
+    var list: array<Entry, LONG_LIST>;
+    for (var i = 0u; i < n; i++) {
+        let e = load_entry(begin + i);
+        var j = i;
+        for (; j > 0u && entry_before(e, list[j - 1u]); j--) {
+            list[j] = list[j - 1u];
         }
-        for (var i = 0u; i < n; i++) {
-            store_entry(begin + i, list[i]);
-        }
-        return;
+        list[j] = e;
     }
-    shell_sort(begin, n);
+    for (var i = 0u; i < n; i++) {
+        store_entry(begin + i, list[i]);
+    }
 }
 
 // Shell sort of the list at `begin` in place, with Knuth's gaps (1, 4, 13, 40, …).
@@ -349,7 +303,7 @@ fn shell_sort(begin: u32, n: u32) {
     }
 }
 
-// Step 4 for a long list (at least WORKGROUP_FROM entries): one workgroup sorts the keys
+// Step 5 for a long list (at least WORKGROUP_FROM entries): one workgroup sorts the keys
 // (depth, position) in workgroup memory with a bitonic network, then moves each entry once;
 // each invocation's loops stay short. Lists of more than LONG_KEYS entries (a texel holding a
 // long edge-on row in every projection at a large M) fall back to one invocation's Shell sort,
@@ -447,7 +401,7 @@ fn sort_long(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_
     }
 }
 
-// Step 4 for a long list on a CPU (lavapipe), where a workgroup's barriers cost more than the
+// Step 5 for a long list on a CPU (lavapipe), where a workgroup's barriers cost more than the
 // sort: one invocation per long list of up to SERIAL_KEYS entries sorts the keys in its own
 // memory (Shell sort), then moves each entry once along the permutation's cycles. Longer lists
 // are left to sort_long: llvmpipe ends an invocation's loops after 65,535 iterations in all
@@ -560,41 +514,63 @@ fn texels_meet_index_box(first: u32, last: u32) -> bool {
     return a.z >= b.y && a.z <= b.w && z.y >= b.x && a.y <= b.z;
 }
 
-// Step 5 (after the sort): the lists' index (list_index, above) from the offsets, one
+// Step 4 (after the fill): the lists' index (list_index, above) from the offsets, one
 // invocation per index block, over the texels of the box the index covers (elsewhere the
-// masks are cleared). A block takes its words with one atomic add, so blocks lie in the
-// order they ran; each block's texels lie in texel order.
+// masks are cleared); and the texels of two or more entries queued for the sort, short lists
+// from the queue's front (one atomic add per block), long ones from its back (one each: they
+// are few). A block takes its words with one atomic add, so blocks lie in the order they ran;
+// each block's texels lie in texel order.
 @compute @workgroup_size(256)
 fn index_lists(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let block = id.x + id.y * groups.x * 256u;
-    let blocks = (packed.texels + INDEX_BLOCK - 1u) / INDEX_BLOCK;
-    if block >= blocks {
+    if block >= packed.blocks {
         return;
     }
     let first = block * INDEX_BLOCK;
+    let texels = min(INDEX_BLOCK, packed.texels - first);
     var mask = 0u;
-    let meets = texels_meet_index_box(first, min(first + INDEX_BLOCK, packed.texels) - 1u);
-    for (var k = 0u; k < INDEX_BLOCK && meets; k++) {
-        if first + k < packed.texels && in_index_box(first + k) && list_length(first + k) > 0u {
-            mask |= 1u << k;
+    var short_lists = 0u;
+    let meets = texels_meet_index_box(first, first + texels - 1u);
+    for (var k = 0u; k < texels && meets; k++) {
+        if in_index_box(first + k) {
+            let n = list_length(first + k);
+            if n > 0u {
+                mask |= 1u << k;
+            }
+            short_lists += u32(n >= 2u && n <= LONG_LIST);
+            if n > LONG_LIST {
+                let slot = atomicAdd(&packed_counters[QUEUED_LONG], 1u);
+                sort_queue[arrayLength(&sort_queue) - 1u - slot] = first + k;
+            }
         }
     }
     var at = 0u;
+    var queued = 0u;
     if mask != 0u {
         at = atomicAdd(&packed_counters[LIST_WORDS_TAKEN], countOneBits(mask) + 1u);
     }
+    if short_lists != 0u {
+        queued = atomicAdd(&packed_counters[QUEUED], short_lists);
+    }
     list_index[2u * block] = mask;
     list_index[2u * block + 1u] = at;
-    var word = 2u * blocks + at;
-    var end = 0u;
+    var word = 2u * packed.blocks + at;
+    var begin = 0u;
     for (var k = 0u; k < INDEX_BLOCK; k++) {
         if (mask & (1u << k)) != 0u {
-            list_index[word] = min(atomicLoad(&offsets[first + k]), packed.capacity);
-            end = min(atomicLoad(&offsets[first + k + 1u]), packed.capacity);
+            begin = min(atomicLoad(&offsets[first + k]), packed.capacity);
+            list_index[word] = begin;
             word++;
+            let end = min(atomicLoad(&offsets[first + k + 1u]), packed.capacity);
+            let n = end - begin;
+            if n >= 2u && n <= LONG_LIST {
+                sort_queue[queued] = first + k;
+                queued++;
+            }
+            begin = end;
         }
     }
     if mask != 0u {
-        list_index[word] = end;
+        list_index[word] = begin;
     }
 }
