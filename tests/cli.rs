@@ -518,3 +518,28 @@ fn zero_frames_and_times_that_are_not_numbers_are_refused() {
         assert!(!Path::new(png).exists() && !bench.exists(), "{args:?} wrote something");
     }
 }
+
+/// A paged pool that overflowed asks for more pages than the lists need (a fragment that finds
+/// it full asks again), so that request alone must not refuse a frame: all-axes lists that fit
+/// in WebGPU's one 128 MiB binding (about 98 MiB of pages at M = 384) but asked for 227 MiB
+/// from the first, small pool render, grown to the binding's size.
+#[test]
+fn an_overflowing_pool_grows_to_the_bindings_before_it_refuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, json) = (dir.path().join("full.png"), dir.path().join("full.json"));
+    #[rustfmt::skip]
+    let out = srrt(&[
+        "render", "--scene", "sphere", "--scenario", "full", "--layout", "paged",
+        "--limits", "webgpu", "--abuffer", "384", "--width", "64", "--height", "36",
+        "--warmup", "0", "--out", png.to_str().unwrap(), "--stats", json.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let abuffer = &stats["abuffer"];
+    assert!(
+        abuffer["regrowths"].as_u64().unwrap() >= 1,
+        "the first pool must have overflowed: {abuffer}"
+    );
+    assert_eq!(abuffer["overflow"], 0, "{abuffer}");
+    assert!(abuffer["pool_bytes"].as_u64().unwrap() <= 128 << 20, "{abuffer}");
+}

@@ -321,7 +321,11 @@ impl<'g> Renderer<'g> {
             }
             // Ask for what the frame requested, with headroom for a GPU's racing allocations.
             let wanted = (stats.abuffer.requested_pages as f64 * 1.15).ceil() as u64 + 1024;
-            if stats.abuffer.requested_pages > pool.max_pages() {
+            // A pool that overflowed asks for more than the lists need (a fragment that finds
+            // it full asks again): refused only when a pool as large as the bindings allow
+            // overflowed (Sponza's all-axes lists asked for 3,983 MiB from a pool of 64 MiB,
+            // and fit in 2,048).
+            if stats.abuffer.requested_pages > pool.max_pages() && pool.capacity_pages as u64 >= pool.max_pages() {
                 let mib = |pages: u64| (pages * PAGE_BYTES) >> 20;
                 bail!(
                     "the paged A-buffers need {} MiB of pages, more than the {} MiB that this adapter's bindings hold \
