@@ -235,8 +235,6 @@ fn screen_space_first_is_as_close_to_the_reference() {
             let (r, stats) = render(&gpu, &scene, Scenario::Selective, (w, h), on);
             let image = image::DynamicImage::ImageRgba8(r.read_output().unwrap()).to_rgb8();
             let (c, _) = srrt::metrics::compare(&reference, &image, None).unwrap();
-            image.save(format!("/tmp/ss/pillars_{on}.png")).unwrap();
-            reference.save("/tmp/ss/pillars_ref.png").unwrap();
             (c.perceptible_percent / 100.0, stats)
         };
         let (off, _) = perceptible(false);
