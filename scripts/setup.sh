@@ -4,8 +4,9 @@
 # `embree` feature), a C++ compiler (nv-flip and Embree's bindings build C++), and a virtual X
 # server (xvfb) with the X libraries the viewer opens, for the windowed test; on Debian,
 # SwiftShader (Google's CPU Vulkan, the suite's second Vulkan implementation: its driver and
-# manifest come in chromium-common, /usr/lib/chromium/vk_swiftshader_icd.json); then checks
-# that Rust is new enough for the crate (`rust-version` in Cargo.toml).
+# manifest come in chromium-common, /usr/lib/chromium/vk_swiftshader_icd.json) and Chromium
+# itself with Node.js for the browser test; then checks that Rust is new enough for the crate
+# (`rust-version` in Cargo.toml) and adds the WebAssembly target the browser build needs.
 # Debian/Ubuntu: packages are looked up with dpkg-query; apt-get runs only when something is
 # missing, as root or through sudo, and when it cannot, the exact command is printed. macOS: the
 # `brew install` line is printed instead.
@@ -54,9 +55,12 @@ command -v c++ >/dev/null || command -v g++ >/dev/null || need+=(g++)
 command -v xvfb-run >/dev/null || need+=(xvfb xauth)
 installed libxkbcommon-x11-0 || need+=(libxkbcommon-x11-0)
 installed libxcursor1 || need+=(libxcursor1)
-# Ubuntu has no chromium-common outside its snap: there tests/devices.rs skips SwiftShader.
+# Ubuntu has no chromium outside its snap: there tests/devices.rs skips SwiftShader and
+# tests/browser.rs the browser. Debian's chromium brings chromium-common (SwiftShader) and
+# WebGPU headless for the browser test, which Node.js drives (puppeteer-core from npm).
 if grep -qs '^ID=debian' /etc/os-release; then
-    installed chromium-common || need+=(chromium-common)
+    installed chromium || need+=(chromium)
+    command -v npm >/dev/null || need+=(nodejs npm)
 fi
 
 install() {
@@ -85,4 +89,8 @@ if [ "$(./scripts/embree-features.sh)" != "" ]; then
     say "this system's Embree is version 4: build with $(./scripts/embree-features.sh) (scripts/test.sh does)"
 fi
 check_rust
+if command -v rustup >/dev/null && ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
+    say "adding the Rust target wasm32-unknown-unknown (the browser build, web/)"
+    rustup target add wasm32-unknown-unknown
+fi
 say "ok"

@@ -6,12 +6,19 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp}"
-cargo fmt --check
+cargo fmt --all --check
 # The features of this system's Embree (empty: Embree 3, the default).
 read -r -a features <<<"$(./scripts/embree-features.sh)"
 cargo clippy --all-targets --quiet "${features[@]}" -- -D warnings
 # The build without Embree (no C++ ray-tracing library; the reference traces through obvhs).
 cargo check --no-default-features --quiet
+# The browser build (web/): its lints, the page built into target/web for tests/browser.rs,
+# and the Node.js package that drives Chromium there.
+cargo clippy --quiet -p srrt-web --target wasm32-unknown-unknown -- -D warnings
+./scripts/web.sh --build-only
+if command -v npm >/dev/null; then
+    (cd web/test && npm ci --no-audit --no-fund --loglevel=error)
+fi
 # Tests that need what this machine lacks (Crytek Sponza in ../shared/scenes, /proc, dpkg)
 # pass after listing themselves here (tests/common: skip); the count is the summary's last line.
 skipped=target/tmp/skipped-tests.txt

@@ -92,11 +92,18 @@ const NO_DEVICE_HELP: &str = "no usable Vulkan device found: install a GPU drive
 
 impl Gpu {
     /// A headless device.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn new(choice: &AdapterChoice) -> Result<Gpu> {
-        pollster::block_on(Self::open(choice, &Self::instance(), None))
+        pollster::block_on(Self::new_async(choice))
+    }
+
+    /// A headless device, without blocking (the browser's, which cannot block).
+    pub async fn new_async(choice: &AdapterChoice) -> Result<Gpu> {
+        Self::open(choice, &Self::instance(), None).await
     }
 
     /// A device that can present to `surface` (made from `instance`): for a window.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn for_surface(choice: &AdapterChoice, instance: &wgpu::Instance, surface: &wgpu::Surface) -> Result<Gpu> {
         pollster::block_on(Self::open(choice, instance, Some(surface)))
     }
@@ -135,17 +142,22 @@ impl Gpu {
                     .ok_or_else(|| anyhow!("no adapter matches '{want}'; available: {}", names.join(", ")))?
             }
         };
-        let info = adapter.get_info();
+        let mut info = adapter.get_info();
+        if info.name.is_empty() {
+            // Browsers may keep the adapter's description to themselves.
+            info.name = format!("{} adapter ({:?})", info.backend, info.device_type);
+        }
         let mut features = adapter.features() & WANTED_FEATURES;
         if choice.limits == DeviceLimits::Webgpu {
             features &= WEBGPU_FEATURES;
         }
         // Wall-clock profiling on a CPU adapter: lavapipe's timestamps after rasterizing passes
         // are wrong (the shade pass reads 0.06 ms after them, 84 ms alone). SRRT_NO_TIMESTAMPS=1
-        // forces the wall clock anywhere, =0 keeps the timestamps even on a CPU.
+        // forces the wall clock anywhere, =0 keeps the timestamps even on a CPU. A browser's
+        // device keeps them: its clock cannot wait for a pass.
         let wall_clock = match std::env::var("SRRT_NO_TIMESTAMPS") {
             Ok(v) => v != "0",
-            Err(_) => info.device_type == wgpu::DeviceType::Cpu,
+            Err(_) => info.device_type == wgpu::DeviceType::Cpu && info.backend != wgpu::Backend::BrowserWebGpu,
         };
         if wall_clock {
             features = features.difference(WANTED_FEATURES);
@@ -228,8 +240,10 @@ impl Gpu {
         });
     }
 
+    /// Whether passes are timed on the GPU (with timestamps between passes natively, or at the
+    /// beginning of empty passes where only WebGPU's `timestamp-query` is there).
     pub fn has_timestamps(&self) -> bool {
-        self.features.contains(WANTED_FEATURES)
+        self.features.contains(wgpu::Features::TIMESTAMP_QUERY)
     }
 
     /// Blocks until all submitted work is done.
@@ -244,7 +258,16 @@ impl Gpu {
     }
 
     /// Copies `size` bytes of `buffer` (which needs `COPY_SRC`) back to the CPU.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn read_buffer(&self, buffer: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>> {
+        pollster::block_on(self.read_buffer_async(buffer, offset, size))
+    }
+
+    /// [`Gpu::read_buffer`] as a future: natively it is ready at once (it waits for the GPU);
+    /// in the browser, which never blocks, it is ready when the page's event loop has mapped
+    /// the copy. The frame's own readbacks (the packed count, the counters, the timestamps) go
+    /// through it so that one frame's code runs in both.
+    pub async fn read_buffer_async(&self, buffer: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>> {
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size,
@@ -254,17 +277,17 @@ impl Gpu {
         let mut enc = self.device.create_command_encoder(&Default::default());
         enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
         self.queue.submit([enc.finish()]);
-        self.map_read(&staging)
+        self.map_read(&staging).await
     }
 
-    fn map_read(&self, staging: &wgpu::Buffer) -> Result<Vec<u8>> {
+    async fn map_read(&self, staging: &wgpu::Buffer) -> Result<Vec<u8>> {
         let slice = staging.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
+        let (tx, rx) = futures_channel::oneshot::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
         self.wait()?;
-        rx.recv()
+        rx.await
             .map_err(|_| anyhow!("readback was dropped"))?
             .map_err(|e| anyhow!("readback failed: {e}"))?;
         let data = slice
@@ -276,12 +299,19 @@ impl Gpu {
     }
 
     /// Reads mip 0 of a 2D texture (which needs `COPY_SRC`) as tightly packed rows.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn read_texture(&self, texture: &wgpu::Texture) -> Result<Vec<u8>> {
         self.read_texture_level(texture, 0)
     }
 
     /// Mip level `level` of a 2D texture, row-major, rows unpadded.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn read_texture_level(&self, texture: &wgpu::Texture, level: u32) -> Result<Vec<u8>> {
+        pollster::block_on(self.read_texture_level_async(texture, level))
+    }
+
+    /// [`Gpu::read_texture_level`] as a future (see [`Gpu::read_buffer_async`]).
+    pub async fn read_texture_level_async(&self, texture: &wgpu::Texture, level: u32) -> Result<Vec<u8>> {
         let (w, h) = ((texture.width() >> level).max(1), (texture.height() >> level).max(1));
         let texel = texture
             .format()
@@ -316,7 +346,7 @@ impl Gpu {
             },
         );
         self.queue.submit([enc.finish()]);
-        let data = self.map_read(&staging)?;
+        let data = self.map_read(&staging).await?;
         let mut out = Vec::with_capacity((row * h) as usize);
         for y in 0..h as usize {
             out.extend_from_slice(&data[y * padded as usize..y * padded as usize + row as usize]);
@@ -326,6 +356,7 @@ impl Gpu {
 
     /// An RGBA float texture (32- or 16-bit channels) read back as `[f32; 4]` per texel,
     /// row-major.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn read_rgba_f32(&self, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>> {
         let bytes = self.read_texture(texture)?;
         match texture.format() {

@@ -2,14 +2,19 @@
 //! STAG 2016). See docs/ARCHITECTURE.md and README.md.
 
 pub mod color;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod experiments;
 pub mod gpu;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod metrics;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod output;
 pub mod profiler;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod reference;
 pub mod render;
 pub mod scene;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod viewer;
 
 pub use gpu::{AdapterChoice, Gpu};

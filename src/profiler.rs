@@ -5,7 +5,7 @@
 use crate::gpu::Gpu;
 use anyhow::Result;
 use serde::ser::{Serialize, SerializeMap, Serializer};
-use std::time::Instant;
+use web_time::Instant;
 
 /// Milliseconds per named pass, in the order they ran, and the frame's total.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -46,6 +46,26 @@ struct Timestamps {
     resolve: wgpu::Buffer,
     capacity: u32,
     period_ns: f32,
+    /// Timestamps between passes (native); without, as WebGPU has it, each is an empty compute
+    /// pass's beginning.
+    inside_encoders: bool,
+}
+
+impl Timestamps {
+    fn write(&self, encoder: &mut wgpu::CommandEncoder, index: u32) {
+        if self.inside_encoders {
+            encoder.write_timestamp(&self.set, index);
+        } else {
+            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("timestamp"),
+                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                    query_set: &self.set,
+                    beginning_of_pass_write_index: Some(index),
+                    end_of_pass_write_index: None,
+                }),
+            });
+        }
+    }
 }
 
 pub struct Profiler {
@@ -75,6 +95,7 @@ impl Profiler {
                 }),
                 capacity,
                 period_ns: gpu.queue.get_timestamp_period(),
+                inside_encoders: gpu.features.contains(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS),
             }
         });
         Profiler {
@@ -96,9 +117,9 @@ impl Profiler {
         match &self.timestamps {
             Some(ts) if (self.names.len() as u32) * 2 < ts.capacity => {
                 let i = self.names.len() as u32 * 2;
-                encoder.write_timestamp(&ts.set, i);
+                ts.write(encoder, i);
                 let r = f(encoder);
-                encoder.write_timestamp(&ts.set, i + 1);
+                ts.write(encoder, i + 1);
                 self.names.push(name);
                 r
             }
@@ -140,7 +161,7 @@ impl Profiler {
 
     /// Reads the frame's timings (after its submission) and starts a new frame; an error the
     /// device reported during the frame is returned, naming the pass where it can.
-    pub fn finish(&mut self, gpu: &Gpu) -> Result<PassTimings> {
+    pub async fn finish(&mut self, gpu: &Gpu) -> Result<PassTimings> {
         let names = std::mem::take(&mut self.names);
         let wall = std::mem::take(&mut self.wall_ms);
         let failed = self.failed.take();
@@ -166,7 +187,7 @@ impl Profiler {
         if names.is_empty() {
             return Ok(PassTimings::default());
         }
-        let bytes = gpu.read_buffer(&ts.resolve, 0, names.len() as u64 * 16)?;
+        let bytes = gpu.read_buffer_async(&ts.resolve, 0, names.len() as u64 * 16).await?;
         let ticks: &[u64] = bytemuck::cast_slice(&bytes);
         let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * ts.period_ns as f64 * 1e-6;
         let passes = names

@@ -103,7 +103,7 @@ fn every_append_lands_exactly_once_under_contention() {
     for texels in [1, 8, 64, 4096] {
         for round in 0..3 {
             appender.run(&gpu, &pool, appends, texels);
-            let c = pool.read_counters(&gpu).unwrap();
+            let c = pollster::block_on(pool.read_counters(&gpu)).unwrap();
             assert_eq!((c.gave_up, c.overflowed), (0, 0), "{texels} texels, round {round}");
             assert_eq!(
                 stored_ids(&gpu, &pool),
@@ -127,7 +127,7 @@ fn a_full_pool_drops_and_counts_but_never_writes_past_its_end() {
     let mut pool = Pool::new(&gpu, 256, capacity, guard).unwrap();
     let appender = Appender::new(&gpu, &pool);
     appender.run(&gpu, &pool, appends, 256);
-    let c = pool.read_counters(&gpu).unwrap();
+    let c = pollster::block_on(pool.read_counters(&gpu)).unwrap();
     assert!(c.overflowed > 0);
     assert_eq!(c.gave_up, 0);
     let ids = stored_ids(&gpu, &pool);
@@ -148,7 +148,7 @@ fn a_full_pool_drops_and_counts_but_never_writes_past_its_end() {
     // Grown to what was asked, the same work fits.
     pool.resize(&gpu, c.requested_pages as u32).unwrap();
     appender.run(&gpu, &pool, appends, 256);
-    let c = pool.read_counters(&gpu).unwrap();
+    let c = pollster::block_on(pool.read_counters(&gpu)).unwrap();
     assert_eq!(c.overflowed, 0);
     assert_eq!(stored_ids(&gpu, &pool), (0..appends).collect::<Vec<_>>());
 }
@@ -252,13 +252,16 @@ fn packed_fill_places_every_entry_once_under_contention() {
                 lists.record_scan(&mut enc, geometry);
                 gpu.queue.submit([enc.finish()]);
                 let total = (k as u64 + 1) * appends as u64;
-                assert_eq!(lists.reserve_counted(&gpu, &[geometry]).unwrap(), total);
+                assert_eq!(
+                    pollster::block_on(lists.reserve_counted(&gpu, &[geometry])).unwrap(),
+                    total
+                );
                 let mut enc = device.create_command_encoder(&Default::default());
                 run(&mut enc, &fill, &lists, geometry);
                 lists.record_sort(&mut enc, geometry);
                 gpu.queue.submit([enc.finish()]);
             }
-            let c = lists.read_counters(&gpu).unwrap();
+            let c = pollster::block_on(lists.read_counters(&gpu)).unwrap();
             assert_eq!(c.overflowed, 0, "{texels} texels");
             assert_eq!(c.entries, [jobs.len() as u64 * appends as u64, 0, 0]);
             let back = lists.read_back(&gpu).unwrap();

@@ -219,6 +219,13 @@ fn check_primitive(primitive: &::gltf::Primitive, buffers: &[::gltf::buffer::Dat
 
 pub fn load(path: &Path) -> Result<SceneBuilder> {
     let bytes = std::fs::read(path).map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
+    load_bytes(&bytes, path, Some(path.parent().unwrap_or(Path::new("."))))
+}
+
+/// A glTF or GLB file's `bytes`, named `path` in messages; its external buffers and images are
+/// read from the folder `base`, and without one (the browser's dropped files) only embedded
+/// data (GLB chunks, `data:` URIs) is read.
+pub fn load_bytes(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<SceneBuilder> {
     // The gltf crate subtracts the 12-byte header from the GLB's declared length unchecked.
     if bytes.starts_with(b"glTF") {
         let declared = bytes
@@ -231,12 +238,14 @@ pub fn load(path: &Path) -> Result<SceneBuilder> {
             );
         }
     }
-    let unchecked = ::gltf::Gltf::from_slice_without_validation(&bytes)
+    let unchecked = ::gltf::Gltf::from_slice_without_validation(bytes)
         .map_err(|e| anyhow!("{}: cannot load glTF: {e}", path.display()))?;
     check_accessor_indices(unchecked.document.as_json())
         .map_err(|e| anyhow!("{}: invalid glTF: {e}", path.display()))?;
-    let (doc, buffers, images) =
-        ::gltf::import(path).map_err(|e| anyhow!("{}: cannot load glTF: {e}", path.display()))?;
+    let cannot = |e: ::gltf::Error| anyhow!("{}: cannot load glTF: {e}", path.display());
+    let ::gltf::Gltf { document: doc, blob } = ::gltf::Gltf::from_slice(bytes).map_err(cannot)?;
+    let buffers = ::gltf::import_buffers(&doc, base, blob).map_err(cannot)?;
+    let images = ::gltf::import_images(&doc, base, &buffers).map_err(cannot)?;
     let mut builder = SceneBuilder::default();
     let mut image_textures: HashMap<usize, Option<usize>> = HashMap::new();
     // Per material: how its primitives' UVs map onto its base colour texture.

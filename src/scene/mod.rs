@@ -10,6 +10,7 @@ pub mod animation;
 mod builder;
 pub mod builtin;
 mod camera;
+pub mod control;
 pub mod description;
 pub mod gltf;
 pub mod obj;

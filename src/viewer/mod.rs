@@ -3,15 +3,13 @@
 //! and the animation, and to read the frame's per-pass milliseconds, reflective coverage and
 //! A-buffer memory. The frame is rendered at its own size and shown scaled into the window.
 
-mod camera;
-
 use crate::gpu::{AdapterChoice, Gpu};
 use crate::render::frame::debug::DebugPicture;
 use crate::render::representation::abuffer::AbufferLayout;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
+use crate::scene::control::{CameraControl, Mode};
 use crate::scene::{Camera, Scene};
 use anyhow::{Context, Result, anyhow};
-use camera::{CameraControl, Mode};
 use glam::Vec3;
 use std::collections::HashSet;
 use std::path::PathBuf;

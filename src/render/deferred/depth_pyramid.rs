@@ -131,6 +131,7 @@ impl DepthPyramid {
         }
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// Every level from 1, bottom first: its size and (nearest, farthest) per texel.
     pub fn read(&self, gpu: &Gpu) -> anyhow::Result<Vec<PyramidLevel>> {
         (0..self.levels.len() as u32)

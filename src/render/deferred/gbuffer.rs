@@ -66,7 +66,8 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub struct GBuffer {
     pub width: u32,
     pub height: u32,
-    /// In the order of [`Target::ALL`]; see [`GBuffer::view`].
+    /// In the order of [`Target::ALL`]; see [`GBuffer::view`]. Read back natively only.
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     targets: Vec<wgpu::Texture>,
     views: Vec<wgpu::TextureView>,
     pub depth: wgpu::TextureView,
@@ -151,6 +152,7 @@ impl GBuffer {
         &self.views[target as usize]
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// The targets read back to the CPU.
     pub fn read(&self, gpu: &Gpu) -> anyhow::Result<GBufferReadback> {
         let read = |t: Target| gpu.read_rgba_f32(&self.targets[t as usize]);

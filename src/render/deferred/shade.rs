@@ -215,8 +215,8 @@ impl ShadePass {
     }
 
     /// The reflective pixels the last frame shaded (covered, reflectivity > 0).
-    pub fn read_reflective_pixels(&self, gpu: &Gpu) -> anyhow::Result<u64> {
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, 4)?);
+    pub async fn read_reflective_pixels(&self, gpu: &Gpu) -> anyhow::Result<u64> {
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer_async(&self.counters, 0, 4).await?);
         Ok(words[0] as u64)
     }
 }

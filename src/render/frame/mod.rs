@@ -36,7 +36,9 @@ use glam::Vec3;
 use settings::{Refresh, RenderSettings, Scenario};
 use stats::{FrameStats, Pass};
 
+#[cfg(not(target_arch = "wasm32"))]
 pub mod aov;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod debug;
 mod readback;
 pub mod settings;
@@ -273,7 +275,14 @@ impl<'g> Renderer<'g> {
     /// Renders one frame seen by `camera` (whose size must be the renderer's). A frame whose
     /// A-buffers overflowed the pool is re-run with a pool grown to what it asked for, so the
     /// returned frame never misses fragments.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn render(&mut self, camera: &Camera, view_name: &str, scenario: Scenario) -> Result<FrameStats> {
+        pollster::block_on(self.render_async(camera, view_name, scenario))
+    }
+
+    /// [`Renderer::render`] as a future: the frame's readbacks (the packed count, the counters,
+    /// the timestamps) are awaited, which the browser needs (it cannot block).
+    pub async fn render_async(&mut self, camera: &Camera, view_name: &str, scenario: Scenario) -> Result<FrameStats> {
         if (camera.width, camera.height) != (self.width(), self.height()) {
             bail!(
                 "camera is {}×{} but the renderer is {}×{}",
@@ -291,7 +300,7 @@ impl<'g> Renderer<'g> {
         self.last_scenario = Some(scenario);
         let mut regrowths = 0;
         loop {
-            let stats = self.render_once(camera, view_name, scenario, mode)?;
+            let stats = self.render_once(camera, view_name, scenario, mode).await?;
             // Only the paged pool overflows (packed storage is sized from the count first).
             let Some(Representation {
                 abuffers:
@@ -352,6 +361,7 @@ impl<'g> Renderer<'g> {
     /// Measures a static view like the paper (§4.3.1): `warmup` frames rendered and discarded
     /// (they compile shaders and grow the pools), then `repeat` (≥ 1) measured frames; returns
     /// the last one's statistics with each pass's median time. `on_frame` runs after each frame.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn measure(
         &mut self,
         camera: &Camera,
@@ -371,7 +381,7 @@ impl<'g> Renderer<'g> {
         Ok(stats::median_frame(frames))
     }
 
-    fn render_once(
+    async fn render_once(
         &mut self,
         camera: &Camera,
         view_name: &str,
@@ -536,7 +546,7 @@ impl<'g> Renderer<'g> {
                 });
                 gpu.queue
                     .submit([std::mem::replace(&mut encoder, new_encoder()).finish()]);
-                lists.reserve_counted(gpu, builds)?;
+                lists.reserve_counted(gpu, builds).await?;
                 self.profiler.scope(gpu, &mut encoder, Pass::AbufferFill.name(), |enc| {
                     for &geometry in builds {
                         rep.abuffers.record_fill(enc, &self.scene, geometry);
@@ -611,7 +621,7 @@ impl<'g> Renderer<'g> {
 
         self.profiler.resolve(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
-        let mut timings = self.profiler.finish(gpu)?;
+        let mut timings = self.profiler.finish(gpu).await?;
         if bvh_stats.rebuilt {
             // CPU time, before the GPU's passes.
             timings
@@ -624,5 +634,6 @@ impl<'g> Renderer<'g> {
         }
         let rasterized = builds.iter().map(|&g| self.scene.triangles_of(g)).sum();
         self.read_frame_stats(view_name, scenario, timings, (rasterized, bvh_stats))
+            .await
     }
 }

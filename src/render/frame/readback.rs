@@ -3,24 +3,28 @@
 //! reflections and rays, the representation and its pictures. Apart from `mod.rs`, which is the
 //! pipeline.
 
+#[cfg(not(target_arch = "wasm32"))]
 use super::debug::DebugPicture;
 use super::settings::Scenario;
 use super::stats::{DeviceStats, FrameStats, RefreshStats, Table2};
 use super::{Renderer, Representation};
 use crate::gpu::Gpu;
 use crate::profiler::PassTimings;
+#[cfg(not(target_arch = "wasm32"))]
 use crate::render::deferred::gbuffer::GBufferReadback;
 use crate::render::representation::abuffer::AbufferStats;
 use crate::render::representation::voxels::VoxelStats;
+use crate::render::trace::TraceStats;
 use crate::render::trace::bvh::BvhStats;
-use crate::render::trace::{ReflectionRay, TraceStats, reflection_rays};
+#[cfg(not(target_arch = "wasm32"))]
+use crate::render::trace::{ReflectionRay, reflection_rays};
 use anyhow::Result;
 
 impl<'g> Renderer<'g> {
     /// What the frame did: the timings with Table 2's groups, and the counters of the passes
     /// that ran, read back; with whether the representation was rebuilt and
     /// the BVH's figures, which the frame knows.
-    pub(super) fn read_frame_stats(
+    pub(super) async fn read_frame_stats(
         &self,
         view_name: &str,
         scenario: Scenario,
@@ -36,9 +40,9 @@ impl<'g> Renderer<'g> {
             Scenario::Bvh => self.bvh.as_ref().map(|b| &b.trace),
             _ => representation.map(|rep| &rep.trace),
         };
-        let reflective_pixels = self.shade_pass.read_reflective_pixels(gpu)?;
+        let reflective_pixels = self.shade_pass.read_reflective_pixels(gpu).await?;
         let (abuffer, voxels) = match &representation {
-            Some(rep) => (rep.abuffers.read_stats(gpu)?, rep.voxels.read_stats(gpu)?),
+            Some(rep) => (rep.abuffers.read_stats(gpu).await?, rep.voxels.read_stats(gpu).await?),
             None => (
                 AbufferStats {
                     layout: self.settings.layout,
@@ -61,7 +65,7 @@ impl<'g> Renderer<'g> {
         };
         let (traced_pixels, trace) = match tracer {
             Some(t) => {
-                let (pixels, work) = t.read_counters(gpu)?;
+                let (pixels, work) = t.read_counters(gpu).await?;
                 let submissions = t.submissions() as u64;
                 (pixels, TraceStats { submissions, ..work })
             }
@@ -101,6 +105,7 @@ impl<'g> Renderer<'g> {
             .filter(|_| self.last_scenario.is_some_and(Scenario::builds_representation))
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// A picture of the last frame's representation, or of its rays (`None`: its scenario
     /// built none, or traced none).
     pub fn debug_picture(&self, which: DebugPicture) -> Result<Option<image::RgbImage>> {
@@ -143,17 +148,25 @@ impl<'g> Renderer<'g> {
     }
 
     /// The last frame's image, sRGB RGBA8.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn read_output(&self) -> Result<image::RgbaImage> {
-        let data = self.gpu.read_texture(&self.output.texture)?;
+        pollster::block_on(self.read_output_async())
+    }
+
+    /// [`Renderer::read_output`] as a future (the browser's).
+    pub async fn read_output_async(&self) -> Result<image::RgbaImage> {
+        let data = self.gpu.read_texture_level_async(&self.output.texture, 0).await?;
         image::RgbaImage::from_raw(self.width(), self.height(), data)
             .ok_or_else(|| anyhow::anyhow!("output readback has the wrong size"))
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// The last frame linear, before sRGB encoding (RGBA, half precision), row by row.
     pub fn read_linear_output(&self) -> Result<Vec<[f32; 4]>> {
         self.gpu.read_rgba_f32(&self.output.linear)
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// The last frame's traced reflection per pixel (linear RGB; meaningful on the pixels it
     /// traced), or `None` when it traced nothing.
     pub fn read_reflections(&self) -> Result<Option<Vec<[f32; 4]>>> {
@@ -166,6 +179,7 @@ impl<'g> Renderer<'g> {
         Ok(Some(self.gpu.read_rgba_f32(&trace.reflections)?))
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// The first-bounce reflection rays that the last frame's `selective` or `bvh` traced (or
     /// would have traced, from its G-buffer).
     pub fn reflection_rays(&self) -> Result<Vec<ReflectionRay>> {
@@ -173,11 +187,13 @@ impl<'g> Renderer<'g> {
         Ok(reflection_rays(&self.read_gbuffer()?, texel, self.origin_offset))
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// The last frame's depth pyramid (the last frame that marched the screen built it).
     pub fn read_depth_pyramid(&self) -> Result<Vec<crate::render::deferred::depth_pyramid::PyramidLevel>> {
         self.depth_pyramid.read(self.gpu)
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// The last frame's G-buffer.
     pub fn read_gbuffer(&self) -> Result<GBufferReadback> {
         self.gbuffer.read(self.gpu)

@@ -6,7 +6,9 @@
 //! the voxel pass, at M²), each fragment stored in one projection (dominant) or in all three
 //! (all-axes).
 
-use super::packed::{AbufferReadback, LongSort, PackedLists};
+#[cfg(not(target_arch = "wasm32"))]
+use super::packed::AbufferReadback;
+use super::packed::{LongSort, PackedLists};
 use super::pool::{self, Pool};
 use super::voxels::Voxels;
 use super::{entries, grid};
@@ -307,6 +309,7 @@ impl Abuffers {
         }
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// Every texel's entries (paged: in list order; packed: sorted), for tests and debug
     /// images.
     pub fn read_back(&self, gpu: &Gpu) -> Result<AbufferReadback> {
@@ -371,7 +374,7 @@ impl Abuffers {
     }
 
     /// The last build's figures, per axis and for the storage.
-    pub fn read_stats(&self, gpu: &Gpu) -> Result<AbufferStats> {
+    pub async fn read_stats(&self, gpu: &Gpu) -> Result<AbufferStats> {
         let entry_bytes = self.entry_format().bytes();
         let stats = AbufferStats {
             layout: self.layout(),
@@ -390,7 +393,7 @@ impl Abuffers {
         };
         Ok(match &self.storage {
             Storage::Paged { pool, .. } => {
-                let c = pool.read_counters(gpu)?;
+                let c = pool.read_counters(gpu).await?;
                 let paged = |a: usize| axis(c.entries(a), c.taken_pages[a] * pool::PAGE_BYTES);
                 AbufferStats {
                     x: paged(0),
@@ -405,7 +408,7 @@ impl Abuffers {
                 }
             }
             Storage::Packed { lists, .. } => {
-                let c = lists.read_counters(gpu)?;
+                let c = lists.read_counters(gpu).await?;
                 let packed = |a: usize| axis(c.entries[a], c.entries[a] * entry_bytes);
                 AbufferStats {
                     x: packed(0),

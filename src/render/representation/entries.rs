@@ -245,6 +245,7 @@ impl EntryStore {
         s
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// Every word of the chunks, for tests and debug images.
     pub fn read_words(&self, gpu: &Gpu) -> Result<Vec<u32>> {
         let mut words = Vec::new();
@@ -258,6 +259,7 @@ impl EntryStore {
         Ok(words)
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// Every entry of the chunks, decoded (guard entries included).
     pub fn read_entries(&self, gpu: &Gpu) -> Result<Vec<Entry>> {
         let words = self.read_words(gpu)?;

@@ -465,8 +465,8 @@ impl PackedLists {
 
     /// What `set`'s scan counted: where its entries end, its texels of two or more and the
     /// words of its index after the masks.
-    fn read_scan(gpu: &Gpu, set: &ListSet) -> Result<(u64, u64, u64)> {
-        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&set.counters, 0, COUNTERS * 4)?);
+    async fn read_scan(gpu: &Gpu, set: &ListSet) -> Result<(u64, u64, u64)> {
+        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer_async(&set.counters, 0, COUNTERS * 4).await?);
         Ok((w[TOTAL] as u64, w[QUEUE_NEEDED] as u64, w[LIST_WORDS] as u64))
     }
 
@@ -478,11 +478,11 @@ impl PackedLists {
     /// seldom grow it. Each built set's sort queue grows to the texels it has to sort, and its
     /// index is sized to what it will hold (the moving set's with room for twice that, as its
     /// entries). Returns the count.
-    pub fn reserve_counted(&mut self, gpu: &Gpu, built: &[Geometry]) -> Result<u64> {
+    pub async fn reserve_counted(&mut self, gpu: &Gpu, built: &[Geometry]) -> Result<u64> {
         let mut queues_grew = false;
         let texels = self.texels();
         for &geometry in built {
-            let (_, sorted, list_words) = Self::read_scan(gpu, self.set(geometry))?;
+            let (_, sorted, list_words) = Self::read_scan(gpu, self.set(geometry)).await?;
             let set = match geometry {
                 Geometry::Moving => self.moving.as_deref_mut().expect("moving lists (selective refresh)"),
                 Geometry::All | Geometry::Static => &mut self.lists,
@@ -501,10 +501,10 @@ impl PackedLists {
                 queues_grew = true;
             }
         }
-        let scene = Self::read_scan(gpu, &self.lists)?.0;
+        let scene = Self::read_scan(gpu, &self.lists).await?.0;
         // The moving lists' total includes the static entries.
         let total = match self.moving.as_deref().filter(|_| built.contains(&Geometry::Moving)) {
-            Some(moving) => Self::read_scan(gpu, moving)?.0,
+            Some(moving) => Self::read_scan(gpu, moving).await?.0,
             None => scene,
         };
         let wanted = total + (total - scene);
@@ -572,10 +572,11 @@ impl PackedLists {
         }
     }
 
-    pub fn read_counters(&self, gpu: &Gpu) -> Result<PackedCounters> {
+    pub async fn read_counters(&self, gpu: &Gpu) -> Result<PackedCounters> {
         let mut sum = PackedCounters::default();
         for set in std::iter::once(&self.lists).chain(self.moving.as_deref()) {
-            let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&set.counters, 0, COUNTERS * 4)?);
+            let w: Vec<u32> =
+                bytemuck::pod_collect_to_vec(&gpu.read_buffer_async(&set.counters, 0, COUNTERS * 4).await?);
             for a in 0..3 {
                 sum.entries[a] += (w[5 + a] - w[4 + a]) as u64;
             }
@@ -595,6 +596,7 @@ impl PackedLists {
         self.entries.capacity_bytes()
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// Offsets and entries, for tests and debug images: each texel's entries (with moving
     /// lists, the static ones, then the moving ones), as the trace finds them through the
     /// lists' index.
@@ -633,6 +635,7 @@ impl PackedLists {
 
 /// Each texel's entries from the lists' index (`list_index` in `packed.wgsl`; the twin of
 /// `texel_entries` in `packed_read.wgsl`).
+#[cfg(not(target_arch = "wasm32"))]
 fn index_ranges(index: &[u32], texels: u64) -> Vec<std::ops::Range<usize>> {
     let blocks = texels.div_ceil(INDEX_BLOCK) as usize;
     (0..texels as usize)

@@ -282,8 +282,9 @@ impl Pool {
         pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
     }
 
-    pub fn read_counters(&self, gpu: &Gpu) -> Result<PoolCounters> {
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, COUNTERS as u64 * 4)?);
+    pub async fn read_counters(&self, gpu: &Gpu) -> Result<PoolCounters> {
+        let words: Vec<u32> =
+            bytemuck::pod_collect_to_vec(&gpu.read_buffer_async(&self.counters, 0, COUNTERS as u64 * 4).await?);
         let axes = |base: usize| [0, 1, 2].map(|a| words[base + a] as u64);
         Ok(PoolCounters {
             requested_pages: words[0] as u64,
@@ -296,6 +297,7 @@ impl Pool {
         })
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// Everything, for tests and debug images.
     pub fn read_back(&self, gpu: &Gpu) -> Result<PoolReadback> {
         let words = |b: &wgpu::Buffer| -> Result<Vec<u32>> {

@@ -309,6 +309,7 @@ impl Voxels {
         }
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// The N³ packed states, for tests and debug images.
     pub fn read_states(&self, gpu: &Gpu) -> Result<Vec<u32>> {
         Ok(bytemuck::pod_collect_to_vec(&gpu.read_buffer(
@@ -318,6 +319,7 @@ impl Voxels {
         )?))
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     /// The occupancy level's bricks (after the states; `grid.wgsl`), for tests.
     pub fn read_bricks(&self, gpu: &Gpu) -> Result<Vec<u32>> {
         let at = (self.resolution as u64).pow(3) * 4;
@@ -340,8 +342,8 @@ impl Voxels {
     }
 
     /// The last build's figures: voxels filled, fixed-point sums that may have wrapped.
-    pub fn read_stats(&self, gpu: &Gpu) -> Result<VoxelStats> {
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, 8)?);
+    pub async fn read_stats(&self, gpu: &Gpu) -> Result<VoxelStats> {
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer_async(&self.counters, 0, 8).await?);
         Ok(VoxelStats {
             resolution: self.resolution,
             filled: words[1] as u64,

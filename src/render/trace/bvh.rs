@@ -17,11 +17,13 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
-use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::bvh2::leaf_collapser::collapse;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::ploc::PlocBuilder;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 use serde::Serialize;
-use std::time::{Duration, Instant};
+use web_time::Instant;
 
 /// Deepest tree the traversal's stack holds (`BVH_STACK` in `trace_bvh.wgsl`).
 pub const MAX_DEPTH: u32 = 64;
@@ -235,10 +237,36 @@ impl BvhGeometry {
         let bvh = if triangles.is_empty() {
             Bvh2::default()
         } else {
-            build_bvh2_from_tris(&triangles, params, &mut Duration::default())
+            build_bvh2(&triangles, params)
         };
         FlatBvh::new(&bvh, self.pad)
     }
+}
+
+/// obvhs's `build_bvh2_from_tris` without spatial splits (neither preset above splits) and
+/// without its timer, which reads `std::time::Instant`: the browser has none.
+fn build_bvh2(triangles: &[Triangle], params: BvhBuildParams) -> Bvh2 {
+    debug_assert!(!params.pre_split);
+    let mut bvh = PlocBuilder::with_capacity(triangles.len()).build(
+        params.ploc_search_distance,
+        triangles,
+        (0..triangles.len() as u32).collect::<Vec<_>>(),
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    let mut reinsertion = ReinsertionOptimizer::default();
+    reinsertion.run(&mut bvh, params.reinsertion_batch_ratio, None);
+    collapse(
+        &mut bvh,
+        params.max_prims_per_leaf.clamp(1, 255),
+        params.collapse_traversal_cost,
+    );
+    reinsertion.run(
+        &mut bvh,
+        params.reinsertion_batch_ratio * params.post_collapse_reinsertion_batch_ratio_multiplier,
+        None,
+    );
+    bvh
 }
 
 /// The BVH on the GPU (group 1 of the trace in scenario `bvh`), rebuilt when the scene moves.

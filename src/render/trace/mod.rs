@@ -516,8 +516,9 @@ impl TracePass {
     }
 
     /// The pixels traced and the work the last frame's trace counted.
-    pub fn read_counters(&self, gpu: &Gpu) -> Result<(u64, TraceStats)> {
-        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer(&self.counters, 0, COUNTER_WORDS * 4)?);
+    pub async fn read_counters(&self, gpu: &Gpu) -> Result<(u64, TraceStats)> {
+        let w: Vec<u32> =
+            bytemuck::pod_collect_to_vec(&gpu.read_buffer_async(&self.counters, 0, COUNTER_WORDS * 4).await?);
         let pair = |slot: usize| w[slot] as u64 | (w[slot + 1] as u64) << 32;
         Ok((
             w[0] as u64,

@@ -1,5 +1,6 @@
-//! The viewer's camera: fly (WASD + drag to look) or orbit (drag round a target, scroll to
-//! zoom), or the view's own path when the animation drives it.
+//! The camera a viewer steers (`srrt view`'s window, the browser's page): fly (WASD + drag to
+//! look) or orbit (drag round a target, scroll to zoom), or the view's own path when the
+//! animation drives it.
 
 use crate::scene::View;
 use glam::Vec3;
