@@ -9,10 +9,12 @@
 # --build-only  build into target/web and stop (the test suite does this)
 #
 # The page's URL parameters choose what renders first: scene (sphere, teapot, sphere-animated,
-# teapot-animated), scenario (none, full, selective, bvh), width, height, layout (packed,
-# paged), camera (orbit, fly, path), snap (1: vertices snapped as `srrt render
-# --snap-vertices`). Needs the wasm32-unknown-unknown target (rustup) and wasm-bindgen-cli at
-# the version in Cargo.lock (installed into target/tools when missing) and python3 to serve.
+# teapot-animated; sponza where $SRRT_SCENES/crytek-sponza or ../shared/scenes/crytek-sponza
+# is: it is served beside the page), scenario (none, full, selective, bvh), width, height,
+# layout (packed, paged), camera (orbit, fly, path), snap (1: vertices snapped as `srrt render
+# --snap-vertices`), frames (render at least N frames). Needs the wasm32-unknown-unknown target
+# (rustup), wasm-bindgen-cli at the version in Cargo.lock (installed into target/tools when
+# missing) and python3 to serve.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -26,7 +28,7 @@ while [[ $# -gt 0 ]]; do
         shift 2
         ;;
     --build-only) serve=0; shift ;;
-    -h | --help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) sed -n '2,/^set -e/p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "web.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -51,6 +53,18 @@ rm -rf "$out.new"
 mkdir -p "$out.new"
 $bindgen --target web --no-typescript --out-dir "$out.new/pkg" target/wasm32-unknown-unknown/release/srrt_web.wasm
 cp web/index.html web/main.js "$out.new/"
+# Crytek Sponza beside the page, where it is here; scenes.json tells the page what it may offer.
+extra='[]'
+for sponza in "${SRRT_SCENES:-}/crytek-sponza" ../shared/scenes/crytek-sponza; do
+    if [[ -f $sponza/sponza.obj ]]; then
+        mkdir -p "$out.new/scenes"
+        ln -s "$(cd "$sponza" && pwd)" "$out.new/scenes/crytek-sponza"
+        say "serving Crytek Sponza from $sponza"
+        extra='["sponza"]'
+        break
+    fi
+done
+echo "$extra" >"$out.new/scenes.json"
 rm -rf "$out"
 mv "$out.new" "$out"
 wasm=$out/pkg/srrt_web_bg.wasm

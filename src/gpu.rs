@@ -257,6 +257,20 @@ impl Gpu {
         Ok(())
     }
 
+    /// Resolves when all submitted work is done: natively at once (it waits); in a browser
+    /// when the queue says so, by which time the device has reported the work's errors.
+    pub async fn work_done(&self) -> Result<()> {
+        self.wait()?;
+        if cfg!(target_arch = "wasm32") {
+            let (done, finished) = futures_channel::oneshot::channel();
+            self.queue.on_submitted_work_done(move || {
+                let _ = done.send(());
+            });
+            finished.await.map_err(|_| anyhow!("the GPU queue was dropped"))?;
+        }
+        Ok(())
+    }
+
     /// Copies `size` bytes of `buffer` (which needs `COPY_SRC`) back to the CPU.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read_buffer(&self, buffer: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>> {

@@ -1,6 +1,8 @@
 //! Per-pass milliseconds: GPU timestamps written between passes when the adapter supports it,
 //! otherwise wall-clock time around a separate submission per pass (which also serialises the
-//! passes, so only use those numbers as a rough guide).
+//! passes, so only use those numbers as a rough guide). In a browser without timestamps, which
+//! cannot wait for one pass, only the whole frame is timed: from its first pass until the queue
+//! says its work is done.
 
 use crate::gpu::Gpu;
 use anyhow::Result;
@@ -72,6 +74,8 @@ pub struct Profiler {
     timestamps: Option<Timestamps>,
     names: Vec<&'static str>,
     wall_ms: Vec<f64>,
+    /// The browser's clock at the frame's first pass (wall clock in a browser only).
+    frame_start: Option<Instant>,
     /// Where in the frame the device first reported an error: before or in which pass (wall
     /// clock only: with timestamps the frame is one submission).
     failed: Option<String>,
@@ -102,6 +106,7 @@ impl Profiler {
             timestamps,
             names: Vec::new(),
             wall_ms: Vec::new(),
+            frame_start: None,
             failed: None,
         }
     }
@@ -125,6 +130,11 @@ impl Profiler {
             }
             Some(_) => {
                 log::warn!("profiler: more passes than query slots; '{name}' is not timed");
+                f(encoder)
+            }
+            None if cfg!(target_arch = "wasm32") => {
+                self.frame_start.get_or_insert_with(Instant::now);
+                self.names.push(name);
                 f(encoder)
             }
             None => {
@@ -165,7 +175,7 @@ impl Profiler {
         let names = std::mem::take(&mut self.names);
         let wall = std::mem::take(&mut self.wall_ms);
         let failed = self.failed.take();
-        gpu.wait()?;
+        gpu.work_done().await?;
         if let Some(e) = gpu.take_error() {
             match failed {
                 Some(place) => anyhow::bail!("the GPU reported an error {place}: {e}"),
@@ -174,6 +184,13 @@ impl Profiler {
                     names.join(", ")
                 ),
             }
+        }
+        if let Some(start) = self.frame_start.take() {
+            return Ok(PassTimings {
+                passes: Vec::new(),
+                total: start.elapsed().as_secs_f64() * 1e3,
+                source: TimingSource::WallClock,
+            });
         }
         let Some(ts) = &self.timestamps else {
             let passes: Vec<(String, f64)> = names.iter().map(|n| n.to_string()).zip(wall).collect();

@@ -31,9 +31,10 @@ fn missing() -> Option<String> {
     None
 }
 
-/// The native frame: `srrt render` on the default device.
+/// The native frame of `scene` (a built-in name or a file): `srrt render` on the default device.
 fn native(scene: &str, scenario: &str, dir: &Path) -> image::RgbImage {
-    let png = dir.join(format!("{scene}-{scenario}-native.png"));
+    let name = Path::new(scene).file_stem().unwrap().to_string_lossy();
+    let png = dir.join(format!("{name}-{scenario}-native.png"));
     let (w, h) = (SIZE.0.to_string(), SIZE.1.to_string());
     let out = Command::new(env!("CARGO_BIN_EXE_srrt"))
         .args(["render", "--scene", scene, "--scenario", scenario, "--snap-vertices"])
@@ -48,18 +49,74 @@ fn native(scene: &str, scenario: &str, dir: &Path) -> image::RgbImage {
     image::open(&png).unwrap().to_rgb8()
 }
 
+/// Builds the page (once per test binary) and loads each of `queries` in Chromium: the
+/// results and the canvases, in order.
+fn capture(queries: &[String], dir: &Path) -> Vec<(Value, image::RgbImage)> {
+    static BUILD: std::sync::Once = std::sync::Once::new();
+    BUILD.call_once(|| {
+        let build = Command::new("scripts/web.sh")
+            .arg("--build-only")
+            .output()
+            .expect("scripts/web.sh runs");
+        assert!(build.status.success(), "{}", String::from_utf8_lossy(&build.stderr));
+    });
+    let out = dir.join("capture");
+    let capture = Command::new("node")
+        .arg("web/test/capture.mjs")
+        .arg(&out)
+        .args(queries)
+        .output()
+        .expect("node runs");
+    eprintln!("{}", String::from_utf8_lossy(&capture.stderr));
+    assert!(capture.status.success(), "the capture failed");
+    let results: Vec<Value> = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(results.len(), queries.len());
+    results
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| (r, image::open(out.join(format!("{i}.png"))).unwrap().to_rgb8()))
+        .collect()
+}
+
+/// That the page rendered `scene` in `scenario` on WebGPU without an error; then that its
+/// frame is within 0.1% perceptible pixels of `native`.
+fn check_page(
+    what: &str,
+    (result, page): &(Value, image::RgbImage),
+    (scene, scenario): (&str, &str),
+    native: &image::RgbImage,
+) {
+    assert_eq!(result["title"], "srrt: ready", "{what}: {result:#}");
+    assert_eq!(
+        result["errors"],
+        Value::Array(vec![]),
+        "{what}: the page reported errors"
+    );
+    let stats = &result["stats"];
+    assert_eq!(stats["scenario"], scenario, "{what}");
+    assert_eq!(stats["scene"], scene, "{what}");
+    assert!(
+        stats["adapter"].as_str().unwrap_or_default().contains("webgpu"),
+        "{what}: ran on {}",
+        stats["adapter"]
+    );
+    assert!(stats["traced_pixels"].as_u64().unwrap() > 0, "{what}: traced nothing");
+    assert_eq!(page.dimensions(), SIZE, "{what}");
+    let (to_native, _) = compare(native, page, None).unwrap();
+    eprintln!(
+        "{what}: {:.4}% perceptible against the native frame; first frame after {:.0} ms",
+        to_native.perceptible_percent,
+        result["firstFrameMs"].as_f64().unwrap_or(f64::NAN)
+    );
+    assert!(to_native.perceptible_percent <= 0.1, "{what}: {to_native}");
+}
+
 #[test]
 fn the_page_renders_every_scenario_as_the_native_renderer_does() {
     if let Some(reason) = missing() {
         common::skip(format!("the browser test: {reason}"));
         return;
     }
-    let build = Command::new("scripts/web.sh")
-        .arg("--build-only")
-        .output()
-        .expect("scripts/web.sh runs");
-    assert!(build.status.success(), "{}", String::from_utf8_lossy(&build.stderr));
-
     let runs: Vec<(&str, &str)> = ["sphere", "teapot"]
         .into_iter()
         .flat_map(|scene| ["selective", "full", "bvh"].map(|scenario| (scene, scenario)))
@@ -74,42 +131,95 @@ fn the_page_renders_every_scenario_as_the_native_renderer_does() {
         })
         .collect();
     let dir = tempfile::tempdir().unwrap();
-    let capture = Command::new("node")
-        .arg("web/test/capture.mjs")
-        .arg(dir.path())
-        .args(&queries)
-        .output()
-        .expect("node runs");
-    eprintln!("{}", String::from_utf8_lossy(&capture.stderr));
-    assert!(capture.status.success(), "the capture failed");
-    let results: Vec<Value> = serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
-    assert_eq!(results.len(), runs.len());
-
-    for (i, ((scene, scenario), result)) in runs.iter().zip(&results).enumerate() {
+    let pages = capture(&queries, dir.path());
+    for (&(scene, scenario), page) in runs.iter().zip(&pages) {
         let what = format!("{scene} {scenario} in the browser");
-        assert_eq!(result["title"], "srrt: ready", "{what}: {result:#}");
-        assert_eq!(
-            result["errors"],
-            Value::Array(vec![]),
-            "{what}: the page reported errors"
-        );
-        let stats = &result["stats"];
-        assert_eq!(stats["scenario"], *scenario, "{what}");
-        assert_eq!(stats["scene"], *scene, "{what}");
-        assert!(
-            stats["adapter"].as_str().unwrap_or_default().contains("webgpu"),
-            "{what}: ran on {}",
-            stats["adapter"]
-        );
-        assert!(stats["traced_pixels"].as_u64().unwrap() > 0, "{what}: traced nothing");
-        let page = image::open(dir.path().join(format!("{i}.png"))).unwrap().to_rgb8();
-        assert_eq!(page.dimensions(), SIZE, "{what}");
-        let (to_native, _) = compare(&native(scene, scenario, dir.path()), &page, None).unwrap();
-        eprintln!(
-            "{what}: {:.4}% perceptible against the native frame; first frame after {:.0} ms",
-            to_native.perceptible_percent,
-            result["firstFrameMs"].as_f64().unwrap_or(f64::NAN)
-        );
-        assert!(to_native.perceptible_percent <= 0.1, "{what}: {to_native}");
+        check_page(&what, page, (scene, scenario), &native(scene, scenario, dir.path()));
     }
+}
+
+/// A GLB (a JSON and a binary chunk) of a red box on a mirror floor: the cube's mesh twice,
+/// under two materials.
+fn write_glb(dir: &Path) -> std::path::PathBuf {
+    let (buffers, _) = common::write_cube(dir);
+    let mut bin = std::fs::read(dir.join("box.bin")).unwrap();
+    let buffers = buffers.replace(r#""uri": "box.bin", "#, "");
+    let mesh = |material: u32| {
+        format!(
+            r#"{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3, "material": {material}}}]}}"#
+        )
+    };
+    let mut json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0, 1]}}],
+      "nodes": [{{"mesh": 0, "scale": [6, 0.1, 6], "translation": [0, -0.55, 0]}}, {{"mesh": 1, "translation": [0, 0.1, 0]}}],
+      "meshes": [{}, {}],
+      "materials": [{{"pbrMetallicRoughness": {{"baseColorFactor": [0.9, 0.9, 0.9, 1], "metallicFactor": 1, "roughnessFactor": 0}}}},
+                    {{"pbrMetallicRoughness": {{"baseColorFactor": [0.8, 0.1, 0.1, 1], "metallicFactor": 0, "roughnessFactor": 0.8}}}}],
+      {buffers}}}"#,
+        mesh(0),
+        mesh(1)
+    )
+    .into_bytes();
+    json.resize(json.len().next_multiple_of(4), b' ');
+    bin.resize(bin.len().next_multiple_of(4), 0);
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut glb = Vec::with_capacity(total);
+    for part in [
+        &b"glTF"[..],
+        &2u32.to_le_bytes(),
+        &(total as u32).to_le_bytes(),
+        &(json.len() as u32).to_le_bytes(),
+        b"JSON",
+        &json,
+        &(bin.len() as u32).to_le_bytes(),
+        b"BIN\0",
+        &bin,
+    ] {
+        glb.extend_from_slice(part);
+    }
+    let path = dir.join("mirror-box.glb");
+    std::fs::write(&path, glb).unwrap();
+    path
+}
+
+/// A GLB dropped onto the page, as a user would, loads; its frame is the native renderer's of
+/// the same file.
+#[test]
+fn a_glb_dropped_on_the_page_renders_as_the_native_renderer_does() {
+    if let Some(reason) = missing() {
+        common::skip(format!("the browser test: {reason}"));
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let glb = write_glb(dir.path());
+    let query = format!(
+        "scene=sphere&scenario=selective&width={}&height={}&snap=1&drop={}",
+        SIZE.0,
+        SIZE.1,
+        glb.display()
+    );
+    let pages = capture(&[query], dir.path());
+    let native = native(glb.to_str().unwrap(), "selective", dir.path());
+    check_page("the dropped GLB", &pages[0], ("mirror-box", "selective"), &native);
+}
+
+/// Crytek Sponza, served beside the page (`scripts/web.sh` links it when `../shared/scenes`
+/// has it): its OBJ, MTL and textures fetched by the page and read by the same loaders.
+#[test]
+fn sponza_served_beside_the_page_renders_as_the_native_renderer_does() {
+    if let Some(reason) = missing() {
+        common::skip(format!("the browser test: {reason}"));
+        return;
+    }
+    if common::sponza_dir().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let query = format!(
+        "scene=sponza&scenario=selective&width={}&height={}&snap=1",
+        SIZE.0, SIZE.1
+    );
+    let pages = capture(&[query], dir.path());
+    let native = native("sponza", "selective", dir.path());
+    check_page("Sponza in the browser", &pages[0], ("sponza", "selective"), &native);
 }

@@ -5,7 +5,7 @@
 // (render at least this many frames, for timing).
 // document.title says `srrt: ready` after the first frame, `srrt: error: …` on any failure;
 // window.srrt holds the last frame's statistics and the times, for tests and benchmarks.
-import init, { Page } from './pkg/srrt_web.js';
+import init, { Page, provide_file, forget_files } from './pkg/srrt_web.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -30,6 +30,35 @@ function choose(name, value) {
 }
 const chosen = (name) => document.querySelector(`input[name=${name}]:checked`).value;
 
+// Sponza, where scripts/web.sh serves it beside the page: its OBJ, its MTL and the textures the
+// MTL names (map_Kd, map_d: what the loader reads) fetched and handed to the loaders, which have
+// no file system here. Returns the scene's name for Page.open / load_builtin.
+const SPONZA = 'scenes/crytek-sponza';
+async function fetchScene(name) {
+  if (name !== 'sponza') return name;
+  const fetchBytes = async (file) => {
+    const response = await fetch(`${SPONZA}/${file}`);
+    if (!response.ok) {
+      throw new Error(`${SPONZA}/${file}: ${response.status} ${response.statusText} (scripts/web.sh serves Sponza ` +
+        'when ../shared/scenes/crytek-sponza or $SRRT_SCENES/crytek-sponza is there)');
+    }
+    return new Uint8Array(await response.arrayBuffer());
+  };
+  const mtl = await fetchBytes('sponza.mtl');
+  const textures = new Set();
+  for (const line of new TextDecoder().decode(mtl).split('\n')) {
+    const map = line.trim().match(/^(map_Kd|map_d)\s+(.+)$/);
+    if (map) textures.add(map[2].trim());
+  }
+  const files = ['sponza.obj', ...textures];
+  provide_file(`${SPONZA}/sponza.mtl`, mtl);
+  for (const [i, file] of files.entries()) {
+    $('adapter').textContent = `fetching Sponza: ${file} (${i + 1} of ${files.length})`;
+    provide_file(`${SPONZA}/${file}`, await fetchBytes(file));
+  }
+  return `sponza:${SPONZA}`;
+}
+
 const megabytes = (bytes) => (bytes / (1 << 20)).toFixed(2);
 function showStats(stats, wallMs) {
   const rows = [['frame (wall clock)', `${wallMs.toFixed(1)} ms`]];
@@ -53,7 +82,10 @@ async function main() {
   if (!(width > 0 && height > 0)) throw new Error(`width ${params.get('width')} × height ${params.get('height')}: expected sizes in pixels`);
   await init();
   if (!navigator.gpu) throw new Error('this browser has no WebGPU (navigator.gpu is undefined)');
-  const page = await Page.open(scene, width, height);
+  // The scenes scripts/web.sh found to serve beside the page.
+  for (const name of await (await fetch('scenes.json')).json()) $('scene').add(new Option(name));
+  const page = await Page.open(await fetchScene(scene), width, height);
+  forget_files();
   $('adapter').textContent = `adapter: ${page.adapter()}`;
   // What the URL asks for, through the same controls a user would use.
   $('scene').value = scene;
@@ -67,8 +99,12 @@ async function main() {
   // Input since the last frame, applied between frames (the renderer is busy during one).
   const input = { dx: 0, dy: 0, zoom: 0, keys: new Set(), dragging: false };
   let dirty = true;
-  let pending = null; // a change to apply before the next frame: () => void
-  const change = (f) => { const before = pending; pending = () => { if (before) before(); f(); }; dirty = true; };
+  let pending = null; // a change to apply before the next frame: async () => void
+  const change = (f) => {
+    const before = pending;
+    pending = async () => { if (before) await before(); await f(); };
+    dirty = true;
+  };
   canvas.addEventListener('pointerdown', (e) => { input.dragging = true; canvas.setPointerCapture(e.pointerId); });
   canvas.addEventListener('pointerup', () => { input.dragging = false; });
   canvas.addEventListener('pointermove', (e) => {
@@ -77,7 +113,10 @@ async function main() {
   canvas.addEventListener('wheel', (e) => { e.preventDefault(); input.zoom -= Math.sign(e.deltaY); dirty = true; });
   window.addEventListener('keydown', (e) => { input.keys.add(e.key.toLowerCase()); dirty = true; });
   window.addEventListener('keyup', (e) => input.keys.delete(e.key.toLowerCase()));
-  $('scene').addEventListener('change', () => change(() => page.load_builtin($('scene').value)));
+  $('scene').addEventListener('change', () => change(async () => {
+    page.load_builtin(await fetchScene($('scene').value));
+    forget_files();
+  }));
   for (const name of ['scenario', 'layout', 'camera']) {
     for (const input of document.querySelectorAll(`input[name=${name}]`)) {
       input.addEventListener('change', () => change(() => page[`set_${name}`](chosen(name))));
@@ -120,7 +159,12 @@ async function main() {
     if (pending) {
       const apply = pending;
       pending = null;
-      try { apply(); $('error').textContent = ''; } catch (e) { $('error').textContent = String(e.message || e); }
+      try {
+        await apply();
+      } catch (e) {
+        fail(e);
+        continue;
+      }
     }
     page.turn(input.dx, input.dy, input.zoom);
     page.fly(along[0], along[1], along[2], dt);
@@ -147,10 +191,11 @@ async function main() {
     window.srrt.stats = stats;
     window.srrt.frames += 1;
     window.srrt.frameMs.push(wallMs);
-    if (window.srrt.firstFrameMs === null) {
-      window.srrt.firstFrameMs = performance.now() - started;
-      if (!failed) document.title = 'srrt: ready';
-    }
+    if (window.srrt.firstFrameMs === null) window.srrt.firstFrameMs = performance.now() - started;
+    // Ready again after a failure that a change of settings mended.
+    failed = false;
+    document.title = 'srrt: ready';
+    $('error').textContent = '';
     await new Promise((r) => requestAnimationFrame(r));
   }
 }

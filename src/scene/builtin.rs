@@ -78,7 +78,7 @@ pub fn sponza_dir(explicit: Option<&Path>) -> Result<PathBuf> {
         candidates.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/crytek-sponza"));
     }
     for c in &candidates {
-        if c.join("sponza.obj").is_file() {
+        if super::files::is_file(&c.join("sponza.obj")) {
             return Ok(c.clone());
         }
     }

@@ -177,7 +177,8 @@ pub struct CameraOrbitDesc {
 }
 
 pub fn load_file(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
+    let text =
+        super::files::read_to_string(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let default_name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
     load_str(&text, dir, path, default_name)

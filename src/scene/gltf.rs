@@ -218,7 +218,7 @@ fn check_primitive(primitive: &::gltf::Primitive, buffers: &[::gltf::buffer::Dat
 }
 
 pub fn load(path: &Path) -> Result<SceneBuilder> {
-    let bytes = std::fs::read(path).map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
+    let bytes = super::files::read(path).map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
     load_bytes(&bytes, path, Some(path.parent().unwrap_or(Path::new("."))))
 }
 

@@ -12,6 +12,7 @@ pub mod builtin;
 mod camera;
 pub mod control;
 pub mod description;
+pub mod files;
 pub mod gltf;
 pub mod obj;
 pub mod shapes;

@@ -12,7 +12,8 @@ use std::io::Cursor;
 use std::path::Path;
 
 pub fn load(path: &Path) -> Result<SceneBuilder> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read OBJ file {}", path.display()))?;
+    let text =
+        super::files::read_to_string(path).with_context(|| format!("cannot read OBJ file {}", path.display()))?;
     let options = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
@@ -127,7 +128,7 @@ fn convert_material(m: &tobj::Material, dir: &Path, builder: &mut SceneBuilder, 
 /// fewer than three numbers); a problem is logged with its file and line, and the library
 /// reads as missing (the OBJ falls back to a default material).
 fn load_mtl(path: &Path) -> tobj::MTLLoadResult {
-    let text = std::fs::read_to_string(path).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    let text = super::files::read_to_string(path).map_err(|_| tobj::LoadError::OpenFileFailed)?;
     for (i, raw) in text.lines().enumerate() {
         let mut words = raw.split('#').next().unwrap_or("").split_whitespace();
         let Some(key) = words.next() else { continue };

@@ -42,7 +42,13 @@ impl Texture {
     }
 
     pub fn load(path: &Path, srgb: bool) -> Result<Texture> {
-        let img = image::open(path).with_context(|| format!("cannot read texture {}", path.display()))?;
+        // As `image::open`: the format by the file's extension (TGA has no signature).
+        let decode = || -> Result<image::DynamicImage> {
+            let mut reader = image::ImageReader::new(std::io::Cursor::new(super::files::read(path)?));
+            reader.set_format(image::ImageFormat::from_path(path)?);
+            Ok(reader.decode()?)
+        };
+        let img = decode().with_context(|| format!("cannot read texture {}", path.display()))?;
         let rgba = img.to_rgba8();
         let (w, h) = rgba.dimensions();
         Ok(Texture::from_rgba(

@@ -79,6 +79,19 @@ impl State {
     }
 }
 
+/// Hands the scene loaders a file the page fetched (a browser has no file system): Sponza's
+/// OBJ, MTL and textures before `load_builtin("sponza:DIR")`.
+#[wasm_bindgen]
+pub fn provide_file(path: &str, bytes: Vec<u8>) {
+    srrt::scene::files::provide(Path::new(path), bytes);
+}
+
+/// Lets the provided files go, once their scene is loaded.
+#[wasm_bindgen]
+pub fn forget_files() {
+    srrt::scene::files::forget_provided();
+}
+
 #[wasm_bindgen]
 impl Page {
     /// Opens the browser's WebGPU device and loads the built-in scene `scene`.
@@ -118,7 +131,8 @@ impl Page {
         Ok(format!("{} ({timing})", s.gpu.info.name))
     }
 
-    /// A built-in scene: `sphere`, `teapot`, `sphere-animated`, `teapot-animated`.
+    /// A built-in scene: `sphere`, `teapot`, `sphere-animated`, `teapot-animated`, or
+    /// `sponza:DIR` once its files are provided.
     pub fn load_builtin(&self, name: &str) -> Result<(), JsError> {
         let scene = srrt::scene::load(name).map_err(error)?;
         self.state()?.set_scene(scene);

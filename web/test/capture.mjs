@@ -6,7 +6,9 @@
 //   node web/test/capture.mjs OUT 'scene=sphere&scenario=selective&width=320&height=180' ...
 //
 // Chromium is /usr/bin/chromium (SRRT_CHROMIUM overrides); its WebGPU runs on SwiftShader, the
-// CPU Vulkan it carries (no GPU needed). A query with frames=N waits for N frames.
+// CPU Vulkan it carries (no GPU needed). A query with frames=N waits for N frames; one with
+// drop=FILE (a file here) then drops FILE onto the canvas, as a user would, and waits for the
+// frame of the scene it loads.
 import http from 'node:http';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -26,7 +28,7 @@ if (!fs.existsSync(path.join(root, 'pkg/srrt_web_bg.wasm'))) {
 }
 fs.mkdirSync(out, { recursive: true });
 
-const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm' };
+const types = { '.html': 'text/html', '.js': 'text/javascript', '.json': 'application/json', '.wasm': 'application/wasm' };
 const server = http.createServer((req, res) => {
   const file = path.join(root, decodeURIComponent(new URL(req.url, 'http://x').pathname));
   const name = file.endsWith('/') ? path.join(file, 'index.html') : file;
@@ -72,6 +74,23 @@ try {
         { timeout: 300_000, polling: 100 },
         frames,
       );
+      const drop = new URLSearchParams(query).get('drop');
+      if (drop) {
+        const bytes = fs.readFileSync(drop).toString('base64');
+        const name = path.basename(drop);
+        await page.evaluate((bytes, name) => {
+          const data = Uint8Array.from(atob(bytes), (c) => c.charCodeAt(0));
+          const transfer = new DataTransfer();
+          transfer.items.add(new File([data], name));
+          document.getElementById('frame').dispatchEvent(new DragEvent('drop', { dataTransfer: transfer, bubbles: true }));
+        }, bytes, name);
+        const stem = name.replace(/\.[^.]*$/, '');
+        await page.waitForFunction(
+          (stem) => document.title.startsWith('srrt: error') || window.srrt.stats.scene === stem,
+          { timeout: 300_000, polling: 100 },
+          stem,
+        );
+      }
       title = await page.title();
     } catch (e) {
       title = `srrt: error: ${e.message} (title: ${await page.title()})`;
