@@ -1,9 +1,10 @@
 //! The browser build (web/): headless Chromium loads the page (`scripts/web.sh --build-only`),
-//! whose WebGPU runs on SwiftShader, and renders sphere and teapot at 320×180 in `selective`,
-//! `full` and `bvh`; each canvas is within 0.1% perceptible pixels of the native frame of the
-//! same settings (lavapipe, `srrt render`), and the page reports no error. Both snap the
-//! G-buffer's vertices to 1/16 pixel (SwiftShader's rasterizer does, lavapipe's does not:
-//! `--snap-vertices`, tests/devices.rs).
+//! whose WebGPU runs on SwiftShader, and renders sphere and teapot at 320×180 in every
+//! scenario (`none`, `selective`, `full`, `bvh`; the paged lists and a moving scene once), a
+//! GLB dropped onto it and Sponza served beside it; each canvas is within 0.1% perceptible
+//! pixels of the native frame of the same settings (lavapipe, `srrt render`), and the page
+//! reports no error. Both snap the G-buffer's vertices to 1/16 pixel (SwiftShader's rasterizer
+//! does, lavapipe's does not: `--snap-vertices`, tests/devices.rs).
 
 mod common;
 use serde_json::Value;
@@ -32,12 +33,13 @@ fn missing() -> Option<String> {
 }
 
 /// The native frame of `scene` (a built-in name or a file): `srrt render` on the default device.
-fn native(scene: &str, scenario: &str, dir: &Path) -> image::RgbImage {
+fn native(scene: &str, (scenario, layout): (&str, &str), dir: &Path) -> image::RgbImage {
     let name = Path::new(scene).file_stem().unwrap().to_string_lossy();
-    let png = dir.join(format!("{name}-{scenario}-native.png"));
+    let png = dir.join(format!("{name}-{scenario}-{layout}-native.png"));
     let (w, h) = (SIZE.0.to_string(), SIZE.1.to_string());
     let out = Command::new(env!("CARGO_BIN_EXE_srrt"))
-        .args(["render", "--scene", scene, "--scenario", scenario, "--snap-vertices"])
+        .args(["render", "--scene", scene, "--scenario", scenario, "--layout", layout])
+        .arg("--snap-vertices")
         .args(["--width", &w, "--height", &h, "--out"])
         .arg(&png)
         .env("XDG_RUNTIME_DIR", std::env::temp_dir())
@@ -100,7 +102,12 @@ fn check_page(
         "{what}: ran on {}",
         stats["adapter"]
     );
-    assert!(stats["traced_pixels"].as_u64().unwrap() > 0, "{what}: traced nothing");
+    assert_eq!(
+        stats["traced_pixels"].as_u64().unwrap() > 0,
+        scenario != "none",
+        "{what}: traced {}",
+        stats["traced_pixels"]
+    );
     assert_eq!(page.dimensions(), SIZE, "{what}");
     let (to_native, _) = compare(native, page, None).unwrap();
     eprintln!(
@@ -117,24 +124,32 @@ fn the_page_renders_every_scenario_as_the_native_renderer_does() {
         common::skip(format!("the browser test: {reason}"));
         return;
     }
-    let runs: Vec<(&str, &str)> = ["sphere", "teapot"]
+    // (Scene, scenario, layout): every scenario on both scenes, the paged lists and a moving
+    // scene (its first frame, at time 0) once.
+    let mut runs: Vec<(&str, &str, &str)> = ["sphere", "teapot"]
         .into_iter()
-        .flat_map(|scene| ["selective", "full", "bvh"].map(|scenario| (scene, scenario)))
+        .flat_map(|scene| ["none", "selective", "full", "bvh"].map(|scenario| (scene, scenario, "packed")))
         .collect();
+    runs.extend([
+        ("sphere", "selective", "paged"),
+        ("sphere-animated", "selective", "packed"),
+    ]);
     let queries: Vec<String> = runs
         .iter()
-        .map(|(scene, scenario)| {
+        .map(|(scene, scenario, layout)| {
             format!(
-                "scene={scene}&scenario={scenario}&width={}&height={}&snap=1",
+                "scene={scene}&scenario={scenario}&layout={layout}&width={}&height={}&snap=1",
                 SIZE.0, SIZE.1
             )
         })
         .collect();
     let dir = tempfile::tempdir().unwrap();
     let pages = capture(&queries, dir.path());
-    for (&(scene, scenario), page) in runs.iter().zip(&pages) {
-        let what = format!("{scene} {scenario} in the browser");
-        check_page(&what, page, (scene, scenario), &native(scene, scenario, dir.path()));
+    for (&(scene, scenario, layout), page) in runs.iter().zip(&pages) {
+        let what = format!("{scene} {scenario} ({layout}) in the browser");
+        assert_eq!(page.0["stats"]["abuffer"]["layout"], layout, "{what}");
+        let native = native(scene, (scenario, layout), dir.path());
+        check_page(&what, page, (scene, scenario), &native);
     }
 }
 
@@ -199,7 +214,7 @@ fn a_glb_dropped_on_the_page_renders_as_the_native_renderer_does() {
         glb.display()
     );
     let pages = capture(&[query], dir.path());
-    let native = native(glb.to_str().unwrap(), "selective", dir.path());
+    let native = native(glb.to_str().unwrap(), ("selective", "packed"), dir.path());
     check_page("the dropped GLB", &pages[0], ("mirror-box", "selective"), &native);
 }
 
@@ -220,6 +235,6 @@ fn sponza_served_beside_the_page_renders_as_the_native_renderer_does() {
         SIZE.0, SIZE.1
     );
     let pages = capture(&[query], dir.path());
-    let native = native("sponza", "selective", dir.path());
+    let native = native("sponza", ("selective", "packed"), dir.path());
     check_page("Sponza in the browser", &pages[0], ("sponza", "selective"), &native);
 }

@@ -142,10 +142,10 @@ async function main() {
 
   const frames = Number(params.get('frames') || 1);
   let time = 0;
-  let last = performance.now();
+  let last = null; // the first frame is at time 0, as `srrt render`'s
   for (;;) {
     const now = performance.now();
-    const dt = Math.min((now - last) / 1000, 0.25);
+    const dt = last === null ? 0 : Math.min((now - last) / 1000, 0.25);
     last = now;
     const key = (k) => (input.keys.has(k) ? 1 : 0);
     const along = [key('d') - key('a'), key('e') - key('q'), key('w') - key('s')];

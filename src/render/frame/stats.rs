@@ -163,7 +163,11 @@ impl From<&PassTimings> for Table2 {
     fn from(t: &PassTimings) -> Table2 {
         let ms = |group: Table2Group| -> f64 {
             let in_group = |name: &String| Pass::from_name(name).and_then(Pass::group) == Some(group);
-            t.passes.iter().filter(|(n, _)| in_group(n)).map(|(_, ms)| ms).sum()
+            // From +0: f64's `sum` of nothing is −0, which the tables printed as "-0.00".
+            t.passes
+                .iter()
+                .filter(|(n, _)| in_group(n))
+                .fold(0.0, |sum, (_, ms)| sum + ms)
         };
         let construction = ms(Table2Group::Construction);
         let deferred = ms(Table2Group::Deferred);
@@ -282,5 +286,24 @@ impl SequenceTimings {
             })
             .collect();
         parts.join(" | ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_empty_group_is_positive_zero() {
+        let timings = PassTimings {
+            passes: vec![("gbuffer".into(), 2.0)],
+            total: 2.0,
+            source: TimingSource::WallClock,
+        };
+        let table = Table2::from(&timings);
+        assert_eq!(table.deferred, 2.0);
+        // "-0.00" in the tables otherwise.
+        assert!(table.construction.is_sign_positive(), "{}", table.construction);
+        assert_eq!(format!("{:.2}", table.ray_tracing), "0.00");
     }
 }

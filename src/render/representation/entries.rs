@@ -78,8 +78,9 @@ pub struct EntryStore {
     /// Entries the store holds (what a frame may write).
     pub capacity: u64,
     pub chunks: Vec<wgpu::Buffer>,
-    /// Bound in place of chunks the capacity does not need.
-    dummy: wgpu::Buffer,
+    /// Bound in place of chunks the capacity does not need: one buffer each, since WebGPU
+    /// refuses a writable buffer bound twice in one group (Dawn checks; wgpu-core does not).
+    dummies: Vec<wgpu::Buffer>,
 }
 
 /// The size of a storage buffer that holds nothing (yet).
@@ -112,13 +113,16 @@ impl EntryStore {
         let chunk_entries = (binding / format.bytes()).min(1 << 30) / 4 * 4;
         let budget = ((per_stage - STORAGE_BESIDE_CHUNKS) as usize).min(MAX_CHUNKS);
         let needed = expected_entries.map_or(budget, |e| e.div_ceil(chunk_entries).max(1) as usize);
+        let bindings = budget.min(needed);
         Ok(EntryStore {
             format,
-            bindings: budget.min(needed),
+            bindings,
             chunk_entries,
             capacity: 0,
             chunks: Vec::new(),
-            dummy: storage_buffer(gpu, "unused entry chunk", 16),
+            dummies: (0..bindings)
+                .map(|_| storage_buffer(gpu, "unused entry chunk", 16))
+                .collect(),
         })
     }
 
@@ -185,12 +189,12 @@ impl EntryStore {
             .collect()
     }
 
-    /// The chunks bound at [`FIRST_BINDING`]… (unused ones as a dummy).
+    /// The chunks bound at [`FIRST_BINDING`]… (unused ones as dummies).
     pub fn bind_entries(&self) -> Vec<wgpu::BindGroupEntry<'_>> {
         (0..self.bindings)
             .map(|i| wgpu::BindGroupEntry {
                 binding: FIRST_BINDING + i as u32,
-                resource: self.chunks.get(i).unwrap_or(&self.dummy).as_entire_binding(),
+                resource: self.chunks.get(i).unwrap_or(&self.dummies[i]).as_entire_binding(),
             })
             .collect()
     }
