@@ -116,6 +116,7 @@ async function main() {
   $('scene').addEventListener('change', () => change(async () => {
     page.load_builtin(await fetchScene($('scene').value));
     forget_files();
+    time = 0;
   }));
   for (const name of ['scenario', 'layout', 'camera']) {
     for (const input of document.querySelectorAll(`input[name=${name}]`)) {
@@ -134,7 +135,10 @@ async function main() {
     const file = e.dataTransfer.files[0];
     if (!file) return;
     const bytes = new Uint8Array(await file.arrayBuffer());
-    change(() => page.load_gltf(file.name, bytes));
+    change(() => {
+      page.load_gltf(file.name, bytes);
+      time = 0;
+    });
   });
   page.set_scenario(chosen('scenario'));
   page.set_layout(chosen('layout'));
@@ -191,6 +195,7 @@ async function main() {
     window.srrt.stats = stats;
     window.srrt.frames += 1;
     window.srrt.frameMs.push(wallMs);
+    if (window.srrt.frameMs.length > 1000) window.srrt.frameMs.shift();
     if (window.srrt.firstFrameMs === null) window.srrt.firstFrameMs = performance.now() - started;
     // Ready again after a failure that a change of settings mended.
     failed = false;
