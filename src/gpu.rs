@@ -686,6 +686,24 @@ pub mod layout {
         }
     }
 
+    /// A write-only 2D storage texture of `format`.
+    pub fn storage_texture(
+        binding: u32,
+        visibility: ShaderStages,
+        format: wgpu::TextureFormat,
+    ) -> BindGroupLayoutEntry {
+        BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format,
+                view_dimension: wgpu::TextureViewDimension::D2,
+            },
+            count: None,
+        }
+    }
+
     /// A 2D float texture; `filterable` for sampling, not for `textureLoad` of 32-bit floats.
     pub fn texture(binding: u32, visibility: ShaderStages, filterable: bool) -> BindGroupLayoutEntry {
         BindGroupLayoutEntry {

@@ -57,6 +57,7 @@ fn reference(scene: &Scene, t: f32, (w, h): (u32, u32)) -> RgbImage {
         width: w,
         height: h,
         spp: 1,
+        antialias: false,
         bounces: 1,
     };
     srrt::reference::render(&frozen, frozen.view(None).unwrap(), &settings, false).unwrap()

@@ -40,6 +40,8 @@ fn native(scene: &str, (scenario, layout): (&str, &str), dir: &Path) -> image::R
     let out = Command::new(env!("CARGO_BIN_EXE_srrt"))
         .args(["render", "--scene", scene, "--scenario", scenario, "--layout", layout])
         .arg("--snap-vertices")
+        // The page's first frame: the same lobe samples, no denoiser's history.
+        .args(["--warmup", "0"])
         .args(["--width", &w, "--height", &h, "--out"])
         .arg(&png)
         .env("XDG_RUNTIME_DIR", std::env::temp_dir())

@@ -18,6 +18,7 @@ fn reference(scene: &Scene, t: f32) -> RgbImage {
         width: SIZE.0,
         height: SIZE.1,
         spp: 1,
+        antialias: false,
         bounces: 1,
     };
     let posed = scene.at(t);

@@ -100,7 +100,7 @@ fn gltf_with_transform_material_and_camera() {
     let m = &s.materials[s.material_index("chrome").unwrap()];
     // A smooth surface, three quarters metal: at normal incidence it mirrors its base colour's
     // share of the metal and 4% of the rest (a dielectric), rising to all at grazing angles.
-    assert!(m.fresnel && m.metallic == 0.75 && m.smoothness == 1.0);
+    assert!(m.fresnel && m.metallic == 0.75 && m.roughness == 0.0);
     assert!((m.reflectivity - 0.04).abs() < 1e-6, "{}", m.reflectivity);
     let r = srrt::render::shading::surface_reflectance(m, m.diffuse, Vec3::ONE);
     let expected = Vec3::splat(0.25 * 0.04) + 0.75 * m.diffuse;
@@ -394,10 +394,11 @@ fn bad_motions_are_named() {
 }
 
 /// A unit cube (24 vertices: four per face, with normals and UVs) in `box.bin`; returns the
-/// glTF's metallic-roughness factors as this renderer's mirror reflection: only smooth
-/// surfaces reflect; glTF's defaults (metallic 1, roughness 1) reflect nothing.
+/// glTF's metallic-roughness factors as the model's F0 and roughness: every surface reflects by
+/// Fresnel up to all of it at grazing angles, a metal its base colour, a dielectric 4% (or by
+/// its index of refraction and specular factors); the roughness is the file's.
 #[test]
-fn gltf_metallic_roughness_maps_to_a_sharp_reflection_only_when_smooth() {
+fn gltf_metallic_roughness_maps_to_f0_and_roughness() {
     let dir = tempfile::tempdir().unwrap();
     let materials = r#"{"name": "box", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.0, 0.0, 1.0]}},
         {"name": "mirror", "pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.0}},
@@ -418,22 +419,19 @@ fn gltf_metallic_roughness_maps_to_a_sharp_reflection_only_when_smooth() {
     let m = |name: &str| &s.materials[s.material_index(name).unwrap()];
     // What each mirrors at normal incidence (.rgb) and at most (.a).
     let r = |name: &str| srrt::render::shading::surface_reflectance(m(name), m(name).diffuse, Vec3::ONE);
+    let dielectric = glam::Vec4::new(0.04, 0.04, 0.04, 1.0);
+    let near = |a: glam::Vec4, b: glam::Vec4| (a - b).abs().max_element() < 1e-6;
     assert!(s.materials.iter().filter(|x| x.name != "default").all(|x| x.fresnel));
-    assert_eq!(r("box"), glam::Vec4::ZERO, "the defaults: rough, so no mirror");
+    assert_eq!(
+        r("box"),
+        glam::Vec4::new(0.8, 0.0, 0.0, 1.0),
+        "the defaults: a rough metal"
+    );
+    assert_eq!((m("box").metallic, m("box").roughness), (1.0, 1.0));
     assert_eq!(r("mirror"), glam::Vec4::ONE, "a smooth metal of a white base colour");
-    assert!(
-        (r("glass") - glam::Vec4::new(0.04, 0.04, 0.04, 1.0))
-            .abs()
-            .max_element()
-            < 1e-6,
-        "a smooth dielectric: 4%"
-    );
-    assert!(
-        (r("brushed") - glam::Vec4::splat(0.5)).abs().max_element() < 1e-6,
-        "half way to no mirror: {}",
-        r("brushed")
-    );
-    assert_eq!(r("plastic"), glam::Vec4::ZERO);
+    assert!(near(r("glass"), dielectric), "a smooth dielectric: 4%");
+    assert!(near(r("brushed"), glam::Vec4::ONE) && m("brushed").roughness == 0.225);
+    assert!(near(r("plastic"), dielectric) && m("plastic").roughness == 0.5);
     // KHR_materials_ior: ((2.4 − 1)/(2.4 + 1))²; KHR_materials_specular: 0.04 × mean colour 2 × 0.5.
     assert!(
         (m("diamond").reflectivity - (1.4f32 / 3.4).powi(2)).abs() < 1e-6,
@@ -447,8 +445,8 @@ fn gltf_metallic_roughness_maps_to_a_sharp_reflection_only_when_smooth() {
     );
 }
 
-/// Khronos' `Box` (a red base colour, metallic and roughness at their defaults) renders as a
-/// red, rough box — not an invisible mirror — and under the file's own light.
+/// Khronos' `Box` (a red base colour, metallic and roughness at their defaults: a rough metal)
+/// renders as a red box — its glossy reflection tinted red — and under the file's own light.
 #[test]
 fn the_red_box_is_red() {
     let dir = tempfile::tempdir().unwrap();
@@ -472,7 +470,12 @@ fn the_red_box_is_red() {
     let view = s.view(None).unwrap();
     let camera = srrt::Camera::new(view, 96, 64, s.bounds());
     let stats = r.render(&camera, &view.name, srrt::Scenario::Selective).unwrap();
-    assert_eq!(stats.reflective_pixels, 0, "nothing of the box is a mirror");
+    assert!(
+        stats.reflective_pixels > 0 && stats.glossy_pixels == stats.reflective_pixels,
+        "every pixel of the box is glossy: {} of {}",
+        stats.glossy_pixels,
+        stats.reflective_pixels
+    );
     let image = r.read_output().unwrap();
     let centre = image.get_pixel(48, 32).0;
     assert!(

@@ -3,12 +3,16 @@
 
 mod common;
 use common::{gpu_frame, reference};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use image::RgbImage;
 use srrt::color::encode_srgb8;
 use srrt::render::shading::shade_surface;
 use srrt::{Camera, Scenario};
 use std::path::Path;
+
+/// The reflectance and roughness arguments of `shade_surface`, which the paper's plain blend
+/// (every material here) does not read.
+const PLAIN: Vec4 = Vec4::ZERO;
 
 /// The analytic mirror: every pixel's colour computed on the CPU from the geometry.
 #[test]
@@ -38,11 +42,11 @@ fn reference_renders_the_analytic_mirror_exactly() {
                 None => scene.background,
                 Some(hit) if hit.triangle_id >= 2 => {
                     let p = hit.position.as_vec3();
-                    shade_surface(&scene, p, Vec3::Z, -d, red.diffuse, red)
+                    shade_surface(&scene, p, Vec3::Z, -d, red.diffuse, red, PLAIN, 0.0)
                 }
                 Some(hit) => {
                     let p = hit.position.as_vec3();
-                    let direct = shade_surface(&scene, p, Vec3::Y, -d, mirror.diffuse, mirror);
+                    let direct = shade_surface(&scene, p, Vec3::Y, -d, mirror.diffuse, mirror, PLAIN, 0.0);
                     let r = d.reflect(Vec3::Y);
                     let t = (-2.0 - p.z) / r.z;
                     let q = p + r * t;
@@ -51,7 +55,7 @@ fn reference_renders_the_analytic_mirror_exactly() {
                         t <= 0.0 || q.x.abs() > 1.02 || (q.y - 1.5).abs() > 1.02,
                     );
                     let reflection = match (inside, outside) {
-                        (true, _) => shade_surface(&scene, q, Vec3::Z, -r, red.diffuse, red),
+                        (true, _) => shade_surface(&scene, q, Vec3::Z, -r, red.diffuse, red, PLAIN, 0.0),
                         (_, true) => scene.background,
                         _ => continue,
                     };
@@ -165,6 +169,8 @@ fn check_quality(name: &str) {
             (eye - p).normalize(),
             Vec3::new(dr, dg, db),
             material,
+            PLAIN,
+            0.0,
         );
         image::Rgb(encode_srgb8(if r > 0.0 {
             (1.0 - r) * direct + r * scene.background

@@ -1,5 +1,6 @@
 //! The deferred image against the Rust mirror of the shading model (`shading.rs`), evaluated on
-//! the CPU from the read-back G-buffer: WGSL and Rust must agree within 1/255 after sRGB.
+//! the CPU from the read-back G-buffer: WGSL and Rust must agree within 1/255 after sRGB — the
+//! paper's model (sphere, teapot) and glTF's with its GGX highlights (glossy).
 
 mod common;
 use glam::Vec3;
@@ -26,6 +27,7 @@ fn check_scene(name: &str, view: Option<&str>) {
         } else {
             let [nx, ny, nz, material] = g.normal_material[i];
             let [dr, dg, db, refl] = g.diffuse_reflectivity[i];
+            let [r0, g0, b0, roughness] = g.reflectance[i];
             let p = Vec3::new(x, y, z);
             let to_eye = (camera.eye - p).normalize();
             let m = &scene.materials[material as usize];
@@ -38,6 +40,8 @@ fn check_scene(name: &str, view: Option<&str>) {
                 to_eye,
                 Vec3::new(dr, dg, db),
                 m,
+                Vec3::new(r0, g0, b0).extend(refl),
+                roughness,
             ))
         };
         for (c, &want) in expected.iter().enumerate() {
@@ -64,4 +68,9 @@ fn deferred_shading_equals_cpu_model_sphere() {
 #[test]
 fn deferred_shading_equals_cpu_model_teapot() {
     check_scene("teapot", None);
+}
+
+#[test]
+fn deferred_shading_equals_cpu_model_glossy() {
+    check_scene("glossy", None);
 }

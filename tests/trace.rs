@@ -2,7 +2,7 @@
 //! invariant that selective tracing changes nothing but the cost.
 
 mod common;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use srrt::color::encode_srgb8;
 use srrt::render::shading::shade_surface;
 use srrt::scene::Scene;
@@ -53,7 +53,16 @@ fn direct(scene: &Scene, f: &Frame, i: usize) -> (Vec3, Vec3, Vec3, f32) {
     let [dr, dg, db, r] = g.diffuse_reflectivity[i];
     let m = &scene.materials[g.normal_material[i][3] as usize];
     (
-        shade_surface(scene, p, n, (f.camera.eye - p).normalize(), Vec3::new(dr, dg, db), m),
+        shade_surface(
+            scene,
+            p,
+            n,
+            (f.camera.eye - p).normalize(),
+            Vec3::new(dr, dg, db),
+            m,
+            Vec4::from_slice(&g.reflectance[i]).truncate().extend(r),
+            g.reflectance[i][3],
+        ),
         p,
         n,
         r,
@@ -97,7 +106,8 @@ fn check_mirror(toml: &str, bounces: u32) {
         let inside = t > 0.0 && q.x.abs() < 1.0 - margin && (q.y - 1.5).abs() < 1.0 - margin;
         let outside = t <= 0.0 || q.x.abs() > 1.0 + margin || (q.y - 1.5).abs() > 1.0 + margin;
         let reflection = if inside {
-            let c = shade_surface(&scene, q, Vec3::Z, -d, red.diffuse, red);
+            // (A plain blend: no reflectance or roughness.)
+            let c = shade_surface(&scene, q, Vec3::Z, -d, red.diffuse, red, Vec4::ZERO, 0.0);
             // A second bounce leaves the quad upwards and towards the eye: the sky.
             if bounces > 1 {
                 (1.0 - red.reflectivity) * c + red.reflectivity * scene.background

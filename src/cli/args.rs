@@ -4,7 +4,7 @@
 use anyhow::Result;
 use srrt::output::ImageFormat;
 use srrt::render::representation::abuffer::AbufferLayout;
-use srrt::render::trace::{MAX_CHUNK_RAYS, TRACE_CHUNK_RAYS};
+use srrt::render::trace::{MAX_CHUNK_RAYS, MAX_GLOSSY_RAYS, TRACE_CHUNK_RAYS};
 use srrt::render::{DEFAULT_ABUFFER, Refresh, RenderSettings};
 use std::path::Path;
 
@@ -74,6 +74,29 @@ pub struct RepresentationArgs {
     /// the screen left them.
     #[arg(long, value_enum, default_value_t = Switch::Off)]
     pub screen_space: Switch,
+    #[command(flatten)]
+    pub glossy: GlossyArgs,
+}
+
+/// Glossy reflections: glTF's rough surfaces (`render`, `view`, `bench`).
+#[derive(clap::Args)]
+pub struct GlossyArgs {
+    /// Rays per glossy pixel (a rough glTF surface's), each drawn from its GGX lobe's visible
+    /// normals with a low-discrepancy sequence per pixel and frame (1 to 16); a mirror-like one
+    /// (GGX α ≤ 0.001: roughness ≤ 0.032) traces its one mirror ray.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=MAX_GLOSSY_RAYS as i64))]
+    pub glossy_rays: u32,
+    /// Denoise the glossy reflections: the previous frames' reprojected (clamped where the
+    /// camera moves), then an edge-aware filter over the lobe's footprint on the screen.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub denoise: Switch,
+}
+
+impl GlossyArgs {
+    pub fn apply(&self, settings: &mut RenderSettings) {
+        settings.glossy_rays = self.glossy_rays;
+        settings.denoise = self.denoise == Switch::On;
+    }
 }
 
 /// A switch on the command line.
@@ -85,7 +108,7 @@ pub enum Switch {
 
 impl RepresentationArgs {
     pub fn settings(&self, size: &SizeArgs) -> RenderSettings {
-        RenderSettings {
+        let mut settings = RenderSettings {
             voxels: self.voxels,
             abuffer: self.abuffer,
             layout: self.layout,
@@ -95,7 +118,9 @@ impl RepresentationArgs {
             snap_vertices: self.snap_vertices,
             screen_space: self.screen_space == Switch::On,
             ..RenderSettings::new(size.width, size.height)
-        }
+        };
+        self.glossy.apply(&mut settings);
+        settings
     }
 }
 

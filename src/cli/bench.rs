@@ -1,6 +1,6 @@
 //! `srrt bench`: the paper's experiments (§4) into a folder of tables, charts and report.md.
 
-use super::args::{Switch, frame_count};
+use super::args::{GlossyArgs, Switch, frame_count};
 use anyhow::Result;
 use srrt::experiments::BenchSettings;
 use srrt::render::representation::abuffer::AbufferLayout;
@@ -57,6 +57,8 @@ pub struct BenchArgs {
     /// Screen space first in every frame (`render --screen-space`): on or off (the paper's).
     #[arg(long, value_enum, default_value_t = Switch::Off)]
     screen_space: Switch,
+    #[command(flatten)]
+    glossy: GlossyArgs,
     /// Output folder (created; existing files in it are replaced).
     #[arg(long)]
     out: PathBuf,
@@ -80,6 +82,8 @@ pub fn run(choice: &AdapterChoice, args: BenchArgs) -> Result<()> {
     settings.flythrough = args.flythrough.unwrap_or(settings.flythrough);
     settings.flythrough_frames = args.flythrough_frames.unwrap_or(settings.flythrough_frames);
     settings.screen_space = args.screen_space == Switch::On;
+    settings.glossy_rays = args.glossy.glossy_rays;
+    settings.denoise = args.glossy.denoise == Switch::On;
     let gpu = Gpu::new(choice)?;
     log::info!("adapter: {} ({:?})", gpu.info.name, gpu.info.device_type);
     let command: Vec<String> = std::env::args().collect();

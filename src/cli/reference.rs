@@ -17,9 +17,15 @@ pub struct ReferenceArgs {
     camera: CameraArgs,
     #[command(flatten)]
     size: SizeArgs,
-    /// Samples per pixel on a regular grid (1: the pixel centre, exactly as the rasterizer).
+    /// Samples per pixel (1 to 4096), each a path through the pixel's centre, exactly as the
+    /// rasterizer samples it, that draws its own directions from glTF surfaces' GGX lobes (Monte
+    /// Carlo: the glossy model; a scene of mirrors needs one).
     #[arg(long, default_value_t = 1)]
     spp: u32,
+    /// Spread the samples over a regular grid inside each pixel instead (the next square
+    /// number of them): an antialiased image, which the renderer's is not.
+    #[arg(long)]
+    antialias: bool,
     /// Reflection bounces (the paper: 1).
     #[arg(long, default_value_t = 1)]
     bounces: u32,
@@ -54,6 +60,7 @@ pub fn run(choice: &AdapterChoice, args: ReferenceArgs) -> Result<()> {
         width: args.size.width,
         height: args.size.height,
         spp: args.spp,
+        antialias: args.antialias,
         bounces: args.bounces,
     };
     let out = args.out.expect("clap requires --out without --reflection-rays");

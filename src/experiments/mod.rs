@@ -56,6 +56,9 @@ pub struct BenchSettings {
     pub flythrough_frames: u32,
     /// Every frame's first bounce on the screen first (`--screen-space on`; the paper: off).
     pub screen_space: bool,
+    /// Rays per glossy pixel and the denoiser (`--glossy-rays`, `--denoise`).
+    pub glossy_rays: u32,
+    pub denoise: bool,
     /// `quick` or `paper`.
     pub preset: String,
 }
@@ -81,6 +84,8 @@ impl BenchSettings {
             flythrough: "sponza-animated".into(),
             flythrough_frames: 5,
             screen_space: false,
+            glossy_rays: 1,
+            denoise: true,
             preset: "paper".into(),
         }
     }
@@ -412,6 +417,8 @@ fn run_scene(
         layout: settings.layout,
         refresh: Refresh::All,
         screen_space: settings.screen_space,
+        glossy_rays: settings.glossy_rays,
+        denoise: settings.denoise,
         ..RenderSettings::new(settings.width, settings.height)
     };
     let mut renderer = Renderer::with_settings(gpu, &scene, render_settings)?;
@@ -557,6 +564,7 @@ fn run_scene(
         width: settings.width,
         height: settings.height,
         spp: 1,
+        antialias: false,
         bounces: 1,
     };
     let reference_image = reference::render(&scene, view, &reference_settings, false)?;
@@ -612,6 +620,8 @@ fn run_flythrough(gpu: &Gpu, settings: &BenchSettings, name: &str, bar: &indicat
         abuffer: settings.abuffer,
         refresh: Refresh::All,
         screen_space: settings.screen_space,
+        glossy_rays: settings.glossy_rays,
+        denoise: settings.denoise,
         ..RenderSettings::new(settings.width, settings.height)
     };
     let other = other_layout(settings.layout);

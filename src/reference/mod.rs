@@ -13,7 +13,10 @@
 pub mod accel;
 
 use crate::color::{encode_srgb8, srgb_to_linear};
-use crate::render::shading::{mirror_blend, reflection_weight, shade_surface, surface_reflectance};
+use crate::render::ggx::{is_glossy, sample_lobe};
+use crate::render::shading::{
+    diffuse_albedo, mirror_blend, reflection_weight, shade_surface, surface_reflectance, surface_roughness,
+};
 use crate::render::trace::{ReflectionRay, origin_offset};
 use crate::scene::{Camera, Scene, Texture, View};
 use accel::{Accel, with_accel};
@@ -25,15 +28,50 @@ use std::sync::OnceLock;
 /// The largest image side the reference renders (the renderer's is the adapter's texture limit,
 /// 16384 on most).
 pub const MAX_SIDE: u32 = 16384;
+/// The most samples per pixel (a 64×64 grid).
+pub const MAX_SPP: u32 = 4096;
 
 #[derive(Clone, Copy, Debug)]
 pub struct ReferenceSettings {
     pub width: u32,
     pub height: u32,
-    /// Samples per pixel on a regular grid inside the pixel (1: its centre, as the rasterizer).
+    /// Samples per pixel, each a path that draws its own directions from glTF surfaces' lobes
+    /// (Monte Carlo); through the pixel's centre, as the rasterizer samples it, or with
+    /// `antialias` on a regular grid inside the pixel (the next square number of them).
     pub spp: u32,
+    pub antialias: bool,
     /// Reflection bounces (the paper: 1).
     pub bounces: u32,
+}
+
+/// How a surface looks at a hit (`shading.rs`): the lights' diffuse colour, what it mirrors
+/// (`surface_reflectance`) and its roughness.
+struct Look {
+    albedo: Vec3,
+    reflectance: Vec4,
+    roughness: f32,
+}
+
+/// Uniform numbers in [0, 1) for the lobes' samples: a generator seeded per pixel sample
+/// (independent of the renderer's sequence, so that the reference is not its twin).
+struct Random {
+    rng: fastrand::Rng,
+    /// Whether a number was drawn (else the path was deterministic).
+    drawn: bool,
+}
+
+impl Random {
+    fn new(key: u64) -> Random {
+        Random {
+            rng: fastrand::Rng::with_seed(key),
+            drawn: false,
+        }
+    }
+
+    fn next(&mut self) -> f32 {
+        self.drawn = true;
+        self.rng.f32()
+    }
 }
 
 /// A resolved ray hit.
@@ -226,10 +264,10 @@ pub fn render_linear(scene: &Scene, view: &View, s: &ReferenceSettings, progress
     if s.width == 0 || s.height == 0 || s.spp == 0 {
         bail!("the image size and the samples per pixel must be positive");
     }
-    // Bounded work: the GPU's largest image, and a sample grid of at most 16×16 per pixel.
-    if s.width > MAX_SIDE || s.height > MAX_SIDE || s.spp > 256 {
+    // Bounded work: the GPU's largest image, and a sample grid of at most 64×64 per pixel.
+    if s.width > MAX_SIDE || s.height > MAX_SIDE || s.spp > MAX_SPP {
         bail!(
-            "{}×{} at {} spp is beyond the reference's bounds ({MAX_SIDE} pixels a side, 256 spp)",
+            "{}×{} at {} spp is beyond the reference's bounds ({MAX_SIDE} pixels a side, {MAX_SPP} spp)",
             s.width,
             s.height,
             s.spp
@@ -254,6 +292,7 @@ fn trace_image(flat: &Flat, accel: &dyn Accel, view: &View, s: &ReferenceSetting
         pixel_angle,
     };
     let k = (s.spp as f32).sqrt().ceil() as u32;
+    let samples = if s.antialias { k * k } else { s.spp };
     let bar = if progress {
         indicatif::ProgressBar::new(s.height as u64)
     } else {
@@ -269,15 +308,24 @@ fn trace_image(flat: &Flat, accel: &dyn Accel, view: &View, s: &ReferenceSetting
             let mut row = Vec::with_capacity(s.width as usize);
             for x in 0..s.width {
                 let mut sum = Vec3::ZERO;
-                for j in 0..k {
-                    for i in 0..k {
-                        // Sample offsets from the pixel centre; one sample is the centre itself.
-                        let dx = (i as f32 + 0.5) / k as f32 - 0.5;
-                        let dy = (j as f32 + 0.5) / k as f32 - 0.5;
-                        sum += tracer.pixel(&camera, x as f32 + dx, y as f32 + dy, s.bounces);
+                for sample in 0..samples {
+                    // Offsets from the pixel centre: a regular k×k grid, or the centre itself.
+                    let (dx, dy) = if s.antialias {
+                        let (i, j) = (sample % k, sample / k);
+                        ((i as f32 + 0.5) / k as f32 - 0.5, (j as f32 + 0.5) / k as f32 - 0.5)
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    let key = (y as u64 * s.width as u64 + x as u64) * samples as u64 + sample as u64;
+                    let mut random = Random::new(key);
+                    sum += tracer.pixel(&camera, x as f32 + dx, y as f32 + dy, s.bounces, &mut random);
+                    if !s.antialias && !random.drawn {
+                        // A path that drew no lobe direction is the same every time.
+                        sum *= samples as f32 / (sample + 1) as f32;
+                        break;
                     }
                 }
-                row.push(sum / (k * k) as f32);
+                row.push(sum / samples as f32);
             }
             bar.inc(1);
             row
@@ -305,8 +353,9 @@ enum Footprint {
 const ALPHA_RECASTS: u32 = 64;
 
 impl Tracer<'_> {
-    /// Linear colour of the sample at (x, y) (pixel units, centres at +½).
-    fn pixel(&self, camera: &Camera, x: f32, y: f32, bounces: u32) -> Vec3 {
+    /// Linear colour of the sample at (x, y) (pixel units, centres at +½); `random` draws the
+    /// glossy lobes' directions.
+    fn pixel(&self, camera: &Camera, x: f32, y: f32, bounces: u32, random: &mut Random) -> Vec3 {
         let d = camera.ray_direction(x, y);
         let diff = Footprint::Differentials {
             dx: (camera.eye, camera.ray_direction(x + 1.0, y)),
@@ -317,35 +366,71 @@ impl Tracer<'_> {
             return scene.background;
         };
         let m = &scene.materials[hit.material];
-        let diffuse = self.diffuse(&hit, &diff);
-        let direct = shade_surface(scene, hit.p, hit.n, -d, diffuse, m);
-        let reflectance = self.reflectance(&hit, diffuse, &diff);
-        if reflectance.w <= 0.0 || bounces == 0 {
+        let look = self.look(&hit, &diff);
+        let direct = shade_surface(
+            scene,
+            hit.p,
+            hit.n,
+            -d,
+            look.albedo,
+            m,
+            look.reflectance,
+            look.roughness,
+        );
+        if look.reflectance.w <= 0.0 || bounces == 0 {
             return direct;
         }
-        let reflected = self.reflection(hit.p, d, &hit, hit.t, bounces);
-        mirror_blend(
-            direct,
-            reflected,
-            reflection_weight(reflectance, m.fresnel, hit.n.dot(-d)),
+        let (out, weight) = self.reflect_at(d, &hit, &look, random);
+        if weight == Vec3::ZERO {
+            return direct;
+        }
+        let lobe_roughness = if m.fresnel && is_glossy(look.roughness) {
+            look.roughness
+        } else {
+            0.0
+        };
+        let reflected = self.reflection(hit.p, out, &hit, (hit.t, lobe_roughness), bounces, random);
+        if m.fresnel {
+            direct + weight * reflected
+        } else {
+            mirror_blend(direct, reflected, weight)
+        }
+    }
+
+    /// The direction a ray `d` goes on in after `hit`, and its share of what it brings back: the
+    /// mirror direction by `reflection_weight`, or at a glossy glTF surface one drawn from the
+    /// GGX lobe's visible normals with its estimator weight (`ggx::sample_lobe`). Lobes no
+    /// wider than the narrowest (`ggx::is_glossy`) are mirrors here too: that is the model.
+    fn reflect_at(&self, d: Vec3, hit: &SurfaceHit, look: &Look, random: &mut Random) -> (Vec3, Vec3) {
+        let m = &self.flat.scene.materials[hit.material];
+        if m.fresnel && is_glossy(look.roughness) {
+            let u = Vec2::new(random.next(), random.next());
+            return sample_lobe(hit.n, -d, look.reflectance.truncate(), look.roughness, u);
+        }
+        (
+            d.reflect(hit.n),
+            reflection_weight(look.reflectance, m.fresnel, hit.n.dot(-d)),
         )
     }
 
-    /// What the mirror at `from` reflects, following up to `bounces` reflections.
+    /// What the ray leaving `from` at `origin` along `d` brings back, following up to `bounces`
+    /// reflections: `travelled` so far, drawn from a lobe of `path_roughness` (0: a mirror's).
+    /// As the renderer (`trace.wgsl`'s `trace_path`), a hit reached through a glossy lobe shades
+    /// its highlights at least that rough (path regularization).
     fn reflection(
         &self,
         mut origin: Vec3,
-        mut incoming: Vec3,
+        mut d: Vec3,
         from: &SurfaceHit,
-        mut travelled: f32,
+        (mut travelled, mut path_roughness): (f32, f32),
         bounces: u32,
+        random: &mut Random,
     ) -> Vec3 {
         let scene = self.flat.scene;
-        let (mut n, mut ng, mut skip) = (from.n, from.ng, from.triangle);
+        let (mut ng, mut skip) = (from.ng, from.triangle);
         // The share of the pixel's reflection that reaches this bounce (the caller weighs the first).
         let (mut colour, mut weight) = (Vec3::ZERO, Vec3::ONE);
         for bounce in 0..bounces {
-            let d = incoming.reflect(n);
             let o = origin + ng * self.epsilon * if ng.dot(d) >= 0.0 { 1.0 } else { -1.0 };
             // The cone is evaluated at the candidate hit, so alpha tests filter as shading does.
             let Some(hit) = self.intersect_cone(o, d, travelled, skip) else {
@@ -354,18 +439,26 @@ impl Tracer<'_> {
             };
             travelled += hit.t;
             let m = &scene.materials[hit.material];
-            let footprint = Footprint::Cone(travelled * self.pixel_angle);
-            let diffuse = self.diffuse(&hit, &footprint);
-            let c = shade_surface(scene, hit.p, hit.n, -d, diffuse, m);
-            let reflectance = self.reflectance(&hit, diffuse, &footprint);
-            if bounce + 1 == bounces || reflectance.w <= 0.0 {
+            let look = self.look(&hit, &Footprint::Cone(travelled * self.pixel_angle));
+            let highlights = look.roughness.max(path_roughness);
+            let c = shade_surface(scene, hit.p, hit.n, -d, look.albedo, m, look.reflectance, highlights);
+            if bounce + 1 == bounces || look.reflectance.w <= 0.0 {
                 colour += weight * c;
                 break;
             }
-            let w = reflection_weight(reflectance, m.fresnel, hit.n.dot(-d));
-            colour += weight * (1.0 - w.max_element()) * c;
+            let (out, w) = self.reflect_at(d, &hit, &look, random);
+            if m.fresnel && is_glossy(look.roughness) {
+                path_roughness = path_roughness.max(look.roughness);
+            }
+            // The paper's blend leaves the direct light what the mirror does not take; glTF's
+            // model adds the reflection.
+            let direct_share = if m.fresnel { 1.0 } else { 1.0 - w.max_element() };
+            colour += weight * direct_share * c;
             weight *= w;
-            (origin, incoming, n, ng, skip) = (hit.p, d, hit.n, hit.ng, hit.triangle);
+            if weight == Vec3::ZERO {
+                break;
+            }
+            (origin, d, ng, skip) = (hit.p, out, hit.ng, hit.triangle);
         }
         colour
     }
@@ -451,29 +544,22 @@ impl Tracer<'_> {
         if rho > 0.0 { rho.log2() } else { 0.0 }
     }
 
-    fn diffuse(&self, hit: &SurfaceHit, footprint: &Footprint) -> Vec3 {
-        let m = &self.flat.scene.materials[hit.material];
-        match m.diffuse_texture {
-            None => m.diffuse,
-            Some(t) => {
-                let texture = &self.flat.scene.textures[t];
-                m.diffuse * sample_texture(texture, hit.uv, self.lod(hit, texture, footprint)).truncate()
-            }
-        }
-    }
-
-    /// What the surface mirrors at the hit (`surface_reflectance`), its reflectance texture
-    /// filtered as its diffuse texture is.
-    fn reflectance(&self, hit: &SurfaceHit, diffuse: Vec3, footprint: &Footprint) -> Vec4 {
-        let m = &self.flat.scene.materials[hit.material];
-        let factors = match m.reflectance_texture {
-            None => Vec3::ONE,
-            Some(t) => {
-                let texture = &self.flat.scene.textures[t];
-                sample_texture(texture, hit.uv, self.lod(hit, texture, footprint)).truncate()
-            }
+    /// How the surface at `hit` looks: its diffuse and reflectance textures filtered for
+    /// `footprint`, through the shading model's functions.
+    fn look(&self, hit: &SurfaceHit, footprint: &Footprint) -> Look {
+        let scene = self.flat.scene;
+        let m = &scene.materials[hit.material];
+        let sample = |t: usize| {
+            let texture = &scene.textures[t];
+            sample_texture(texture, hit.uv, self.lod(hit, texture, footprint)).truncate()
         };
-        surface_reflectance(m, diffuse, factors)
+        let base = m.diffuse_texture.map_or(m.diffuse, |t| m.diffuse * sample(t));
+        let factors = m.reflectance_texture.map_or(Vec3::ONE, sample);
+        Look {
+            albedo: diffuse_albedo(m, base, factors),
+            reflectance: surface_reflectance(m, base, factors),
+            roughness: surface_roughness(m, factors),
+        }
     }
 
     fn alpha(&self, hit: &SurfaceHit, footprint: &Footprint) -> f32 {

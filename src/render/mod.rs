@@ -14,6 +14,7 @@
 
 pub mod deferred;
 pub mod frame;
+pub mod ggx;
 pub mod representation;
 pub mod scene_gpu;
 pub mod shading;

@@ -1,6 +1,17 @@
 //! The shading model in Rust: the mirror of `shading.wgsl`, used by the reference tracer and by
 //! tests. The GPU-side layouts of lights and materials live here too, next to the model.
+//!
+//! Two models, chosen per material by `Material::fresnel`:
+//! - the paper's (§3.2.3, Wolff 2013): Lambert diffuse and Blinn-Phong highlights lit by point
+//!   lights, and the reflection blended in by one share, `(1 − max w)·direct + w·reflection`;
+//! - glTF's metallic-roughness model (the specification's Appendix B): the diffuse colour
+//!   c_diff = base·(1 − metallic), less what Fresnel reflects, and GGX highlights of F0 =
+//!   mix(dielectric F0, base, metallic) and α = roughness² (`ggx.rs`); the reflection is the
+//!   same lobe's, added: a mirror's weighted by Schlick's Fresnel, a rough surface's traced by
+//!   rays drawn from its visible normals. The renderer's lights carry no 1/π (a white Lambert
+//!   surface facing a light of radiance L shows L), so the specular BRDF is scaled by π alike.
 
+use super::ggx::{ggx_specular, schlick};
 use crate::scene::{Material, PointLight, Scene};
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec3, Vec4};
@@ -25,7 +36,7 @@ pub struct GpuMaterial {
     pub specular: [f32; 3],
     pub shininess: f32,
     pub metallic: f32,
-    pub smoothness: f32,
+    pub roughness: f32,
     pub fresnel: u32,
     /// The reflectance texture's layer in [`super::scene_gpu::HitTextures`], or [`NO_LAYER`].
     pub reflectance_layer: u32,
@@ -67,7 +78,7 @@ impl From<&Material> for GpuMaterial {
             specular: m.specular.into(),
             shininess: m.shininess,
             metallic: m.metallic,
-            smoothness: m.smoothness,
+            roughness: m.roughness,
             fresnel: m.fresnel as u32,
             reflectance_layer: NO_LAYER,
             alpha_cutoff: m.alpha_cutoff,
@@ -79,37 +90,62 @@ impl From<&Material> for GpuMaterial {
 }
 
 /// What a surface of material `m` with diffuse colour `base` mirrors: in .rgb its share of the
-/// reflection at normal incidence per channel, in .a the most it mirrors at any angle (> 0 marks
-/// a reflective surface). `factors`: its reflectance texture there (1 without one). The same
-/// arithmetic as `surface_reflectance` in `shading.wgsl`.
+/// reflection at normal incidence per channel (glTF: F0), in .a the most it mirrors at any angle
+/// (> 0 marks a reflective surface; glTF: 1, Fresnel's at grazing angles). `factors`: its
+/// reflectance texture there (1 without one). The same arithmetic as `surface_reflectance` in
+/// `shading.wgsl`.
 pub fn surface_reflectance(m: &Material, base: Vec3, factors: Vec3) -> Vec4 {
     let metallic = m.metallic * factors.x;
-    let smoothness = m.smoothness * factors.y;
-    let f0 = Vec3::splat(m.reflectivity * factors.z).lerp(base, metallic) * smoothness;
-    let most = if m.fresnel { smoothness } else { f0.max_element() };
+    let f0 = Vec3::splat(m.reflectivity * factors.z).lerp(base, metallic);
+    let most = if m.fresnel { 1.0 } else { f0.max_element() };
     f0.extend(most)
 }
 
-/// The reflection's share per channel seen at `cos_theta` from the normal: Schlick's rise from
-/// .rgb to .a for a Fresnel surface, else .rgb at every angle (the paper's blend).
-pub fn reflection_weight(reflectance: Vec4, fresnel: bool, cos_theta: f32) -> Vec3 {
-    let f0 = reflectance.truncate();
-    if !fresnel {
-        return f0;
+/// The roughness of a glTF surface; 0 (a mirror) for the paper's plain blend.
+pub fn surface_roughness(m: &Material, factors: Vec3) -> f32 {
+    if m.fresnel { m.roughness * factors.y } else { 0.0 }
+}
+
+/// The colour the lights' diffuse term scales: glTF's c_diff (a metal has none), else `base`.
+pub fn diffuse_albedo(m: &Material, base: Vec3, factors: Vec3) -> Vec3 {
+    if m.fresnel {
+        base * (1.0 - m.metallic * factors.x)
+    } else {
+        base
     }
-    let x = 1.0 - cos_theta.clamp(0.0, 1.0);
-    f0 + (Vec3::splat(reflectance.w) - f0) * (x * x * x * x * x)
+}
+
+/// A mirror reflection's share per channel seen at `cos_theta` from the normal: Schlick's rise
+/// from F0 for glTF's model, else .rgb at every angle (the paper's blend).
+pub fn reflection_weight(reflectance: Vec4, fresnel: bool, cos_theta: f32) -> Vec3 {
+    if fresnel {
+        schlick(reflectance.truncate(), cos_theta)
+    } else {
+        reflectance.truncate()
+    }
 }
 
 /// The paper's blend (§3.2.3) with a share per channel: the direct light keeps what the mirror
-/// does not take, `(1 − max w)·direct + w·reflection`.
+/// does not take, `(1 − max w)·direct + w·reflection`. (glTF's model adds its weighted
+/// reflection instead.)
 pub fn mirror_blend(direct: Vec3, reflection: Vec3, weight: Vec3) -> Vec3 {
     (1.0 - weight.max_element()) * direct + weight * reflection
 }
 
 /// Linear radiance leaving `p` (unit normal `n`) towards the unit direction `to_eye`; the same
-/// arithmetic as `shade_surface` in `shading.wgsl`.
-pub fn shade_surface(scene: &Scene, p: Vec3, n: Vec3, to_eye: Vec3, diffuse: Vec3, material: &Material) -> Vec3 {
+/// arithmetic as `shade_surface` in `shading.wgsl`. `diffuse`: [`diffuse_albedo`];
+/// `reflectance`: [`surface_reflectance`].
+#[allow(clippy::too_many_arguments)]
+pub fn shade_surface(
+    scene: &Scene,
+    p: Vec3,
+    n: Vec3,
+    to_eye: Vec3,
+    diffuse: Vec3,
+    material: &Material,
+    reflectance: Vec4,
+    roughness: f32,
+) -> Vec3 {
     let mut c = scene.ambient * diffuse;
     for light in &scene.lights {
         let d = light.position - p;
@@ -121,6 +157,18 @@ pub fn shade_surface(scene: &Scene, p: Vec3, n: Vec3, to_eye: Vec3, diffuse: Vec
         }
         let x = dist / light.range;
         let radiance = light.color * (light.intensity / (1.0 + x * x));
+        if material.fresnel {
+            let h_sum = s + to_eye;
+            let v_dot_h = if h_sum.dot(h_sum) > 1e-12 {
+                to_eye.dot(h_sum.normalize())
+            } else {
+                1.0
+            };
+            let f0 = reflectance.truncate();
+            let kd = Vec3::ONE - schlick(f0, v_dot_h);
+            c += radiance * n_dot_s * (diffuse * kd + ggx_specular(n, s, to_eye, f0, roughness));
+            continue;
+        }
         let h = s + to_eye;
         let h_len = h.length();
         let specular = if h_len > 1e-6 {
@@ -138,7 +186,7 @@ mod tests {
     use super::*;
 
     /// The paper's plain blend does not change with the angle; Fresnel runs from F0 at normal
-    /// incidence to the smoothness at grazing angles; a metal's F0 is its diffuse colour.
+    /// incidence to 1 at grazing angles; a metal's F0 is its diffuse colour, its diffuse none.
     #[test]
     fn reflectance_is_the_plain_blend_or_fresnel_from_f0() {
         let base = Vec3::new(1.0, 0.5, 0.25);
@@ -150,14 +198,18 @@ mod tests {
             assert_eq!(reflection_weight(r, false, cos), Vec3::splat(0.3));
         }
         let mut metal = Material::new("gold", base);
-        (metal.metallic, metal.smoothness, metal.fresnel, metal.reflectivity) = (1.0, 0.5, true, 0.04);
+        (metal.metallic, metal.roughness, metal.fresnel, metal.reflectivity) = (1.0, 0.5, true, 0.04);
         let r = surface_reflectance(&metal, base, Vec3::ONE);
-        assert_eq!(r, (base * 0.5).extend(0.5));
-        assert_eq!(reflection_weight(r, true, 1.0), base * 0.5);
-        assert_eq!(reflection_weight(r, true, 0.0), Vec3::splat(0.5));
-        // The texture's factors multiply: a texel that is not metal is a 4% dielectric.
+        assert_eq!(r, base.extend(1.0));
+        assert_eq!(reflection_weight(r, true, 1.0), base);
+        assert_eq!(reflection_weight(r, true, 0.0), Vec3::ONE);
+        assert_eq!(diffuse_albedo(&metal, base, Vec3::ONE), Vec3::ZERO);
+        assert_eq!(surface_roughness(&metal, Vec3::new(1.0, 0.5, 1.0)), 0.25);
+        // The texture's factors multiply: a texel that is not metal is a 4% dielectric with
+        // the whole base colour as its diffuse.
         let r = surface_reflectance(&metal, base, Vec3::new(0.0, 1.0, 1.0));
-        assert!((r - Vec4::new(0.02, 0.02, 0.02, 0.5)).abs().max_element() < 1e-7, "{r}");
+        assert!((r - Vec4::new(0.04, 0.04, 0.04, 1.0)).abs().max_element() < 1e-7, "{r}");
+        assert_eq!(diffuse_albedo(&metal, base, Vec3::new(0.0, 1.0, 1.0)), base);
         // The blend: the direct light keeps what the strongest channel leaves.
         let w = Vec3::new(0.5, 0.25, 0.0);
         assert_eq!(mirror_blend(Vec3::ONE, Vec3::splat(2.0), w), Vec3::new(1.5, 1.0, 0.5));

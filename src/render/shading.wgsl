@@ -1,7 +1,8 @@
-// The shading model, shared by the deferred pass and (later) the ray-traced hit shading, and
-// mirrored once in Rust (`shading.rs`) for the reference tracer: the minimal deferred model of
-// Wolff 2013 that the paper uses (§3.2.3) — point lights with distance attenuation, Lambert
-// diffuse, Blinn-Phong specular, an ambient term. No shadows, as in the paper.
+// The shading model, shared by the deferred pass and the ray-traced hit shading, and mirrored
+// once in Rust (`shading.rs`) for the reference tracer: the minimal deferred model of Wolff
+// 2013 that the paper uses (§3.2.3) — point lights with distance attenuation, Lambert diffuse,
+// Blinn-Phong specular, an ambient term — and, for glTF's materials (`fresnel`), glTF's
+// metallic-roughness model with the GGX lobe (ggx.wgsl, prepended). No shadows, as in the paper.
 //
 // This module owns bind group 0 ("the scene"): lights, materials and the global terms, all
 // uniforms, so that the scene costs no storage binding of WebGPU's 8 per stage. The scene's
@@ -22,7 +23,7 @@ struct Material {
     specular: vec3<f32>,
     shininess: f32,
     metallic: f32,
-    smoothness: f32,
+    roughness: f32,
     fresnel: u32,
     // The reflectance texture's layer in the hit textures; NO_LAYER without one.
     reflectance_layer: u32,
@@ -48,7 +49,9 @@ struct Lighting {
 @group(0) @binding(2) var<uniform> materials: array<Material, MATERIALS>;
 
 // Linear radiance leaving point `p` with unit normal `n` towards the unit direction `to_eye`.
-fn shade_surface(p: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, diffuse: vec3<f32>, material: u32) -> vec3<f32> {
+// `diffuse`: the diffuse colour (`diffuse_albedo`); `reflectance`: `surface_reflectance`'s
+// (F0 for glTF's model, whose highlights are GGX's of `roughness`).
+fn shade_surface(p: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, diffuse: vec3<f32>, material: u32, reflectance: vec4<f32>, roughness: f32) -> vec3<f32> {
     let m = materials[material];
     var c = lighting.ambient * diffuse;
     // The bound is the constant LIGHTS (exactly the lights; one unlit light when none), not
@@ -65,6 +68,14 @@ fn shade_surface(p: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, diffuse: vec3<f3
         }
         let x = dist / light.range;
         let radiance = light.color * (light.intensity / (1.0 + x * x));
+        if m.fresnel != 0u {
+            // glTF: the diffuse keeps what the microfacets' Fresnel does not reflect.
+            let h_sum = s + to_eye;
+            let v_dot_h = select(1.0, dot(to_eye, normalize(h_sum)), dot(h_sum, h_sum) > 1e-12);
+            let kd = vec3<f32>(1.0) - schlick(reflectance.rgb, v_dot_h);
+            c += radiance * n_dot_s * (diffuse * kd + ggx_specular(n, s, to_eye, reflectance.rgb, roughness));
+            continue;
+        }
         var specular = vec3<f32>(0.0);
         let h = s + to_eye;
         let h_len = length(h);
@@ -77,28 +88,38 @@ fn shade_surface(p: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, diffuse: vec3<f3
 }
 
 // What a surface of material `m` with diffuse colour `base` mirrors (shading.rs has the model):
-// .rgb its share of the reflection at normal incidence, .a the most at any angle (> 0: it is
-// reflective). `factors`: its reflectance texture there (metallic, smoothness, reflectivity).
+// .rgb its share of the reflection at normal incidence (glTF: F0), .a the most at any angle
+// (> 0: it is reflective; glTF: 1, Fresnel's at grazing angles). `factors`: its reflectance
+// texture there (metallic, roughness, reflectivity).
 fn surface_reflectance(m: Material, base: vec3<f32>, factors: vec3<f32>) -> vec4<f32> {
     let metallic = m.metallic * factors.x;
-    let smoothness = m.smoothness * factors.y;
-    let f0 = mix(vec3<f32>(m.reflectivity * factors.z), base, metallic) * smoothness;
-    let most = select(max(f0.r, max(f0.g, f0.b)), smoothness, m.fresnel != 0u);
+    let f0 = mix(vec3<f32>(m.reflectivity * factors.z), base, metallic);
+    let most = select(max(f0.r, max(f0.g, f0.b)), 1.0, m.fresnel != 0u);
     return vec4<f32>(f0, most);
 }
 
-// The reflection's share per channel at `cos_theta` from the normal: Schlick's rise from .rgb to
-// .a for a Fresnel surface, else .rgb (the paper's blend).
+// The roughness of a glTF surface (0 for the paper's plain blend: a mirror).
+fn surface_roughness(m: Material, factors: vec3<f32>) -> f32 {
+    return select(0.0, m.roughness * factors.y, m.fresnel != 0u);
+}
+
+// The colour the lights' diffuse term scales: glTF's c_diff, a metal's none.
+fn diffuse_albedo(m: Material, base: vec3<f32>, factors: vec3<f32>) -> vec3<f32> {
+    return select(base, base * (1.0 - m.metallic * factors.x), m.fresnel != 0u);
+}
+
+// A mirror reflection's share per channel at `cos_theta` from the normal: Schlick's rise from
+// F0 for glTF's model, else .rgb (the paper's blend).
 fn reflection_weight(reflectance: vec4<f32>, fresnel: u32, cos_theta: f32) -> vec3<f32> {
-    let f0 = reflectance.rgb;
     if fresnel == 0u {
-        return f0;
+        return reflectance.rgb;
     }
-    let x = 1.0 - clamp(cos_theta, 0.0, 1.0);
-    return f0 + (vec3<f32>(reflectance.a) - f0) * (x * x * x * x * x);
+    return schlick(reflectance.rgb, cos_theta);
 }
 
 // The paper's blend (§3.2.3) with a share per channel: (1 − max w)·direct + w·reflection.
+// (glTF's model adds its reflection to the direct light instead, weighted by the lobe: the
+// direct light is only the diffuse and the highlights.)
 fn mirror_blend(direct: vec3<f32>, reflection: vec3<f32>, weight: vec3<f32>) -> vec3<f32> {
     return (1.0 - max(weight.r, max(weight.g, weight.b))) * direct + weight * reflection;
 }

@@ -1,19 +1,21 @@
 //! The built-in scenes after the paper's figures. `sphere` and `teapot` are embedded and work
 //! anywhere; `sponza` reads Crytek Sponza from disk (see [`sponza_dir`]). Each has a moving
 //! variant, `NAME-animated`: the same scene plus what moves (see `builtin/*_animated.toml`).
+//! `glossy`, embedded too, shows glTF's metallic-roughness model: balls of every roughness.
 
 use super::Scene;
 use super::description;
 use anyhow::{Result, bail};
 use std::path::{Path, PathBuf};
 
-pub const NAMES: [&str; 6] = [
+pub const NAMES: [&str; 7] = [
     "sphere",
     "teapot",
     "sponza",
     "sphere-animated",
     "teapot-animated",
     "sponza-animated",
+    "glossy",
 ];
 
 const ROOM: &str = include_str!("builtin/room.toml");
@@ -23,6 +25,7 @@ const SPONZA: &str = include_str!("builtin/sponza.toml");
 const SPHERE_ANIMATED: &str = include_str!("builtin/sphere_animated.toml");
 const TEAPOT_ANIMATED: &str = include_str!("builtin/teapot_animated.toml");
 const SPONZA_ANIMATED: &str = include_str!("builtin/sponza_animated.toml");
+const GLOSSY: &str = include_str!("builtin/glossy.toml");
 
 /// Loads the built-in scene `spec` names, or returns `None` if it names none.
 /// `sponza:PATH` reads Sponza from PATH (its folder or its `sponza.obj`).
@@ -36,6 +39,7 @@ pub fn load(spec: &str) -> Result<Option<Scene>> {
         "teapot" => in_room("teapot", &[TEAPOT])?,
         "sphere-animated" => in_room("sphere-animated", &[SPHERE, SPHERE_ANIMATED])?,
         "teapot-animated" => in_room("teapot-animated", &[TEAPOT, TEAPOT_ANIMATED])?,
+        "glossy" => in_room("glossy", &[GLOSSY])?,
         "sponza" => load_sponza(&sponza_dir(None)?, "sponza", &[])?,
         "sponza-animated" => load_sponza(&sponza_dir(None)?, "sponza-animated", &[SPONZA_ANIMATED])?,
         _ => match spec.strip_prefix("sponza:") {

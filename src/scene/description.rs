@@ -126,6 +126,9 @@ pub struct MaterialDesc {
     pub texture: Option<String>,
     pub checker: Option<CheckerDesc>,
     pub alpha_cutoff: Option<f32>,
+    /// glTF's metallic-roughness model (either key turns it on; `diffuse` is the base colour).
+    pub metallic: Option<f32>,
+    pub roughness: Option<f32>,
 }
 
 #[derive(Deserialize, Clone)]
@@ -270,7 +273,8 @@ fn build(desc: Description, dir: &Path, origin: &Path, default_name: &str) -> Re
                             ),
                         };
                         let mut m = Material::new(&material_name, Vec3::splat(0.8));
-                        apply_material(&mut m, &mdesc, dir, &mut builder, &mut cache);
+                        apply_material(&mut m, &mdesc, dir, &mut builder, &mut cache)
+                            .with_context(|| format!("{}: [material.{material_name}]", origin.display()))?;
                         let index = builder.add_material(m);
                         shape_materials.insert(material_name, index);
                         index
@@ -327,7 +331,8 @@ fn build(desc: Description, dir: &Path, origin: &Path, default_name: &str) -> Re
         }
         for i in targets {
             let mut m = builder.materials[i].clone();
-            apply_material(&mut m, mdesc, dir, &mut builder, &mut cache);
+            apply_material(&mut m, mdesc, dir, &mut builder, &mut cache)
+                .with_context(|| format!("{}: [material.{name}]", origin.display()))?;
             builder.materials[i] = m;
         }
     }
@@ -504,16 +509,35 @@ fn apply_material(
     dir: &Path,
     builder: &mut SceneBuilder,
     cache: &mut TextureCache,
-) {
+) -> Result<()> {
     if let Some(c) = d.diffuse {
         m.diffuse = c.into();
+    }
+    if d.metallic.is_some() || d.roughness.is_some() {
+        if d.reflectivity.is_some() {
+            bail!("give `reflectivity` (the paper's blend) or `metallic`/`roughness` (glTF's model), not both");
+        }
+        // Keys not given keep a glTF material's values, else take glTF's defaults (1, 1).
+        let gltf = m.fresnel;
+        m.metallic = d
+            .metallic
+            .unwrap_or(if gltf { m.metallic } else { 1.0 })
+            .clamp(0.0, 1.0);
+        m.roughness = d
+            .roughness
+            .unwrap_or(if gltf { m.roughness } else { 1.0 })
+            .clamp(0.0, 1.0);
+        if !gltf {
+            m.reflectivity = crate::scene::gltf::DIELECTRIC_F0;
+        }
+        m.fresnel = true;
     }
     if let Some(r) = d.reflectivity {
         // The paper's plain blend, whatever the loaded material's model (a glTF metal's tint,
         // Fresnel, its reflectance texture).
         m.reflectivity = r.clamp(0.0, 1.0);
         m.metallic = 0.0;
-        m.smoothness = 1.0;
+        m.roughness = 0.0;
         m.fresnel = false;
         m.reflectance_texture = None;
     }
@@ -536,4 +560,5 @@ fn apply_material(
             m.diffuse = Vec3::ONE;
         }
     }
+    Ok(())
 }

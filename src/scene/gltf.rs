@@ -6,23 +6,17 @@
 //! Material mapping from metallic-roughness PBR to this renderer's model:
 //! - diffuse = `baseColorFactor.rgb` × `baseColorTexture` (sRGB), through the base colour
 //!   texture's `KHR_texture_transform` (baked into the primitive's UVs) and its `texCoord` set;
-//! - the mirror reflection (`shading::surface_reflectance`) is a smooth surface's only, and by
-//!   Fresnel (`fresnel`): reflectivity = a dielectric's reflectance at normal incidence F0, 0.04
-//!   for glTF's index of refraction 1.5 (with `KHR_materials_ior`, ((ior − 1)/(ior + 1))²; with
-//!   `KHR_materials_specular`, times `specularFactor` and the mean of `specularColorFactor`, at
-//!   most 1); metallic = `metallicFactor` (a metal's F0 is its base colour: its reflection is
-//!   tinted); smoothness = [`smoothness`]`(roughnessFactor)`, 1 up to roughness
-//!   [`MIRROR_ROUGHNESS`] falling linearly to 0 at [`NO_MIRROR_ROUGHNESS`] (a rough surface's
-//!   reflection is a blur this renderer does not trace). The share rises by Schlick from F0 at
-//!   normal incidence to the smoothness at grazing angles. So glTF's defaults (metallic 1,
-//!   roughness 1) reflect nothing: Khronos' `Box` is a red, rough box, as in any glTF viewer.
-//!   The metallic-roughness texture (B metallic, G roughness), the specular texture (A) and the
-//!   specular colour texture (RGB, sRGB) are baked into one reflectance texture, per texel
-//!   (metallic, smoothness, reflectance scale), on the first present one's texels (the others
-//!   sampled nearest) and read with the base colour texture's UVs (a warning says when they map
-//!   differently);
-//! - specular = 0.25·(1 − roughness), shininess = 2/roughness⁴ − 2 (the Blinn-Phong exponent
-//!   with the same highlight width), clamped to [1, 512];
+//! - glTF's metallic-roughness model itself (`fresnel`; `shading.rs` has the BRDF): F0 =
+//!   `reflectivity` for a dielectric, 0.04 for glTF's index of refraction 1.5 (with
+//!   `KHR_materials_ior`, ((ior − 1)/(ior + 1))²; with `KHR_materials_specular`, times
+//!   `specularFactor` and the mean of `specularColorFactor`, at most 1), the base colour for a
+//!   metal, mixed by `metallicFactor`; `roughness` = `roughnessFactor` (GGX α = roughness²). So
+//!   every glTF surface reflects, rough ones a blur (glossy rays) and by Fresnel mostly at
+//!   grazing angles; a metal has no diffuse term. The metallic-roughness texture (B metallic,
+//!   G roughness), the specular texture (A) and the specular colour texture (RGB, sRGB) are
+//!   baked into one reflectance texture, per texel (metallic, roughness, reflectance scale), on
+//!   the first present one's texels (the others sampled nearest) and read with the base colour
+//!   texture's UVs (a warning says when they map differently);
 //! - `alphaMode: MASK` alpha-tests at `alphaCutoff`; `BLEND` is alpha-tested at 0.5 (there is
 //!   no transparency in this renderer).
 //!
@@ -39,19 +33,10 @@ use glam::{Mat4, Vec2, Vec3};
 use std::collections::HashMap;
 use std::path::Path;
 
-/// Roughness up to which a glTF surface is a perfect mirror (see the module's mapping).
-pub const MIRROR_ROUGHNESS: f32 = 0.05;
-/// Roughness from which a glTF surface has no mirror reflection.
-pub const NO_MIRROR_ROUGHNESS: f32 = 0.4;
 /// A dielectric's index of refraction when the file gives none (glTF's default).
 const DEFAULT_IOR: f32 = 1.5;
-
-/// How much of the mirror reflection a surface of this glTF roughness keeps (see the module's
-/// mapping).
-pub fn smoothness(roughness: f32) -> f32 {
-    let span = NO_MIRROR_ROUGHNESS - MIRROR_ROUGHNESS;
-    ((NO_MIRROR_ROUGHNESS - roughness) / span).clamp(0.0, 1.0)
-}
+/// A dielectric's reflectance at normal incidence at that index: ((1.5 − 1)/(1.5 + 1))².
+pub const DIELECTRIC_F0: f32 = 0.04;
 
 /// A dielectric's reflectance at normal incidence: from its index of refraction
 /// (`KHR_materials_ior`, default 1.5: 0.04), scaled by `KHR_materials_specular`.
@@ -257,10 +242,7 @@ pub fn load_bytes(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Scen
         mat.fresnel = true;
         mat.reflectivity = dielectric_f0(&m);
         mat.metallic = pbr.metallic_factor().clamp(0.0, 1.0);
-        mat.smoothness = smoothness(pbr.roughness_factor());
-        let roughness = pbr.roughness_factor().clamp(0.05, 1.0);
-        mat.specular = Vec3::splat(0.25 * (1.0 - roughness));
-        mat.shininess = (2.0 / roughness.powi(4) - 2.0).clamp(1.0, 512.0);
+        mat.roughness = pbr.roughness_factor().clamp(0.0, 1.0);
         mat.alpha_cutoff = match m.alpha_mode() {
             ::gltf::material::AlphaMode::Opaque => 0.0,
             ::gltf::material::AlphaMode::Mask => m.alpha_cutoff().unwrap_or(0.5),
@@ -296,11 +278,8 @@ pub fn load_bytes(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Scen
                 data(&metal_rough),
                 data(&specular_texture),
                 data(&specular_color),
-                pbr.roughness_factor(),
             ) {
                 Some(texture) => {
-                    // The texture holds the smoothness itself (a function of the roughness).
-                    mat.smoothness = 1.0;
                     mat.reflectance_texture = Some(builder.add_texture(texture));
                 }
                 None => builder.report.missing_textures.push(name),
@@ -499,8 +478,8 @@ fn rgba8(data: &::gltf::image::Data, name: &str) -> Option<Vec<u8>> {
 }
 
 /// A material's reflectance texture (`Material::reflectance_texture`) from its metallic-roughness
-/// texture (B metallic, G roughness × `roughness_factor`), specular texture (A) and specular
-/// colour texture (RGB, sRGB; its mean): per texel (metallic, [`smoothness`], reflectance scale),
+/// texture (B metallic, G roughness), specular texture (A) and specular colour texture (RGB,
+/// sRGB; its mean): per texel (metallic, roughness, reflectance scale),
 /// sRGB-encoded, on the texels of the first of them present (the others sampled nearest). None
 /// when one of them cannot be read.
 fn bake_reflectance(
@@ -508,7 +487,6 @@ fn bake_reflectance(
     metal_rough: Option<&::gltf::image::Data>,
     specular: Option<&::gltf::image::Data>,
     specular_color: Option<&::gltf::image::Data>,
-    roughness_factor: f32,
 ) -> Option<Texture> {
     let mut images: Vec<Option<(u32, u32, Vec<u8>)>> = Vec::new();
     for data in [metal_rough, specular, specular_color] {
@@ -536,7 +514,7 @@ fn bake_reflectance(
                     let linear = Vec3::new(t.x, t.y, t.z).to_array().map(crate::color::srgb_to_linear);
                     (linear[0] + linear[1] + linear[2]) / 3.0
                 });
-            let factors = Vec3::new(metallic, smoothness(roughness * roughness_factor), scale);
+            let factors = Vec3::new(metallic, roughness, scale);
             rgba.extend(crate::color::encode_srgb8(factors));
             rgba.push(255);
         }

@@ -46,12 +46,15 @@ pub struct Material {
     /// How much of the surface is metal, in [0, 1]: a metal's reflection is tinted by its diffuse
     /// colour (its F0), a non-metal's is `reflectivity` in every channel.
     pub metallic: f32,
-    /// Scales the whole mirror reflection, in [0, 1] (glTF: from the roughness; 1 is a mirror).
-    pub smoothness: f32,
-    /// The reflection's share rises by Fresnel (Schlick) from its value at normal incidence to
-    /// `smoothness` at grazing angles; false: the paper's plain blend, the same at every angle.
+    /// glTF's perceptual roughness, in [0, 1] (the GGX lobe's α is its square); with `fresnel`
+    /// only.
+    pub roughness: f32,
+    /// glTF's metallic-roughness model (`shading.rs`): no diffuse for a metal, GGX specular for
+    /// the lights and the (glossy) reflection, whose share rises by Fresnel (Schlick) from F0 at
+    /// normal incidence to 1 at grazing angles; false: the paper's plain blend with its
+    /// Blinn-Phong highlights, the same share at every angle.
     pub fresnel: bool,
-    /// Per-texel factors of (metallic, smoothness, reflectivity) in its (r, g, b), linear values
+    /// Per-texel factors of (metallic, roughness, reflectivity) in its (r, g, b), linear values
     /// stored sRGB-encoded like a colour texture (so every sampler filters them alike).
     pub reflectance_texture: Option<usize>,
     pub specular: Vec3,
@@ -62,7 +65,7 @@ impl Material {
     /// Whether its reflection is the paper's plain blend: one share, `reflectivity`, in every
     /// channel at every angle (no metal's tint, no Fresnel, no reflectance texture or scale).
     pub fn plain_blend(&self) -> bool {
-        !self.fresnel && self.metallic == 0.0 && self.smoothness == 1.0 && self.reflectance_texture.is_none()
+        !self.fresnel && self.metallic == 0.0 && self.reflectance_texture.is_none()
     }
 
     pub fn new(name: impl Into<String>, diffuse: Vec3) -> Self {
@@ -74,7 +77,7 @@ impl Material {
             alpha_cutoff: 0.0,
             reflectivity: 0.0,
             metallic: 0.0,
-            smoothness: 1.0,
+            roughness: 0.0,
             fresnel: false,
             reflectance_texture: None,
             specular: Vec3::splat(0.2),

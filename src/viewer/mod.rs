@@ -6,6 +6,7 @@
 use crate::gpu::{AdapterChoice, Gpu};
 use crate::render::frame::debug::DebugPicture;
 use crate::render::representation::abuffer::AbufferLayout;
+use crate::render::trace::MAX_GLOSSY_RAYS;
 use crate::render::{FrameStats, RenderSettings, Renderer, Scenario};
 use crate::scene::control::{CameraControl, Mode};
 use crate::scene::{Camera, Scene};
@@ -354,6 +355,11 @@ impl State {
             self.renderer.set_screen_space(settings.screen_space);
             self.settings.screen_space = settings.screen_space;
         }
+        if (settings.glossy_rays, settings.denoise) != (self.settings.glossy_rays, self.settings.denoise) {
+            // Nor the glossy rays: the next frame draws as many (the denoiser starts anew).
+            self.renderer.set_glossy(settings.glossy_rays, settings.denoise);
+            (self.settings.glossy_rays, self.settings.denoise) = (settings.glossy_rays, settings.denoise);
+        }
         (settings.voxels != self.settings.voxels
             || settings.abuffer != self.settings.abuffer
             || settings.bounces != self.settings.bounces
@@ -398,6 +404,11 @@ impl State {
         });
         ui.add(egui::Slider::new(&mut settings.bounces, 1..=4).text("bounces"));
         ui.checkbox(&mut settings.screen_space, "screen space first (the first bounce)");
+        if scene.materials.iter().any(|m| m.fresnel) {
+            // glTF's rough surfaces (e.g. the built-in `glossy`).
+            ui.add(egui::Slider::new(&mut settings.glossy_rays, 1..=MAX_GLOSSY_RAYS).text("glossy rays"));
+            ui.checkbox(&mut settings.denoise, "denoise glossy reflections");
+        }
         ui.horizontal(|ui| {
             ui.label("show");
             ui.radio_value(&mut self.debug, None, "image");

@@ -307,6 +307,7 @@ pub fn reference(scene: &Scene, w: u32, h: u32) -> image::RgbImage {
         width: w,
         height: h,
         spp: 1,
+        antialias: false,
         bounces: 1,
     };
     srrt::reference::render(scene, scene.view(None).unwrap(), &s, false).unwrap()

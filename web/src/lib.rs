@@ -131,8 +131,8 @@ impl Page {
         Ok(format!("{} ({timing})", s.gpu.info.name))
     }
 
-    /// A built-in scene: `sphere`, `teapot`, `sphere-animated`, `teapot-animated`, or
-    /// `sponza:DIR` once its files are provided.
+    /// A built-in scene: `sphere`, `teapot`, `sphere-animated`, `teapot-animated`, `glossy`,
+    /// or `sponza:DIR` once its files are provided.
     pub fn load_builtin(&self, name: &str) -> Result<(), JsError> {
         let scene = srrt::scene::load(name).map_err(error)?;
         self.state()?.set_scene(scene);

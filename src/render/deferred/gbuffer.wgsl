@@ -1,7 +1,8 @@
 // The deferred geometry step (the paper's §3.2.2, Figure 3): per pixel the closest surface's
 // position + triangle id, normal (+ material id in the unused channel), diffuse + reflectivity,
 // ray origin + ray power (the eye and 1 for the first bounce; the recursion's state later), and
-// the reflectance at normal incidence (a metal's tint; the rise by Fresnel is the shade pass's).
+// the reflectance at normal incidence (a metal's tint; the rise by Fresnel is the shade pass's)
+// + glTF's roughness. The diffuse is the lights' (`diffuse_albedo`: a glTF metal's is black).
 // Prepended by shading.wgsl (group 0: materials) and material.wgsl (group 2).
 
 struct Camera {
@@ -75,8 +76,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> GBufferOut {
     // A plain blend's reflectance is its reflectivity (`Material::plain_blend`); reading no more
     // of the material saves lavapipe's gathers (BENCHMARKS.md: 1.24× on Sponza's G-buffer).
     var reflectance = vec4<f32>(m.reflectivity);
+    var roughness = 0.0;
+    var albedo = diffuse;
     if REFLECTANCE {
         reflectance = surface_reflectance(m, diffuse, factors);
+        roughness = surface_roughness(m, factors);
+        albedo = diffuse_albedo(m, diffuse, factors);
     }
     // Two-sided: the back of a surface shades with the normal turned towards the viewer.
     var n = unit_normal(in.normal);
@@ -86,8 +91,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> GBufferOut {
     var out: GBufferOut;
     out.position_id = vec4<f32>(in.world, f32(in.triangle_id));
     out.normal_material = vec4<f32>(n, f32(in.material));
-    out.diffuse_reflectivity = vec4<f32>(diffuse, reflectance.a);
+    out.diffuse_reflectivity = vec4<f32>(albedo, reflectance.a);
     out.ray_origin_power = vec4<f32>(camera.eye.xyz, 1.0);
-    out.reflectance = vec4<f32>(reflectance.rgb, 0.0);
+    out.reflectance = vec4<f32>(reflectance.rgb, roughness);
     return out;
 }

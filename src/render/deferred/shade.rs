@@ -18,19 +18,28 @@ pub(in crate::render) struct ShadeParams {
     eye: [f32; 3],
     traced: u32,
     size: [u32; 2],
-    _pad2: [u32; 2],
+    denoised: u32,
+    _pad2: u32,
 }
 
 pub struct ShadePass {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
-    /// `[reflective pixels]`, cleared each frame.
+    /// `[reflective pixels, glossy pixels]`, cleared each frame.
     counters: wgpu::Buffer,
-    /// Bound in frames that trace nothing (1×1).
+    /// Bound in frames that trace nothing (1×1), or denoise nothing.
     no_reflections: wgpu::TextureView,
-    /// Group 1 and the reflections it binds (`None`: `no_reflections`).
-    group: RefCell<Option<(Option<wgpu::TextureView>, wgpu::BindGroup)>>,
+    /// Group 1 and the reflections it binds, traced and denoised (`None`: `no_reflections`).
+    group: RefCell<Option<(Reflections, wgpu::BindGroup)>>,
+}
+
+/// The reflections a frame's shade pass blends in: the trace's, and the denoiser's for the
+/// glossy pixels (`None`: not traced, not denoised).
+#[derive(Clone, Default, PartialEq)]
+pub struct Reflections {
+    pub traced: Option<wgpu::TextureView>,
+    pub denoised: Option<wgpu::TextureView>,
 }
 
 /// The output images, written by the shade pass: sRGB-encoded 8-bit, and linear.
@@ -73,16 +82,7 @@ impl ShadePass {
         let c = wgpu::ShaderStages::COMPUTE;
         let texture = |binding| layout::texture(binding, c, false);
         let buffer = |binding, ty| layout::buffer(binding, c, ty);
-        let storage_texture = |binding, format| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: c,
-            ty: wgpu::BindingType::StorageTexture {
-                access: wgpu::StorageTextureAccess::WriteOnly,
-                format,
-                view_dimension: wgpu::TextureViewDimension::D2,
-            },
-            count: None,
-        };
+        let storage_texture = |binding, format| layout::storage_texture(binding, c, format);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shade"),
             entries: &[
@@ -95,6 +95,7 @@ impl ShadePass {
                 texture(6),
                 storage_texture(7, LINEAR_FORMAT),
                 texture(8),
+                texture(9),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -135,13 +136,15 @@ impl ShadePass {
         }
     }
 
-    /// `traced`: whether the frame's reflections were traced (and are blended in).
-    pub fn prepare(&self, gpu: &Gpu, camera: &Camera, traced: bool) {
+    /// `traced`: whether the frame's reflections were traced (and are blended in); `denoised`:
+    /// whether the glossy pixels' are the denoiser's.
+    pub fn prepare(&self, gpu: &Gpu, camera: &Camera, traced: bool, denoised: bool) {
         let p = ShadeParams {
             eye: camera.eye.into(),
             traced: traced as u32,
             size: [camera.width, camera.height],
-            _pad2: [0; 2],
+            denoised: denoised as u32,
+            _pad2: 0,
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
     }
@@ -153,11 +156,11 @@ impl ShadePass {
         scene: &SceneGpu,
         gbuffer: &GBuffer,
         output: &Output,
-        reflections: Option<&wgpu::TextureView>,
+        reflections: Reflections,
     ) {
         // Built when the reflections change (its other inputs are fixed), not per frame.
         let mut cached = self.group.borrow_mut();
-        if cached.as_ref().is_none_or(|(key, _)| key.as_ref() != reflections) {
+        if cached.as_ref().is_none_or(|(key, _)| *key != reflections) {
             let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("shade"),
                 layout: &self.layout,
@@ -188,7 +191,9 @@ impl ShadePass {
                     },
                     wgpu::BindGroupEntry {
                         binding: 6,
-                        resource: wgpu::BindingResource::TextureView(reflections.unwrap_or(&self.no_reflections)),
+                        resource: wgpu::BindingResource::TextureView(
+                            reflections.traced.as_ref().unwrap_or(&self.no_reflections),
+                        ),
                     },
                     wgpu::BindGroupEntry {
                         binding: 7,
@@ -198,9 +203,15 @@ impl ShadePass {
                         binding: 8,
                         resource: wgpu::BindingResource::TextureView(gbuffer.view(Target::Reflectance)),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 9,
+                        resource: wgpu::BindingResource::TextureView(
+                            reflections.denoised.as_ref().unwrap_or(&self.no_reflections),
+                        ),
+                    },
                 ],
             });
-            *cached = Some((reflections.cloned(), group));
+            *cached = Some((reflections, group));
         }
         let group = &cached.as_ref().expect("just built").1;
         encoder.clear_buffer(&self.counters, 0, None);
@@ -214,9 +225,10 @@ impl ShadePass {
         pass.dispatch_workgroups(gbuffer.width.div_ceil(8), gbuffer.height.div_ceil(8), 1);
     }
 
-    /// The reflective pixels the last frame shaded (covered, reflectivity > 0).
-    pub async fn read_reflective_pixels(&self, gpu: &Gpu) -> anyhow::Result<u64> {
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer_async(&self.counters, 0, 4).await?);
-        Ok(words[0] as u64)
+    /// The reflective pixels the last frame shaded (covered, reflectivity > 0), and of them the
+    /// glossy ones.
+    pub async fn read_pixel_counts(&self, gpu: &Gpu) -> anyhow::Result<(u64, u64)> {
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&gpu.read_buffer_async(&self.counters, 0, 8).await?);
+        Ok((words[0] as u64, words[1] as u64))
     }
 }

@@ -1,10 +1,11 @@
 // Deferred shading (the paper's §3.2.3): every pixel is lit with the shared model; pixels
 // without a surface get the background. A reflective pixel (reflectivity > 0) of a traced
 // frame blends in its traced reflection: out = (1 − r)·direct + r·reflection, the paper's alpha
-// blend that gives diffuse reflections, with r per channel (a metal's tint) and, for a Fresnel
-// surface, rising towards grazing angles (`reflection_weight`). Output is sRGB-encoded 8-bit,
+// blend that gives diffuse reflections, with r per channel; a glTF surface adds its reflection,
+// which the trace weighed by its lobe (Fresnel, masking). Output is sRGB-encoded 8-bit,
 // and linear in half floats (for OpenEXR). Also counts the reflective pixels, the ones the
-// selective scenario ray-traces.
+// selective scenario ray-traces, and the glossy ones (a rough glTF surface's: its reflection is
+// traced by rays drawn from its lobe, and denoised).
 // Prepended by shading.wgsl (group 0).
 
 struct ShadeParams {
@@ -12,7 +13,9 @@ struct ShadeParams {
     // 1 when this frame traced reflections.
     traced: u32,
     size: vec2<u32>,
-    _pad2: vec2<u32>,
+    // 1 when the glossy pixels' reflections are the denoiser's (`denoised`).
+    denoised: u32,
+    _pad2: u32,
 }
 
 @group(1) @binding(0) var g_position_id: texture_2d<f32>;
@@ -24,17 +27,20 @@ struct ShadeParams {
 @group(1) @binding(6) var reflections: texture_2d<f32>;
 @group(1) @binding(7) var output_linear: texture_storage_2d<rgba16float, write>;
 @group(1) @binding(8) var g_reflectance: texture_2d<f32>;
+@group(1) @binding(9) var denoised: texture_2d<f32>;
 
 // False when the G-buffer has no reflectance target (`SceneGpu::plain_blend`): the share is then
 // the reflectivity in every channel at every angle.
 override REFLECTANCE: bool = true;
 
 var<workgroup> reflective_in_group: atomic<u32>;
+var<workgroup> glossy_in_group: atomic<u32>;
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32) {
     let inside = all(id.xy < params.size);
     var reflective = false;
+    var glossy = false;
     if inside {
         let pid = textureLoad(g_position_id, id.xy, 0);
         var color = lighting.background;
@@ -43,16 +49,34 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_
             let dr = textureLoad(g_diffuse_reflectivity, id.xy, 0);
             let to_eye = normalize(params.eye - pid.xyz);
             let material = u32(nm.w);
-            color = shade_surface(pid.xyz, nm.xyz, to_eye, dr.rgb, material);
+            let fresnel = materials[material].fresnel;
+            var reflectance = vec4<f32>(dr.a);
+            var roughness = 0.0;
+            if REFLECTANCE {
+                let f0_roughness = textureLoad(g_reflectance, id.xy, 0);
+                reflectance = vec4<f32>(f0_roughness.rgb, dr.a);
+                roughness = f0_roughness.a;
+            }
+            color = shade_surface(pid.xyz, nm.xyz, to_eye, dr.rgb, material, reflectance, roughness);
             reflective = dr.a > 0.0;
+            glossy = fresnel != 0u && is_glossy(roughness);
             if reflective && params.traced != 0u {
-                let reflection = textureLoad(reflections, id.xy, 0).rgb;
-                var w = vec3<f32>(dr.a);
-                if REFLECTANCE {
-                    let reflectance = vec4<f32>(textureLoad(g_reflectance, id.xy, 0).rgb, dr.a);
-                    w = reflection_weight(reflectance, materials[material].fresnel, dot(nm.xyz, to_eye));
+                var reflection = textureLoad(reflections, id.xy, 0).rgb;
+                if glossy && params.denoised != 0u {
+                    // The denoiser filters the light the lobe gathers: its albedo back.
+                    let albedo = lobe_albedo(reflectance.rgb, roughness, dot(nm.xyz, to_eye));
+                    reflection = textureLoad(denoised, id.xy, 0).rgb * albedo;
                 }
-                color = mirror_blend(color, reflection, w);
+                if fresnel != 0u {
+                    // glTF's model: the trace weighed its lobe's samples already.
+                    color += reflection;
+                } else {
+                    var w = vec3<f32>(dr.a);
+                    if REFLECTANCE {
+                        w = reflection_weight(reflectance, fresnel, dot(nm.xyz, to_eye));
+                    }
+                    color = mirror_blend(color, reflection, w);
+                }
             }
         }
         textureStore(output, id.xy, vec4<f32>(linear_to_srgb(color), 1.0));
@@ -62,11 +86,18 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_
     if reflective {
         atomicAdd(&reflective_in_group, 1u);
     }
+    if glossy {
+        atomicAdd(&glossy_in_group, 1u);
+    }
     workgroupBarrier();
     if local == 0u {
         let n = atomicLoad(&reflective_in_group);
         if n > 0u {
             atomicAdd(&counters[0], n);
+        }
+        let g = atomicLoad(&glossy_in_group);
+        if g > 0u {
+            atomicAdd(&counters[1], g);
         }
     }
 }

@@ -43,8 +43,8 @@ impl DebugPicture {
 }
 
 /// Which rays the screen answered, over the frame in grey: per pixel `traced` (the trace's
-/// list), the trace's reflections, whose alpha says where the hit came from (`trace.wgsl`: 2 the
-/// screen, 1 the world-space trace), and the frame's own colour.
+/// list), the trace's reflections, whose alpha says where the hit came from (`trace.wgsl`:
+/// negative the screen, positive the world-space trace), and the frame's own colour.
 pub fn screen_space_picture(
     width: u32,
     traced: &[bool],
@@ -55,7 +55,7 @@ pub fn screen_space_picture(
     RgbImage::from_fn(width, height, |x, y| {
         let i = (y * width + x) as usize;
         let grey = frame.get_pixel(x, y).0.iter().take(3).map(|&c| c as u32).sum::<u32>() / 3 / 3;
-        match (traced[i], reflections[i][3] > 1.5) {
+        match (traced[i], reflections[i][3] < 0.0) {
             (true, true) => Rgb([40, 200, 70]),
             (true, false) => Rgb([230, 140, 30]),
             (false, _) => Rgb([grey as u8; 3]),

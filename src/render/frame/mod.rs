@@ -19,7 +19,7 @@ use crate::gpu::Gpu;
 use crate::profiler::Profiler;
 use crate::render::deferred::depth_pyramid::DepthPyramid;
 use crate::render::deferred::gbuffer::{GBuffer, GBufferPass};
-use crate::render::deferred::shade::{Output, ShadePass};
+use crate::render::deferred::shade::{Output, Reflections, ShadePass};
 use crate::render::representation::abuffer::{
     AbufferMode, AbufferStats, Abuffers, FragmentEstimate, Storage, StorageSettings,
 };
@@ -29,7 +29,8 @@ use crate::render::representation::voxels::Voxels;
 use crate::render::scene_gpu::animate::AnimatePass;
 use crate::render::scene_gpu::{Geometry, SceneGpu};
 use crate::render::trace::bvh::{Bvh, BvhGeometry, BvhStats};
-use crate::render::trace::{TraceFrame, TracePass, TraceSet, Traversal, origin_offset};
+use crate::render::trace::denoise::DenoisePass;
+use crate::render::trace::{MAX_GLOSSY_RAYS, TraceFrame, TracePass, TraceSet, Traversal, origin_offset};
 use crate::scene::{Bounds, Camera, Scene, SceneBox};
 use anyhow::{Result, bail};
 use glam::Vec3;
@@ -106,6 +107,10 @@ pub struct Renderer<'g> {
     /// The G-buffer's depths for the trace's screen-space stage.
     depth_pyramid: DepthPyramid,
     shade_pass: ShadePass,
+    /// The glossy reflections' denoiser: in a scene with glTF's materials, with `denoise`.
+    denoise: Option<DenoisePass>,
+    /// Whether the scene has glTF's materials (glossy surfaces may be).
+    glossy_model: bool,
     representation: Option<Representation>,
     /// What scenario `bvh` builds its tree from, until it first runs; then its tree and trace.
     bvh_geometry: Option<BvhGeometry>,
@@ -120,6 +125,8 @@ pub struct Renderer<'g> {
     time: f32,
     /// The scenario of the last frame rendered.
     last_scenario: Option<Scenario>,
+    /// Frames rendered: each draws its own lobe samples.
+    frame_index: u32,
 }
 
 impl<'g> Renderer<'g> {
@@ -137,6 +144,8 @@ impl<'g> Renderer<'g> {
         let animate = AnimatePass::new(gpu, scene, &scene_gpu);
         let (static_bounds, moving_bounds) = (scene.static_bounds(), scene.swept_moving_bounds());
         let gbuffer = GBuffer::new(gpu, width, height, !scene_gpu.plain_blend);
+        let glossy_model = scene.materials.iter().any(|m| m.fresnel);
+        let denoise = (glossy_model && settings.denoise).then(|| DenoisePass::new(gpu, &scene_gpu, &gbuffer));
         let renderer = Renderer {
             gpu,
             settings,
@@ -154,6 +163,8 @@ impl<'g> Renderer<'g> {
             output: Output::new(gpu, width, height),
             gbuffer_pass: GBufferPass::new(gpu, &scene_gpu),
             shade_pass: ShadePass::new(gpu, &scene_gpu),
+            denoise,
+            glossy_model,
             representation: None,
             bvh_geometry: Some(BvhGeometry::new(scene)),
             bvh: None,
@@ -162,6 +173,7 @@ impl<'g> Renderer<'g> {
             animate,
             time: 0.0,
             last_scenario: None,
+            frame_index: 0,
             scene: scene_gpu,
         };
         gpu.wait()?;
@@ -236,6 +248,18 @@ impl<'g> Renderer<'g> {
     /// Whether later frames march the first bounce on the screen first.
     pub fn set_screen_space(&mut self, on: bool) {
         self.settings.screen_space = on;
+    }
+
+    /// Rays per glossy pixel, and whether the denoiser filters them, for later frames (turned
+    /// on, it starts without history).
+    pub fn set_glossy(&mut self, rays: u32, denoise: bool) {
+        self.settings.glossy_rays = rays;
+        self.settings.denoise = denoise;
+        if !(denoise && self.glossy_model) {
+            self.denoise = None;
+        } else if self.denoise.is_none() {
+            self.denoise = Some(DenoisePass::new(self.gpu, &self.scene, &self.gbuffer));
+        }
     }
 
     /// Scenario `bvh`'s tree and trace, made on first use (its tree is built by the frame).
@@ -389,6 +413,7 @@ impl<'g> Renderer<'g> {
         mode: Option<AbufferMode>,
     ) -> Result<FrameStats> {
         let gpu = self.gpu;
+        self.frame_index = self.frame_index.wrapping_add(1);
         if std::env::var_os("SRRT_TEST_GPU_ERROR").is_some() {
             // Tests only: a frame in which the device reports an error.
             gpu.provoke_validation_error();
@@ -459,7 +484,8 @@ impl<'g> Renderer<'g> {
         let moving_only = self.refreshes_moving_only();
         let mut representation = mode.and(self.representation.as_mut());
         let bvh = self.bvh.as_ref().filter(|_| scenario == Scenario::Bvh);
-        self.shade_pass.prepare(gpu, camera, scenario.traces());
+        let denoised = scenario.traces() && self.denoise.is_some();
+        self.shade_pass.prepare(gpu, camera, scenario.traces(), denoised);
         if let (Some(rep), Some(mode)) = (&representation, mode) {
             let grid = GridUniform::new(
                 self.scene_box,
@@ -591,6 +617,8 @@ impl<'g> Renderer<'g> {
                     moving_region,
                     screen_space,
                     view_proj: camera.view_proj(),
+                    glossy_rays: self.settings.glossy_rays.clamp(1, MAX_GLOSSY_RAYS),
+                    frame: self.frame_index,
                 },
             );
             // The depths the screen-space stage marches over.
@@ -612,8 +640,20 @@ impl<'g> Renderer<'g> {
                 trace.record_trace(gpu, enc, &self.scene, traversal)
             });
         }
-        // 6. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).
-        let reflections = tracer.map(|(trace, _)| &trace.reflections_view);
+        // 6. The glossy pixels' reflections filtered: over the frames, then over the screen.
+        let traced = tracer.map(|(trace, _)| &trace.reflections_view);
+        let denoise = self.denoise.as_mut().filter(|_| traced.is_some());
+        if let (Some(denoise), Some(traced)) = (denoise, traced) {
+            denoise.prepare(gpu, camera, self.settings.glossy_rays.clamp(1, MAX_GLOSSY_RAYS));
+            self.profiler.scope(gpu, &mut encoder, Pass::Denoise.name(), |enc| {
+                denoise.record(gpu, enc, &self.scene, &self.gbuffer, traced)
+            });
+        }
+        // 7. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).
+        let reflections = Reflections {
+            traced: traced.cloned(),
+            denoised: self.denoise.as_ref().filter(|_| denoised).map(|d| d.denoised.clone()),
+        };
         self.profiler.scope(gpu, &mut encoder, Pass::Shade.name(), |enc| {
             self.shade_pass
                 .record(gpu, enc, &self.scene, &self.gbuffer, &self.output, reflections)

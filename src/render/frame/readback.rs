@@ -40,7 +40,7 @@ impl<'g> Renderer<'g> {
             Scenario::Bvh => self.bvh.as_ref().map(|b| &b.trace),
             _ => representation.map(|rep| &rep.trace),
         };
-        let reflective_pixels = self.shade_pass.read_reflective_pixels(gpu).await?;
+        let (reflective_pixels, glossy_pixels) = self.shade_pass.read_pixel_counts(gpu).await?;
         let (abuffer, voxels) = match &representation {
             Some(rep) => (rep.abuffers.read_stats(gpu).await?, rep.voxels.read_stats(gpu).await?),
             None => (
@@ -91,6 +91,7 @@ impl<'g> Renderer<'g> {
             abuffer,
             voxels,
             reflective_pixels,
+            glossy_pixels,
             traced_pixels,
             trace,
             bvh: bvh_stats,

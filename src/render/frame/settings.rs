@@ -94,6 +94,10 @@ pub struct RenderSettings {
     /// March each first-bounce ray on the screen first, over a depth pyramid, and trace in
     /// world space only what the screen cannot tell (`trace/screen_space.wgsl`).
     pub screen_space: bool,
+    /// Rays per glossy pixel (a rough glTF surface's), drawn from its GGX lobe.
+    pub glossy_rays: u32,
+    /// Filter the glossy reflections' noise (`deferred/denoise.rs`).
+    pub denoise: bool,
 }
 
 impl RenderSettings {
@@ -112,6 +116,8 @@ impl RenderSettings {
             trace_chunk: TRACE_CHUNK_RAYS,
             snap_vertices: false,
             screen_space: false,
+            glossy_rays: 1,
+            denoise: true,
         }
     }
 }

@@ -42,6 +42,9 @@ pub struct FrameStats {
     pub abuffer: AbufferStats,
     pub voxels: VoxelStats,
     pub reflective_pixels: u64,
+    /// Of the reflective pixels: the glossy ones (a rough glTF surface's, traced by rays drawn
+    /// from its lobe).
+    pub glossy_pixels: u64,
     pub traced_pixels: u64,
     pub trace: TraceStats,
     /// Scenario `bvh`'s tree (zeros otherwise).
@@ -61,7 +64,7 @@ pub struct DeviceStats {
 /// `abuffers`; packed: `abuffers` (the count), `abuffer_scan`, `abuffer_fill`, `abuffer_sort`;
 /// scenario `bvh`: `bvh_build`, on the CPU, in the frames that build the tree) (the
 /// G-buffer is the deferred geometry step), ray tracing = the trace, others = compaction,
-/// shading and (in a moving scene) moving the vertices. The statistics census is left out of every group (it serves only these numbers).
+/// the glossy reflections' denoiser, shading and (in a moving scene) moving the vertices. The statistics census is left out of every group (it serves only these numbers).
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct Table2 {
     pub construction: f64,
@@ -88,6 +91,8 @@ pub enum Pass {
     /// The screen-space stage's depth pyramid (with `--screen-space on`).
     DepthPyramid,
     Trace,
+    /// The glossy reflections' denoiser (`--denoise on`, in a scene with glTF's materials).
+    Denoise,
     Shade,
 }
 
@@ -101,7 +106,7 @@ pub enum Table2Group {
 }
 
 impl Pass {
-    pub const ALL: [Pass; 13] = [
+    pub const ALL: [Pass; 14] = [
         Pass::Animate,
         Pass::Gbuffer,
         Pass::Voxels,
@@ -114,6 +119,7 @@ impl Pass {
         Pass::Compact,
         Pass::DepthPyramid,
         Pass::Trace,
+        Pass::Denoise,
         Pass::Shade,
     ];
 
@@ -132,6 +138,7 @@ impl Pass {
             Pass::Compact => "compact",
             Pass::DepthPyramid => "depth_pyramid",
             Pass::Trace => "trace",
+            Pass::Denoise => "denoise",
             Pass::Shade => "shade",
         }
     }
@@ -149,7 +156,7 @@ impl Pass {
             Pass::Gbuffer => Some(Deferred),
             // The pyramid serves only the trace.
             Pass::Trace | Pass::DepthPyramid => Some(RayTracing),
-            Pass::Animate | Pass::Compact | Pass::Shade => Some(Others),
+            Pass::Animate | Pass::Compact | Pass::Denoise | Pass::Shade => Some(Others),
             Pass::Census => None,
         }
     }

@@ -417,9 +417,10 @@ impl SceneGpu {
             ],
         });
         let shading_wgsl = format!(
-            "const LIGHTS: u32 = {}u;\nconst MATERIALS: u32 = {}u;\n{}",
+            "const LIGHTS: u32 = {}u;\nconst MATERIALS: u32 = {}u;\n{}\n{}",
             lights.len(),
             materials.len(),
+            crate::render::ggx::WGSL,
             shading::WGSL
         );
         let buffer = |label: &str, contents: &[u8], usage| {

@@ -5,6 +5,7 @@
 //! screen-space stage (`screen_space.wgsl`), the first bounce is asked of the screen first.
 
 pub mod bvh;
+pub mod denoise;
 
 use crate::gpu::{Gpu, layout};
 use crate::render::deferred::depth_pyramid::DepthPyramid;
@@ -76,7 +77,7 @@ pub fn reflection_rays(gbuffer: &GBufferReadback, texel: f32, offset: f32) -> Ve
 }
 
 /// Words of the trace's counters: pixels listed, then (low, high) pairs (`trace.wgsl`).
-const COUNTER_WORDS: u64 = 20;
+const COUNTER_WORDS: u64 = 22;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -94,7 +95,9 @@ pub(in crate::render) struct TraceParams {
     origin_offset: f32,
     /// 1: the screen-space stage first.
     screen_space: u32,
-    _pad: [u32; 2],
+    /// Rays per glossy pixel, and the frame's index (its lobe samples).
+    glossy_rays: u32,
+    frame: u32,
     grid: GridUniform,
     /// Selective refresh of the packed layout: the box (min, max; A-buffer texels) of the
     /// moving meshes' lists.
@@ -138,7 +141,15 @@ pub struct TraceFrame {
     pub screen_space: bool,
     /// The G-buffer's camera.
     pub view_proj: Mat4,
+    /// Rays per glossy pixel (1‥[`MAX_GLOSSY_RAYS`]).
+    pub glossy_rays: u32,
+    /// The frame's index in its sequence: which of each pixel's low-discrepancy numbers its
+    /// lobe samples take.
+    pub frame: u32,
 }
+
+/// The most rays per glossy pixel (`trace.wgsl`).
+pub const MAX_GLOSSY_RAYS: u32 = 16;
 
 /// Which pixels the compaction lists for the trace.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,17 +275,9 @@ impl TracePass {
             tex(4),
             tex(5),
             tex(6),
+            tex(7),
             buf(8, rw),
-            wgpu::BindGroupLayoutEntry {
-                binding: 10,
-                visibility: c,
-                ty: wgpu::BindingType::StorageTexture {
-                    access: wgpu::StorageTextureAccess::WriteOnly,
-                    format: REFLECTIONS_FORMAT,
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                },
-                count: None,
-            },
+            layout::storage_texture(10, c, REFLECTIONS_FORMAT),
             layout::sized::<GpuVertex>(buf(12, read)),
             wgpu::BindGroupLayoutEntry {
                 ty: wgpu::BindingType::Texture {
@@ -383,6 +386,7 @@ impl TracePass {
             view(4, Target::NormalMaterial),
             view(5, Target::DiffuseReflectivity),
             view(6, Target::RayOriginPower),
+            view(7, Target::Reflectance),
             entries::bind(8, &counters),
             wgpu::BindGroupEntry {
                 binding: 10,
@@ -442,6 +446,8 @@ impl TracePass {
             moving_region,
             screen_space,
             view_proj,
+            glossy_rays,
+            frame,
         } = *frame;
         let (all_covered, region_rows, region_period) = match set {
             TraceSet::Reflective => (false, 1, 1),
@@ -459,7 +465,8 @@ impl TracePass {
             chunk_rays: self.chunk_rays,
             origin_offset,
             screen_space: screen_space as u32,
-            _pad: [0; 2],
+            glossy_rays,
+            frame,
             grid,
             moving_region: moving_region.map(|p| p.extend(0.0).into()),
             view_proj: view_proj.to_cols_array_2d(),
@@ -532,6 +539,7 @@ impl TracePass {
                 empty_texels: pair(14),
                 screen_space_hits: pair(16),
                 screen_space_steps: pair(18),
+                glossy_rays: pair(20),
                 submissions: 0,
             },
         ))
@@ -563,6 +571,8 @@ pub struct TraceStats {
     pub screen_space_hits: u64,
     /// Depth-pyramid lookups of the screen-space stage.
     pub screen_space_steps: u64,
+    /// Rays drawn from glossy surfaces' lobes at the pixels (`--glossy-rays` per glossy pixel).
+    pub glossy_rays: u64,
     /// Submissions the trace was split into (chunks of at most `RenderSettings::trace_chunk`
     /// rays; a GPU's watchdog).
     pub submissions: u64,
@@ -581,6 +591,7 @@ impl std::ops::Add for TraceStats {
             empty_texels: self.empty_texels + o.empty_texels,
             screen_space_hits: self.screen_space_hits + o.screen_space_hits,
             screen_space_steps: self.screen_space_steps + o.screen_space_steps,
+            glossy_rays: self.glossy_rays + o.glossy_rays,
             submissions: self.submissions + o.submissions,
         }
     }

@@ -29,6 +29,10 @@ struct TraceParams {
     origin_offset: f32,
     // 1: the first bounce is marched on the screen first (screen_space.wgsl).
     screen_space: u32,
+    // Rays per glossy pixel (`--glossy-rays`), and the frame's index in its sequence: which of
+    // the pixel's low-discrepancy numbers its lobe samples take.
+    glossy_rays: u32,
+    frame: u32,
     // The scene box and the texel units the rays are measured in (the voxels' grid, copied:
     // one binding for all the trace's parameters).
     grid: Grid,
@@ -45,10 +49,12 @@ struct TraceParams {
 @group(2) @binding(4) var g_normal_material: texture_2d<f32>;
 @group(2) @binding(5) var g_diffuse_reflectivity: texture_2d<f32>;
 @group(2) @binding(6) var g_ray_origin_power: texture_2d<f32>;
+// F0 and glTF's roughness (a glossy surface's lobe).
+@group(2) @binding(7) var g_reflectance: texture_2d<f32>;
 // [0]: pixels listed; then 64-bit (low, high) frame totals of the trace's work: entries loaded
 // (TRACE_LOADED), entries in a ray's depth window, exact triangle tests, texels visited, BVH
 // nodes visited, voxels visited (3D-DDA steps), texels searched that held no entry, rays the
-// screen resolved, depth-pyramid lookups.
+// screen resolved, depth-pyramid lookups, glossy rays.
 @group(2) @binding(8) var<storage, read_write> trace_counters: array<atomic<u32>>;
 // Group 3 of compact and prepare_dispatch. Per chunk of the list, 4 words: its indirect
 // dispatch arguments (its own group: the trace reads it as its indirect arguments, which
@@ -89,6 +95,9 @@ const TRACE_VOXELS: u32 = 12u;
 const TRACE_EMPTY_TEXELS: u32 = 14u;
 const TRACE_SCREEN_HITS: u32 = 16u;
 const TRACE_SCREEN_STEPS: u32 = 18u;
+const TRACE_GLOSSY_RAYS: u32 = 20u;
+// The most rays per glossy pixel.
+const MAX_GLOSSY_RAYS: u32 = 16u;
 
 // This invocation's work, added to the frame's totals once, at its end.
 var<private> work_loaded: u32;
@@ -205,6 +214,7 @@ struct Surface {
     t: f32,
     material: u32,
     reflectance: vec4<f32>,
+    roughness: f32,
     // False where the material's alpha test fails at the hit (a cut-out surface's hole).
     opaque: bool,
 }
@@ -230,18 +240,20 @@ fn surface_at(h: Hit, o: vec3<f32>, d: vec3<f32>, to_texels: f32) -> Surface {
     } else {
         s.normal = normalize(cross(b.position - a.position, c.position - a.position));
     }
-    s.diffuse = material.diffuse;
+    var base = material.diffuse;
     if material.texture_layer != NO_LAYER {
         // The layer's alpha is the material's mask (scene_gpu.rs).
         let texel = texture_at(a, b, c, material.texture_layer, w, s.t);
-        s.diffuse = material.diffuse * texel.rgb;
+        base = material.diffuse * texel.rgb;
         s.opaque = material.alpha_cutoff <= 0.0 || texel.a >= material.alpha_cutoff;
     }
     var factors = vec3<f32>(1.0);
     if material.reflectance_layer != NO_LAYER {
         factors = texture_at(a, b, c, material.reflectance_layer, w, s.t).rgb;
     }
-    s.reflectance = surface_reflectance(material, s.diffuse, factors);
+    s.reflectance = surface_reflectance(material, base, factors);
+    s.roughness = surface_roughness(material, factors);
+    s.diffuse = diffuse_albedo(material, base, factors);
     return s;
 }
 
@@ -282,31 +294,64 @@ fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32, t_sta
     return none;
 }
 
-@compute @workgroup_size(64)
-fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
-    // A chunk's dispatch covers at most its chunk_rays (a whole number of workgroups).
-    let pixel = chunk_pixels[id.x];
-    if pixel == NO_PIXEL {
-        return;
+// A reflection of direction `d` at a surface of normal `n` (facing the ray), material
+// `material` with reflectance `f0_most` and roughness `roughness`: the mirror direction, or
+// (glTF's rough surfaces) one drawn from the GGX lobe's visible normals with `u`; .weight its
+// share of what it brings back (a mirror's `reflection_weight`, a lobe sample's estimator
+// weight).
+fn reflect_at(d: vec3<f32>, n: vec3<f32>, material: u32, f0_most: vec4<f32>, roughness: f32, u: vec2<f32>) -> LobeSample {
+    let fresnel = materials[material].fresnel;
+    if fresnel != 0u && is_glossy(roughness) {
+        return sample_lobe(n, -d, f0_most.rgb, roughness, u);
     }
-    let xy = vec2<u32>(pixel % params.width, pixel / params.width);
-    let pid = textureLoad(g_position_id, xy, 0);
-    let normal = textureLoad(g_normal_material, xy, 0).xyz;
-    let ray = textureLoad(g_ray_origin_power, xy, 0);
-    let to_texels = f32(params.grid.abuffer) / params.grid.box_size;
-    // The eye ray (from the G-buffer's ray origin) reflected about the normal.
-    var d = reflect(normalize(pid.xyz - ray.xyz), normal);
-    var n = normal;
+    var mirror: LobeSample;
+    mirror.direction = reflect(d, n);
+    mirror.weight = reflection_weight(f0_most, fresnel, dot(n, -d));
+    return mirror;
+}
+
+// The `index`th of a pixel's two-dimensional low-discrepancy numbers for bounce `bounce`: the
+// R2 sequence (Roberts 2018: the plastic number's fractions, in 32-bit fixed point so that
+// frames never lose precision) shifted by a hash of the pixel and the bounce (Cranley–
+// Patterson), so that neighbours decorrelate and a pixel's frames stratify its lobe.
+fn lobe_numbers(pixel: u32, index: u32, bounce: u32) -> vec2<f32> {
+    let shift = hash2(pixel * MAX_BOUNCES + bounce);
+    let x = vec2<u32>(index * 3242174889u, index * 2447445414u) + shift;
+    return vec2<f32>(x >> vec2<u32>(8u)) * (1.0 / 16777216.0);
+}
+
+// Two well-mixed words of `key` (PCG's output permutation, twice).
+fn hash2(key: u32) -> vec2<u32> {
+    let a = pcg_hash(key);
+    return vec2<u32>(a, pcg_hash(a ^ 0x9e3779b9u));
+}
+
+fn pcg_hash(key: u32) -> u32 {
+    let state = key * 747796405u + 2891336453u;
+    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+// What one path from the pixel's surface brings back: its first direction `d` already drawn
+// (with its `weight`; from a lobe of roughness `lobe_roughness`, 0 for a mirror), then the
+// bounces, each hit shaded and, while it mirrors, reflected on. Path regularization (as
+// Cycles' "filter glossy"): a hit reached through a glossy lobe shades its highlights at least
+// as rough as that lobe — a sharp highlight seen through a blur is a blur, and unregularized
+// its rare hits are fireflies that no sample count averages away.
+fn trace_path(xy: vec2<u32>, pixel: u32, sample_index: u32, surface: vec3<f32>, n0: vec3<f32>, first: LobeSample, lobe_roughness: f32, skip0: u32, to_texels: f32, eye_path: f32) -> vec3<f32> {
+    var d = first.direction;
+    var path_roughness = lobe_roughness;
+    var weight = first.weight;
     // A hair off the surface: the planes it leaves are told apart by MIN_T, not by distance.
-    var o = (pid.xyz - params.grid.box_min) * to_texels + n * params.origin_offset;
-    var skip = u32(pid.w);
+    var o = (surface - params.grid.box_min) * to_texels + n0 * params.origin_offset;
+    var skip = skip0;
     var colour = vec3<f32>(0.0);
-    // The share of the pixel's reflection that reaches this bounce, per channel (the shade pass
-    // weighs the first).
-    var weight = vec3<f32>(1.0);
-    path_length = length(pid.xyz - ray.xyz);
-    var screen_hits = 0u;
+    path_length = eye_path;
     for (var bounce = 0u; bounce < min(params.bounces, MAX_BOUNCES); bounce++) {
+        if all(weight == vec3<f32>(0.0)) {
+            // Below the surface: the lobe's sample brings nothing back.
+            break;
+        }
         var found: SurfaceHit;
         var screen_resolved = false;
         var t_start = 0.0;
@@ -327,36 +372,102 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
                 found = nearer;
                 screen_resolved = false;
             }
-            screen_hits = u32(screen_resolved);
+            screen_hits += u32(screen_resolved);
         } else {
             found = first_opaque_hit(o, d, skip, to_texels, t_start, NO_LIMIT);
         }
         let h = found.hit;
         if !h.found {
             colour += weight * lighting.background;
+            if bounce == 0u {
+                first_hit_distance += params.grid.box_size;
+            }
             break;
         }
         let s = found.surface;
+        if bounce == 0u {
+            first_hit_distance += s.t;
+        }
         path_length += s.t;
         let p_texels = (s.position - params.grid.box_min) * to_texels;
         let hn = select(s.normal, -s.normal, dot(s.normal, d) > 0.0);
-        let c = shade_surface(s.position, hn, -d, s.diffuse, s.material);
+        let c = shade_surface(s.position, hn, -d, s.diffuse, s.material, s.reflectance, max(s.roughness, path_roughness));
         if bounce + 1u == min(params.bounces, MAX_BOUNCES) || s.reflectance.a <= 0.0 {
             colour += weight * c;
             break;
         }
-        // Recursion: what this hit reflects, blended by its share seen along the ray (the ray
-        // power), as the shade pass blends the first.
-        let w = reflection_weight(s.reflectance, materials[s.material].fresnel, dot(hn, -d));
-        colour += weight * (1.0 - max(w.r, max(w.g, w.b))) * c;
-        weight *= w;
-        d = reflect(d, hn);
+        // Recursion: what this hit reflects, by its share seen along the ray (the ray power):
+        // blended as the shade pass blends the first (the paper's), or added (glTF's).
+        let next = reflect_at(d, hn, s.material, s.reflectance, s.roughness, lobe_numbers(pixel, sample_index, bounce + 1u));
+        if materials[s.material].fresnel != 0u && is_glossy(s.roughness) {
+            path_roughness = max(path_roughness, s.roughness);
+        }
+        if materials[s.material].fresnel != 0u {
+            colour += weight * c;
+        } else {
+            colour += weight * (1.0 - max(next.weight.r, max(next.weight.g, next.weight.b))) * c;
+        }
+        weight *= next.weight;
+        d = next.direction;
         o = p_texels + hn * params.origin_offset;
         skip = h.triangle_id;
     }
-    // Alpha: where the first bounce's hit came from (2: the screen; 1: the world-space trace),
-    // for the screen-space debug picture; the shade pass reads the colour only.
-    textureStore(reflections, xy, vec4<f32>(colour, f32(1u + screen_hits)));
+    return colour;
+}
+
+// The first bounces' rays that the screen resolved, and their hits' distances (world; the scene
+// box's size for a miss), summed over the pixel's rays.
+var<private> screen_hits: u32;
+var<private> first_hit_distance: f32;
+
+@compute @workgroup_size(64)
+fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
+    // A chunk's dispatch covers at most its chunk_rays (a whole number of workgroups).
+    let pixel = chunk_pixels[id.x];
+    if pixel == NO_PIXEL {
+        return;
+    }
+    let xy = vec2<u32>(pixel % params.width, pixel / params.width);
+    let pid = textureLoad(g_position_id, xy, 0);
+    let nm = textureLoad(g_normal_material, xy, 0);
+    let ray = textureLoad(g_ray_origin_power, xy, 0);
+    let material = u32(nm.w);
+    let fresnel = materials[material].fresnel != 0u;
+    var f0_most = vec4<f32>(0.0);
+    var roughness = 0.0;
+    if fresnel {
+        let f0_roughness = textureLoad(g_reflectance, xy, 0);
+        f0_most = vec4<f32>(f0_roughness.rgb, 1.0);
+        roughness = f0_roughness.a;
+    }
+    let to_texels = f32(params.grid.abuffer) / params.grid.box_size;
+    let d = normalize(pid.xyz - ray.xyz);
+    // A glossy pixel traces `glossy_rays` rays from its lobe (each their own path), averaged;
+    // any other one ray: the eye ray reflected about the normal.
+    let glossy = fresnel && is_glossy(roughness);
+    let rays = select(1u, clamp(params.glossy_rays, 1u, MAX_GLOSSY_RAYS), glossy);
+    let lobe_roughness = select(0.0, roughness, glossy);
+    var colour = vec3<f32>(0.0);
+    for (var k = 0u; k < MAX_GLOSSY_RAYS; k++) {
+        if k == rays {
+            break;
+        }
+        let index = params.frame * rays + k;
+        var first: LobeSample;
+        if fresnel {
+            first = reflect_at(d, nm.xyz, material, f0_most, roughness, lobe_numbers(pixel, index, 0u));
+        } else {
+            // The paper's blend: the shade pass weighs the reflection.
+            first.direction = reflect(d, nm.xyz);
+            first.weight = vec3<f32>(1.0);
+        }
+        colour += trace_path(xy, pixel, index, pid.xyz, nm.xyz, first, lobe_roughness, u32(pid.w), to_texels, length(pid.xyz - ray.xyz));
+    }
+    colour /= f32(rays);
+    // Alpha: the first hits' mean distance (the denoiser's blur), negative where the screen
+    // resolved the first bounce (the screen-space debug picture).
+    let distance = first_hit_distance / f32(rays);
+    textureStore(reflections, xy, vec4<f32>(colour, select(distance, -distance, screen_hits > 0u)));
     add_work(TRACE_LOADED, work_loaded);
     add_work(TRACE_IN_WINDOW, work_in_window);
     add_work(TRACE_EXACT_TESTS, work_exact_tests);
@@ -366,4 +477,5 @@ fn trace(@builtin(global_invocation_id) id: vec3<u32>) {
     add_work(TRACE_EMPTY_TEXELS, work_empty_texels);
     add_work(TRACE_SCREEN_HITS, screen_hits);
     add_work(TRACE_SCREEN_STEPS, work_screen_steps);
+    add_work(TRACE_GLOSSY_RAYS, select(0u, rays, glossy));
 }
