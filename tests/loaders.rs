@@ -253,6 +253,34 @@ fn unknown_material_override_is_named() {
     assert!(e.contains("t.toml") && e.contains("gold"), "{e}");
 }
 
+/// A scene file's `metallic` / `roughness` give a material glTF's model (glTF's defaults for the
+/// key not given, a dielectric's 4%); with `reflectivity` too they are refused, by file and name.
+#[test]
+fn scene_toml_metallic_roughness_is_gltfs_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = "[[object]]\nshape = \"sphere\"\nmaterial = \"steel\"\n[[object]]\nshape = \"cube\"\nmaterial = \"paint\"\n\
+                [material.steel]\nroughness = 0.3\n[material.paint]\nmetallic = 0.0\nroughness = 0.6\ndiffuse = [0.2, 0.4, 0.6]\n";
+    let p = write(dir.path(), "g.toml", toml);
+    let s = scene::load(p.to_str().unwrap()).unwrap();
+    let m = |name: &str| s.materials[s.material_index(name).unwrap()].clone();
+    let (steel, paint) = (m("steel"), m("paint"));
+    assert!(steel.fresnel && paint.fresnel && !steel.plain_blend());
+    assert_eq!(
+        (steel.metallic, steel.roughness),
+        (1.0, 0.3),
+        "glTF's metallic 1 where not given"
+    );
+    assert_eq!((paint.metallic, paint.roughness, paint.reflectivity), (0.0, 0.6, 0.04));
+    assert_eq!(paint.diffuse, Vec3::new(0.2, 0.4, 0.6));
+    let both =
+        "[[object]]\nshape = \"cube\"\nmaterial = \"odd\"\n[material.odd]\nreflectivity = 0.5\nroughness = 0.2\n";
+    let e = error_of(scene::load(write(dir.path(), "both.toml", both).to_str().unwrap()));
+    assert!(
+        e.contains("both.toml") && e.contains("odd") && e.contains("not both"),
+        "{e}"
+    );
+}
+
 #[test]
 fn missing_texture_warns_and_falls_back() {
     let dir = tempfile::tempdir().unwrap();
