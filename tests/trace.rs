@@ -340,11 +340,13 @@ fn every_timed_pass_is_a_known_pass() {
     }
 }
 
-/// `trace.voxels_visited` counts every step of the 3D-DDA, filled voxel or not: over a lone
-/// mirror every reflection ray misses and walks from its voxel to the side of the box, through
-/// 1 + (the grid planes it crosses) voxels, counted here on the CPU ray by ray. Both layouts
-/// walk the same voxels and texels and find the same texels empty (`trace.empty_texels`, never
-/// more than the texels visited; the floor's border voxels hold some).
+/// `trace.voxels_visited` counts every step of the 3D-DDA, filled voxel or not, and an empty
+/// brick of the occupancy level is one step: over a lone mirror every reflection ray misses and
+/// walks from its voxel to the side of the box, and the CPU walks the same voxels ray by ray,
+/// counting one step for each voxel in a brick that holds something and one for each empty
+/// brick crossed. Both layouts walk the same voxels and texels and find the same texels empty
+/// (`trace.empty_texels`, never more than the texels visited; the floor's border voxels hold
+/// some).
 #[test]
 fn the_trace_counts_every_voxel_it_steps_through() {
     use srrt::render::representation::abuffer::AbufferLayout;
@@ -364,21 +366,47 @@ fn the_trace_counts_every_voxel_it_steps_through() {
         let rays = renderer.reflection_rays().unwrap();
         assert_eq!(rays.len() as u64, stats.traced_pixels);
         assert!(rays.len() > 1000, "{} rays", rays.len());
+        let bricks = renderer
+            .last_representation()
+            .unwrap()
+            .voxels
+            .read_bricks(&gpu)
+            .unwrap();
         // The voxel grid in world units; every ray starts just above the floor, inside it.
-        let (b, n) = (renderer.scene_box(), stats.voxels.resolution as f64);
-        let cell = b.size as f64 / n;
-        let mut expected = 0u64;
+        let (b, n) = (renderer.scene_box(), stats.voxels.resolution);
+        let cell = b.size as f64 / n as f64;
+        const BRICK: u32 = srrt::render::representation::grid::BRICK as u32;
+        let per_side = n.div_ceil(BRICK);
+        let brick_of = |c: [i64; 3]| {
+            let k = c.map(|x| x as u32 / BRICK);
+            ((k[2] * per_side + k[1]) * per_side + k[0]) as usize
+        };
+        let (mut expected, mut voxels) = (0u64, 0u64);
         for ray in &rays {
             let o = (ray.origin - b.min).as_dvec3() / cell;
             let d = ray.direction.as_dvec3();
-            let leave = (0..3)
-                .filter(|&a| d[a] != 0.0)
-                .map(|a| ((if d[a] > 0.0 { n } else { 0.0 }) - o[a]) / d[a])
-                .fold(f64::INFINITY, f64::min);
-            let exit = o + d * leave * (1.0 - 1e-9);
-            let crossed: f64 = (0..3).map(|a| (exit[a].floor() - o[a].floor()).abs()).sum();
-            expected += 1 + crossed as u64;
+            let mut c = [0, 1, 2].map(|a| (o[a].floor() as i64).clamp(0, n as i64 - 1));
+            let step = [0, 1, 2].map(|a| if d[a] >= 0.0 { 1 } else { -1 });
+            let t_delta = [0, 1, 2].map(|a| (1.0 / d[a]).abs());
+            let mut t_next = [0, 1, 2].map(|a| ((c[a] + (step[a] > 0) as i64) as f64 - o[a]) / d[a]);
+            let mut last_brick = None;
+            while c.iter().all(|&x| (0..n as i64).contains(&x)) {
+                voxels += 1;
+                let brick = brick_of(c);
+                let empty = bricks[brick] & 1 == 0;
+                if !empty || last_brick != Some(brick) {
+                    expected += 1;
+                }
+                last_brick = Some(brick);
+                let a = (0..3).min_by(|&x, &y| t_next[x].total_cmp(&t_next[y])).unwrap();
+                c[a] += step[a];
+                t_next[a] += t_delta[a];
+            }
         }
+        assert!(
+            expected < voxels / 2,
+            "the empty bricks save most steps: {expected} of {voxels}"
+        );
         let t = &stats.trace;
         assert_eq!(
             t.voxels_visited, expected,

@@ -248,10 +248,51 @@ fn dda_advance(v: ptr<function, Dda>, step: vec3<i32>, t_delta: vec3<f32>, n: u3
     return all((*v).cell >= vec3<i32>(0)) && all((*v).cell < vec3<i32>(i32(n)));
 }
 
+// The DDA out of the empty brick that holds v's voxel in one step (issue 31, item 2): into the
+// first voxel past the brick (clamped to the grid) that voxel-by-voxel stepping would reach —
+// each axis' boundaries summed by the same additions of t_delta, taken in dda_advance's order
+// (by t, ties to the lower axis) — so the walk goes on through the same voxels. False where
+// the ray's span ends first or it leaves the grid.
+fn leave_brick(v: ptr<function, Dda>, step: vec3<i32>, t_delta: vec3<f32>, n: u32, t_leave: f32) -> bool {
+    let first = ((*v).cell / vec3<i32>(i32(BRICK))) * i32(BRICK);
+    let last = min(first + vec3<i32>(i32(BRICK) - 1), vec3<i32>(i32(n) - 1));
+    // The boundaries each axis crosses inside the brick, and the t where it would leave it.
+    let inside = select((*v).cell - first, last - (*v).cell, step > vec3<i32>(0));
+    var t_out = (*v).t_next;
+    for (var k = 0; k < i32(BRICK) - 1; k++) {
+        t_out += select(vec3<f32>(0.0), t_delta, vec3<i32>(k) < inside);
+    }
+    var exit_axis = 2u;
+    if t_out.x <= t_out.y && t_out.x <= t_out.z {
+        exit_axis = 0u;
+    } else if t_out.y <= t_out.z {
+        exit_axis = 1u;
+    }
+    let t = t_out[exit_axis];
+    // The brick's last voxel on the way ends at t: the span ends in the brick.
+    if t >= t_leave {
+        return false;
+    }
+    // The other axes' boundaries before that (at t itself: those of a lower axis).
+    let is_exit = vec3<u32>(0u, 1u, 2u) == vec3<u32>(exit_axis);
+    let lower = vec3<u32>(0u, 1u, 2u) < vec3<u32>(exit_axis);
+    for (var k = 0; k < i32(BRICK) - 1; k++) {
+        let t_next = (*v).t_next;
+        let crossed = !is_exit & (vec3<i32>(k) < inside) & ((t_next < vec3<f32>(t)) | ((t_next == vec3<f32>(t)) & lower));
+        (*v).cell += select(vec3<i32>(0), step, crossed);
+        (*v).t_next += select(vec3<f32>(0.0), t_delta, crossed);
+    }
+    (*v).cell[exit_axis] += (inside[exit_axis] + 1) * step[exit_axis];
+    (*v).t_next[exit_axis] = t + t_delta[exit_axis];
+    (*v).t = t;
+    return all((*v).cell >= vec3<i32>(0)) && all((*v).cell < vec3<i32>(i32(n)));
+}
+
 // The 3D-DDA over the voxels of the box [lo, hi] (texels) up to t_max, searching each filled
 // voxel's dominant A-buffer (the scene's lists, or the moving meshes'). A brick of the
-// occupancy level with nothing to search (grid.wgsl) is crossed voxel by voxel without reading
-// any of them: the same voxels are visited in the same order, so the hits are the same.
+// occupancy level with nothing to search (grid.wgsl) is crossed in one step (leave_brick)
+// without reading any of its voxels: the walk goes on from the voxel that stepping through it
+// would reach, so the hits are the same.
 fn walk(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, t_max: f32, moving: bool) -> Hit {
     let s = f32(params.grid.abuffer / params.grid.voxels);
     let n = params.grid.voxels;
@@ -270,20 +311,11 @@ fn walk(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, t_max: f32, mo
     let t_delta = abs(inv) * s;
     var v = Dda(cell, (vec3<f32>(cell + max(step, vec3<i32>(0))) * s - o) * inv, t_enter);
     let wanted = select(BRICK_FILLED, BRICK_MOVING, moving);
-    let brick_size = vec3<i32>(i32(BRICK));
     for (var i = 0u; i < 3u * n + 3u; i++) {
         work_voxels += 1u;
         if (voxel_states[brick_word_index(vec3<u32>(v.cell), n)] & wanted) == 0u {
-            let brick = v.cell / brick_size;
-            for (var k = 0u; k < 3u * BRICK; k++) {
-                let t_exit = min(min(v.t_next.x, v.t_next.y), v.t_next.z);
-                if t_exit >= t_leave || !dda_advance(&v, step, t_delta, n) {
-                    return miss();
-                }
-                if any(v.cell / brick_size != brick) {
-                    break;
-                }
-                work_voxels += 1u;
+            if !leave_brick(&v, step, t_delta, n, t_leave) {
+                return miss();
             }
             continue;
         }
