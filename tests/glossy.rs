@@ -120,3 +120,33 @@ fn glossy_pixels_trace_their_glossy_rays() {
         assert!(stats.timings_ms.get("denoise").is_some(), "{:?}", stats.timings_ms);
     }
 }
+
+/// The denoiser runs only where a surface may be glossy: the same balls as mirrors (every
+/// roughness factor at 0.02, which no texture can raise) render the same image with it on
+/// and off, and no frame times it.
+#[test]
+fn a_scene_of_mirrors_runs_no_denoiser() {
+    let mut scene = srrt::scene::load("glossy").unwrap();
+    for m in scene.materials.iter_mut().filter(|m| m.fresnel) {
+        m.roughness = 0.02;
+    }
+    let view = scene.view(None).unwrap().clone();
+    let camera = Camera::new(&view, SIZE.0, SIZE.1, scene.bounds());
+    let gpu = common::gpu();
+    let image = |denoise: bool| {
+        let settings = RenderSettings {
+            denoise,
+            ..RenderSettings::new(SIZE.0, SIZE.1)
+        };
+        let mut r = Renderer::with_settings(&gpu, &scene, settings).unwrap();
+        let stats = r.render(&camera, &view.name, Scenario::Bvh).unwrap();
+        assert_eq!(stats.glossy_pixels, 0);
+        assert!(
+            stats.timings_ms.get("denoise").is_none(),
+            "denoise {denoise}: {:?}",
+            stats.timings_ms
+        );
+        rgb(&r)
+    };
+    assert!(image(true) == image(false), "the denoiser changed a scene of mirrors");
+}

@@ -20,6 +20,7 @@ use crate::profiler::Profiler;
 use crate::render::deferred::depth_pyramid::DepthPyramid;
 use crate::render::deferred::gbuffer::{GBuffer, GBufferPass};
 use crate::render::deferred::shade::{Output, Reflections, ShadePass};
+use crate::render::ggx::is_glossy;
 use crate::render::representation::abuffer::{
     AbufferMode, AbufferStats, Abuffers, FragmentEstimate, Storage, StorageSettings,
 };
@@ -107,10 +108,13 @@ pub struct Renderer<'g> {
     /// The G-buffer's depths for the trace's screen-space stage.
     depth_pyramid: DepthPyramid,
     shade_pass: ShadePass,
-    /// The glossy reflections' denoiser: in a scene with glTF's materials, with `denoise`.
+    /// The glossy reflections' denoiser: in a scene that may have glossy surfaces, with
+    /// `denoise`.
     denoise: Option<DenoisePass>,
-    /// Whether the scene has glTF's materials (glossy surfaces may be).
-    glossy_model: bool,
+    /// Whether a surface may be glossy: a glTF material whose roughness factor (the most its
+    /// texture can give) is rough beyond a mirror. Elsewhere the denoiser's full-screen passes
+    /// would filter nothing (215 ms a 1080p frame on lavapipe).
+    may_be_glossy: bool,
     representation: Option<Representation>,
     /// What scenario `bvh` builds its tree from, until it first runs; then its tree and trace.
     bvh_geometry: Option<BvhGeometry>,
@@ -144,8 +148,8 @@ impl<'g> Renderer<'g> {
         let animate = AnimatePass::new(gpu, scene, &scene_gpu);
         let (static_bounds, moving_bounds) = (scene.static_bounds(), scene.swept_moving_bounds());
         let gbuffer = GBuffer::new(gpu, width, height, !scene_gpu.plain_blend);
-        let glossy_model = scene.materials.iter().any(|m| m.fresnel);
-        let denoise = (glossy_model && settings.denoise).then(|| DenoisePass::new(gpu, &scene_gpu, &gbuffer));
+        let may_be_glossy = scene.materials.iter().any(|m| m.fresnel && is_glossy(m.roughness));
+        let denoise = (may_be_glossy && settings.denoise).then(|| DenoisePass::new(gpu, &scene_gpu, &gbuffer));
         let renderer = Renderer {
             gpu,
             settings,
@@ -164,7 +168,7 @@ impl<'g> Renderer<'g> {
             gbuffer_pass: GBufferPass::new(gpu, &scene_gpu),
             shade_pass: ShadePass::new(gpu, &scene_gpu),
             denoise,
-            glossy_model,
+            may_be_glossy,
             representation: None,
             bvh_geometry: Some(BvhGeometry::new(scene)),
             bvh: None,
@@ -255,7 +259,7 @@ impl<'g> Renderer<'g> {
     pub fn set_glossy(&mut self, rays: u32, denoise: bool) {
         self.settings.glossy_rays = rays;
         self.settings.denoise = denoise;
-        if !(denoise && self.glossy_model) {
+        if !(denoise && self.may_be_glossy) {
             self.denoise = None;
         } else if self.denoise.is_none() {
             self.denoise = Some(DenoisePass::new(self.gpu, &self.scene, &self.gbuffer));
