@@ -25,18 +25,20 @@ skipped=target/tmp/skipped-tests.txt
 mkdir -p target/tmp
 rm -f "$skipped"
 cargo test --quiet "${features[@]}"
-# The second Vulkan implementation: the representation's entries against the CPU's and the
-# appends and fills under contention again, on SwiftShader, whose fragment shaders run on many
-# threads at once (lavapipe's one at a time). tests/devices.rs renders on it beside lavapipe.
+# The second Vulkan implementation: the representation's entries against the CPU's, the
+# appends and fills under contention, and the glossy pixels' list and denoiser again, on
+# SwiftShader, whose fragment shaders run on many threads at once (lavapipe's one at a time).
+# tests/devices.rs renders on it beside lavapipe.
 swiftshader=/usr/lib/chromium/vk_swiftshader_icd.json
 if [[ -f $swiftshader ]]; then
-    echo "the representation and contention tests on SwiftShader:"
-    VK_ICD_FILENAMES=$swiftshader cargo test --quiet "${features[@]}" --test representation --test contention
+    echo "the representation, contention and glossy tests on SwiftShader:"
+    VK_ICD_FILENAMES=$swiftshader cargo test --quiet "${features[@]}" --test representation --test contention \
+        --test glossy
 fi
 # The image tests once more within exactly WebGPU's default limits (the G-buffer in two passes,
 # one chunk of entries: docs/ARCHITECTURE.md, "Limits the renderer needs").
 echo "the image tests within WebGPU's default limits:"
-SRRT_LIMITS=webgpu cargo test --quiet "${features[@]}" --test gbuffer --test trace --test reference
+SRRT_LIMITS=webgpu cargo test --quiet "${features[@]}" --test gbuffer --test trace --test reference --test glossy
 if [[ -s $skipped ]]; then
     # Once each (the reruns above skip what the first run skipped).
     sort -u "$skipped" -o "$skipped"

@@ -150,3 +150,64 @@ fn a_scene_of_mirrors_runs_no_denoiser() {
     };
     assert!(image(true) == image(false), "the denoiser changed a scene of mirrors");
 }
+
+/// What the denoiser's textures hold where this frame has no glossy pixel, and the trace's
+/// where it traced nothing, are never read: two sequences end in the same two frames (camera
+/// B with no pixel traced, a coverage region of no rows, then B), one after frames of the
+/// balls (their glossy pixels fill the textures of the ping-pong's frames), the other after
+/// as many empty frames (nothing written). B comes out byte-identical:
+/// - the balls seen a little from the side (A), two frames: they leave guides and
+///   accumulations beside B's glossy pixels, which B's spatial taps skip (another frame's
+///   stamp), and which its temporal pass skips too (not the previous frame's, although the
+///   floor lies at the same distance there);
+/// - seen from B, with only every other row traced in B: they leave reflections in the rows
+///   between (the compaction marks them untraced) and denoised ones (the shade pass reads
+///   them only where this frame traced);
+/// - A's one frame, whose stamp the last B frame takes again (the stamps came round): the
+///   denoiser's textures were renewed.
+#[test]
+fn the_denoiser_reads_nothing_an_earlier_frame_left() {
+    let scene = srrt::scene::load("glossy").unwrap();
+    let view = scene.view(None).unwrap().clone();
+    let b = Camera::new(&view, SIZE.0, SIZE.1, scene.bounds());
+    let forward = view.target - view.eye;
+    let aside = forward.cross(view.up).normalize() * 0.03 * forward.length();
+    let mut moved = view.clone();
+    moved.eye += aside;
+    moved.target += aside;
+    let a = Camera::new(&moved, SIZE.0, SIZE.1, scene.bounds());
+    let gpu = common::gpu();
+    let last = |first: Option<&Camera>, frames: usize, wrap: bool, rows: Option<(u32, u32)>| {
+        let mut r = Renderer::with_settings(&gpu, &scene, RenderSettings::new(SIZE.0, SIZE.1)).unwrap();
+        let frame = |r: &mut Renderer, camera: &Camera, rows| {
+            r.set_coverage_region(rows);
+            r.render(camera, &view.name, Scenario::Bvh).unwrap().trace.glossy_rays
+        };
+        for _ in 0..frames {
+            match first {
+                Some(camera) => assert!(frame(&mut r, camera, None) > 5000),
+                None => assert_eq!(frame(&mut r, &b, Some((0, 1))), 0),
+            }
+        }
+        if wrap {
+            r.skip_to_last_denoise_stamp();
+        }
+        assert_eq!(frame(&mut r, &b, Some((0, 1))), 0);
+        assert!(frame(&mut r, &b, rows) > 2000);
+        rgb(&r)
+    };
+    for (first, frames, wrap, rows) in [(&a, 2, false, None), (&b, 2, false, Some((1, 2))), (&a, 1, true, None)] {
+        let after_balls = last(Some(first), frames, wrap, rows);
+        let after_nothing = last(None, frames, wrap, rows);
+        let differ = after_balls
+            .pixels()
+            .zip(after_nothing.pixels())
+            .filter(|(p, q)| p != q)
+            .count();
+        assert_eq!(
+            differ, 0,
+            "B's last frame (rows {rows:?}, stamps come round {wrap}) differs at {differ} pixels after the \
+             balls' frames"
+        );
+    }
+}

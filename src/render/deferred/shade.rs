@@ -35,12 +35,18 @@ pub struct ShadePass {
 }
 
 /// The reflections a frame's shade pass blends in: the trace's, and the denoiser's for the
-/// glossy pixels (`None`: not traced, not denoised).
+/// glossy pixels (`None`: not traced, not denoised). The trace's alpha is UNTRACED
+/// ([`UNTRACED_WGSL`]) where it traced nothing this frame.
 #[derive(Clone, Default, PartialEq)]
 pub struct Reflections {
     pub traced: Option<wgpu::TextureView>,
     pub denoised: Option<wgpu::TextureView>,
 }
+
+/// The trace's reflections' alpha (the first hit's distance) at a pixel that this frame did not
+/// trace (the compaction writes it): what the texture held there is an earlier frame's, which
+/// neither this pass nor the denoiser's neighbourhoods read.
+pub const UNTRACED_WGSL: &str = "const UNTRACED: f32 = 3.0e38;\n";
 
 /// The output images, written by the shade pass: sRGB-encoded 8-bit, and linear.
 pub struct Output {
@@ -78,7 +84,10 @@ impl Output {
 impl ShadePass {
     pub fn new(gpu: &Gpu, scene: &SceneGpu) -> ShadePass {
         let device = &gpu.device;
-        let module = gpu.shader("shade.wgsl", &[&scene.shading_wgsl, include_str!("shade.wgsl")]);
+        let module = gpu.shader(
+            "shade.wgsl",
+            &[&scene.shading_wgsl, UNTRACED_WGSL, include_str!("shade.wgsl")],
+        );
         let c = wgpu::ShaderStages::COMPUTE;
         let texture = |binding| layout::texture(binding, c, false);
         let buffer = |binding, ty| layout::buffer(binding, c, ty);

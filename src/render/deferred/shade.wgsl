@@ -61,8 +61,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_
             reflective = dr.a > 0.0;
             glossy = fresnel != 0u && is_glossy(roughness);
             if reflective && params.traced != 0u {
-                var reflection = textureLoad(reflections, id.xy, 0).rgb;
-                if glossy && params.denoised != 0u {
+                let traced = textureLoad(reflections, id.xy, 0);
+                var reflection = traced.rgb;
+                // (Not where this frame traced nothing, the coverage experiment's rows between:
+                // the denoiser's output there is an earlier frame's.)
+                if glossy && params.denoised != 0u && traced.a != UNTRACED {
                     // The denoiser filters the light the lobe gathers: its albedo back.
                     let albedo = lobe_albedo(reflectance.rgb, roughness, dot(nm.xyz, to_eye));
                     reflection = textureLoad(denoised, id.xy, 0).rgb * albedo;

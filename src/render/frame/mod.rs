@@ -222,6 +222,7 @@ impl<'g> Renderer<'g> {
                     entries: abuffers.read_access(),
                 },
                 self.settings.trace_chunk,
+                self.may_be_glossy,
             );
             self.representation = Some(Representation {
                 grid,
@@ -274,7 +275,7 @@ impl<'g> Renderer<'g> {
             let traversal = Traversal::Bvh(&bvh.layout);
             let chunk = self.settings.trace_chunk;
             let screen = (&self.gbuffer, &self.depth_pyramid);
-            let trace = TracePass::new(self.gpu, &self.scene, screen, traversal, chunk);
+            let trace = TracePass::new(self.gpu, &self.scene, screen, traversal, chunk, self.may_be_glossy);
             self.bvh = Some(BvhTrace { bvh, trace });
         }
         self.bvh.as_mut().expect("just made")
@@ -282,6 +283,15 @@ impl<'g> Renderer<'g> {
 
     /// Moves the scene's moving meshes to `t` seconds for the frames that follow (the scene box
     /// holds them at every time). The camera is the caller's: see [`crate::View::at`].
+    /// Tests: the denoiser's next frame takes the last of its frames' stamps (the one after
+    /// comes round to the first again).
+    #[doc(hidden)]
+    pub fn skip_to_last_denoise_stamp(&mut self) {
+        if let Some(denoise) = self.denoise.as_mut() {
+            denoise.skip_to_last_stamp();
+        }
+    }
+
     pub fn set_time(&mut self, t: f32) {
         self.time = t;
     }
@@ -646,11 +656,12 @@ impl<'g> Renderer<'g> {
         }
         // 6. The glossy pixels' reflections filtered: over the frames, then over the screen.
         let traced = tracer.map(|(trace, _)| &trace.reflections_view);
+        let glossy = tracer.and_then(|(trace, _)| trace.glossy_pixels());
         let denoise = self.denoise.as_mut().filter(|_| traced.is_some());
-        if let (Some(denoise), Some(traced)) = (denoise, traced) {
+        if let (Some(denoise), Some(traced), Some(glossy)) = (denoise, traced, glossy) {
             denoise.prepare(gpu, camera, self.settings.glossy_rays.clamp(1, MAX_GLOSSY_RAYS));
             self.profiler.scope(gpu, &mut encoder, Pass::Denoise.name(), |enc| {
-                denoise.record(gpu, enc, &self.scene, &self.gbuffer, traced)
+                denoise.record(gpu, enc, &self.scene, (&self.gbuffer, traced), glossy)
             });
         }
         // 7. Deferred shading of every pixel, blending in the traced reflections (§3.2.3).

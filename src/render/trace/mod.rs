@@ -10,6 +10,7 @@ pub mod denoise;
 use crate::gpu::{Gpu, layout};
 use crate::render::deferred::depth_pyramid::DepthPyramid;
 use crate::render::deferred::gbuffer::{GBuffer, GBufferReadback, Target};
+use crate::render::deferred::shade::UNTRACED_WGSL;
 use crate::render::representation::abuffer::ReadAccess;
 use crate::render::representation::entries;
 use crate::render::representation::grid::{self, GridUniform};
@@ -33,9 +34,9 @@ pub fn origin_offset(bounds: &Bounds) -> f32 {
     bounds.diagonal() * 1e-5
 }
 
-/// The constant above for the shaders.
+/// The constant above and the shade pass's UNTRACED (the compaction writes it) for the shaders.
 fn constants_wgsl() -> String {
-    format!("const MIN_T: f32 = {MIN_T:?};\n")
+    format!("const MIN_T: f32 = {MIN_T:?};\n{UNTRACED_WGSL}")
 }
 
 /// One first-bounce reflection ray as `trace.wgsl` casts it (world units).
@@ -76,7 +77,8 @@ pub fn reflection_rays(gbuffer: &GBufferReadback, texel: f32, offset: f32) -> Ve
         .collect()
 }
 
-/// Words of the trace's counters: pixels listed, then (low, high) pairs (`trace.wgsl`).
+/// Words of the trace's counters: pixels listed, glossy pixels listed, then (low, high) pairs
+/// (`trace.wgsl`).
 const COUNTER_WORDS: u64 = 22;
 
 #[repr(C)]
@@ -98,6 +100,9 @@ pub(in crate::render) struct TraceParams {
     /// Rays per glossy pixel, and the frame's index (its lobe samples).
     glossy_rays: u32,
     frame: u32,
+    /// Where the glossy pixels' list starts in the pixel list (words), 0 for none.
+    glossy_list: u32,
+    _pad: [u32; 3],
     grid: GridUniform,
     /// Selective refresh of the packed layout: the box (min, max; A-buffer texels) of the
     /// moving meshes' lists.
@@ -185,10 +190,15 @@ pub struct TracePass {
     group: wgpu::BindGroup,
     /// [`TraceParams`], written every frame.
     params: wgpu::Buffer,
-    /// `[pixels listed, _, then (low, high) pairs of the work counted]`.
+    /// `[pixels listed, glossy pixels listed, then (low, high) pairs of the work counted]`.
     counters: wgpu::Buffer,
-    /// Per chunk: its indirect dispatch arguments (4 words, the fourth unused).
+    /// Per chunk: its indirect dispatch arguments (4 words, the fourth unused); then the
+    /// denoiser's over the glossy pixels.
     dispatch_args: wgpu::Buffer,
+    /// The pixel list: the pixels to trace, then (scenes that may be glossy) the glossy ones.
+    pixel_list: wgpu::Buffer,
+    /// Where the glossy pixels' list starts and its size (words; none: 0).
+    glossy_list: (u32, u64),
     /// Compaction's group 3: the dispatch arguments and the whole pixel list.
     args_group: wgpu::BindGroup,
     /// The trace's group 3: the pixel list, seen from each chunk's first ray (a dynamic offset).
@@ -203,6 +213,14 @@ pub struct TracePass {
     height: u32,
 }
 
+/// The glossy pixels the compaction listed, for the denoiser: their list (its first word the
+/// count, then the pixels, `y · width + x`) and the indirect dispatch over it (64 pixels a
+/// workgroup, in rows of at most 65535 workgroups).
+pub struct GlossyPixels<'a> {
+    pub list: wgpu::BufferBinding<'a>,
+    pub dispatch: (&'a wgpu::Buffer, u64),
+}
+
 fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
     gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
@@ -215,13 +233,15 @@ fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu:
 impl TracePass {
     /// The trace of the G-buffer's pixels through `traversal`, with `pyramid` (the G-buffer's)
     /// for the screen-space stage; `chunk_rays`: rays per submission (clamped to
-    /// 64‥[`MAX_CHUNK_RAYS`], rounded up to whole dynamic-offset steps of the pixel list).
+    /// 64‥[`MAX_CHUNK_RAYS`], rounded up to whole dynamic-offset steps of the pixel list);
+    /// `list_glossy`: the compaction also lists the glossy pixels ([`TracePass::glossy_pixels`]).
     pub fn new(
         gpu: &Gpu,
         scene: &SceneGpu,
         screen: (&GBuffer, &DepthPyramid),
         traversal: Traversal,
         chunk_rays: u32,
+        list_glossy: bool,
     ) -> TracePass {
         let (gbuffer, pyramid) = screen;
         let device = &gpu.device;
@@ -337,13 +357,19 @@ impl TracePass {
         let dispatch_args = buffer(
             gpu,
             "trace dispatch",
-            chunks as u64 * 16,
+            (chunks as u64 + 1) * 16,
             storage | wgpu::BufferUsages::INDIRECT,
         );
         // The list, a chunk's whole view past the last ray (its words past the end are
-        // NO_PIXEL) and one workgroup more, for prepare_dispatch's NO_PIXEL words.
+        // NO_PIXEL) and one workgroup more, for prepare_dispatch's NO_PIXEL words; then, at the
+        // next offset a binding may start at, the glossy pixels' count and list.
         let list_words = (chunks as u64 * chunk_rays as u64).max(pixels + GROUP_RAYS as u64);
-        let pixel_list = buffer(gpu, "pixels to trace", list_words * 4, storage);
+        let glossy_list = match list_glossy {
+            true => (list_words.next_multiple_of(step as u64) as u32, 1 + pixels),
+            false => (0, 0),
+        };
+        let list_end = list_words.max(glossy_list.0 as u64 + glossy_list.1);
+        let pixel_list = buffer(gpu, "pixels to trace", list_end * 4, storage);
         let chunk_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trace chunk"),
             layout: &chunk_layout,
@@ -428,11 +454,26 @@ impl TracePass {
             params,
             counters,
             dispatch_args,
+            pixel_list,
+            glossy_list,
             reflections,
             reflections_view,
             width,
             height,
         }
+    }
+
+    /// The glossy pixels this frame's compaction lists (`None`: made without `list_glossy`).
+    pub fn glossy_pixels(&self) -> Option<GlossyPixels<'_>> {
+        let (start, words) = self.glossy_list;
+        (words > 0).then(|| GlossyPixels {
+            list: wgpu::BufferBinding {
+                buffer: &self.pixel_list,
+                offset: start as u64 * 4,
+                size: wgpu::BufferSize::new(words * 4),
+            },
+            dispatch: (&self.dispatch_args, self.chunks as u64 * 16),
+        })
     }
 
     /// This frame's parameters.
@@ -467,6 +508,8 @@ impl TracePass {
             screen_space: screen_space as u32,
             glossy_rays,
             frame,
+            glossy_list: self.glossy_list.0,
+            _pad: [0; 3],
             grid,
             moving_region: moving_region.map(|p| p.extend(0.0).into()),
             view_proj: view_proj.to_cols_array_2d(),

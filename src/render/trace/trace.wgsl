@@ -33,6 +33,12 @@ struct TraceParams {
     // the pixel's low-discrepancy numbers its lobe samples take.
     glossy_rays: u32,
     frame: u32,
+    // Where in pixel_list the glossy pixels' list starts (its count, then the pixels; the
+    // denoiser's), 0 where the scene has no glossy surface.
+    glossy_list: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
     // The scene box and the texel units the rays are measured in (the voxels' grid, copied:
     // one binding for all the trace's parameters).
     grid: Grid,
@@ -120,32 +126,58 @@ fn add_work(slot: u32, amount: u32) {
 
 var<workgroup> group_count: atomic<u32>;
 var<workgroup> group_base: u32;
+var<workgroup> group_glossy_base: u32;
 
 @compute @workgroup_size(8, 8)
 fn compact(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32) {
     var wanted = false;
+    var glossy = false;
     if id.x < params.width && id.y < params.height {
         let pid = textureLoad(g_position_id, id.xy, 0);
         let r = textureLoad(g_diffuse_reflectivity, id.xy, 0).a;
         let in_region = id.y % params.region_period < params.region_rows;
         wanted = pid.w >= 0.0 && (params.all_covered != 0u || r > 0.0) && in_region;
+        if !wanted {
+            textureStore(reflections, id.xy, vec4<f32>(0.0, 0.0, 0.0, UNTRACED));
+        }
+        if wanted && params.glossy_list != 0u {
+            // Traced from its GGX lobe: the denoiser's pixel (a glTF surface rough beyond a
+            // mirror, as trace() decides).
+            let material = u32(textureLoad(g_normal_material, id.xy, 0).w);
+            let roughness = textureLoad(g_reflectance, id.xy, 0).a;
+            glossy = materials[material].fresnel != 0u && is_glossy(roughness);
+        }
     }
-    var slot = 0u;
+    // One workgroup atomic for both lists: the pixels to trace in the low 16 bits, the glossy
+    // ones in the high (64 each at most).
+    var slots = 0u;
     if wanted {
-        slot = atomicAdd(&group_count, 1u);
+        slots = atomicAdd(&group_count, select(1u, 0x10001u, glossy));
     }
+    let slot = slots & 0xffffu;
+    let glossy_slot = slots >> 16u;
     workgroupBarrier();
     if local == 0u {
-        group_base = atomicAdd(&trace_counters[0], atomicLoad(&group_count));
+        let counts = atomicLoad(&group_count);
+        group_base = atomicAdd(&trace_counters[0], counts & 0xffffu);
+        if counts > 0xffffu {
+            group_glossy_base = atomicAdd(&trace_counters[1], counts >> 16u);
+        }
     }
     workgroupBarrier();
+    let pixel = id.y * params.width + id.x;
     if wanted {
-        pixel_list[group_base + slot] = id.y * params.width + id.x;
+        pixel_list[group_base + slot] = pixel;
+    }
+    if glossy {
+        pixel_list[params.glossy_list + 1u + group_glossy_base + glossy_slot] = pixel;
     }
 }
 
 // Each chunk's share of the list: chunk_rays rays, the last ones fewer, those past the end none;
-// the last workgroup's invocations past the end read NO_PIXEL.
+// the last workgroup's invocations past the end read NO_PIXEL. The last 4 words: the denoiser's
+// dispatch over the glossy pixels, 64 a workgroup, in rows of at most 65535 workgroups (WebGPU's
+// limit per dimension); its invocations past the list's count (which heads it) do nothing.
 @compute @workgroup_size(1)
 fn prepare_dispatch() {
     let listed = atomicLoad(&trace_counters[0]);
@@ -154,7 +186,16 @@ fn prepare_dispatch() {
             pixel_list[listed + k] = NO_PIXEL;
         }
     }
-    for (var chunk = 0u; chunk < arrayLength(&dispatch_args) / 4u; chunk++) {
+    let glossy_args = arrayLength(&dispatch_args) - 4u;
+    let glossy_groups = (atomicLoad(&trace_counters[1]) + GROUP - 1u) / GROUP;
+    let row = clamp(glossy_groups, 1u, 65535u);
+    dispatch_args[glossy_args] = select(0u, row, glossy_groups > 0u);
+    dispatch_args[glossy_args + 1u] = (glossy_groups + row - 1u) / row;
+    dispatch_args[glossy_args + 2u] = 1u;
+    if params.glossy_list != 0u {
+        pixel_list[params.glossy_list] = atomicLoad(&trace_counters[1]);
+    }
+    for (var chunk = 0u; chunk < glossy_args / 4u; chunk++) {
         let first = chunk * params.chunk_rays;
         let rays = min(listed - min(listed, first), params.chunk_rays);
         dispatch_args[4u * chunk] = (rays + GROUP - 1u) / GROUP;
