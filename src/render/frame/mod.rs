@@ -281,8 +281,6 @@ impl<'g> Renderer<'g> {
         self.bvh.as_mut().expect("just made")
     }
 
-    /// Moves the scene's moving meshes to `t` seconds for the frames that follow (the scene box
-    /// holds them at every time). The camera is the caller's: see [`crate::View::at`].
     /// Tests: the denoiser's next frame takes the last of its frames' stamps (the one after
     /// comes round to the first again).
     #[doc(hidden)]
@@ -292,6 +290,8 @@ impl<'g> Renderer<'g> {
         }
     }
 
+    /// Moves the scene's moving meshes to `t` seconds for the frames that follow (the scene box
+    /// holds them at every time). The camera is the caller's: see [`crate::View::at`].
     pub fn set_time(&mut self, t: f32) {
         self.time = t;
     }
@@ -633,6 +633,7 @@ impl<'g> Renderer<'g> {
                     view_proj: camera.view_proj(),
                     glossy_rays: self.settings.glossy_rays.clamp(1, MAX_GLOSSY_RAYS),
                     frame: self.frame_index,
+                    list_glossy: self.denoise.is_some(),
                 },
             );
             // The depths the screen-space stage marches over.

@@ -151,6 +151,9 @@ pub struct TraceFrame {
     /// The frame's index in its sequence: which of each pixel's low-discrepancy numbers its
     /// lobe samples take.
     pub frame: u32,
+    /// Whether the compaction lists the glossy pixels (for the denoiser; a pass made with
+    /// `list_glossy` only).
+    pub list_glossy: bool,
 }
 
 /// The most rays per glossy pixel (`trace.wgsl`).
@@ -489,6 +492,7 @@ impl TracePass {
             view_proj,
             glossy_rays,
             frame,
+            list_glossy,
         } = *frame;
         let (all_covered, region_rows, region_period) = match set {
             TraceSet::Reflective => (false, 1, 1),
@@ -508,7 +512,7 @@ impl TracePass {
             screen_space: screen_space as u32,
             glossy_rays,
             frame,
-            glossy_list: self.glossy_list.0,
+            glossy_list: if list_glossy { self.glossy_list.0 } else { 0 },
             _pad: [0; 3],
             grid,
             moving_region: moving_region.map(|p| p.extend(0.0).into()),

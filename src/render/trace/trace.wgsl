@@ -142,10 +142,8 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocati
         }
         if wanted && params.glossy_list != 0u {
             // Traced from its GGX lobe: the denoiser's pixel (a glTF surface rough beyond a
-            // mirror, as trace() decides).
-            let material = u32(textureLoad(g_normal_material, id.xy, 0).w);
-            let roughness = textureLoad(g_reflectance, id.xy, 0).a;
-            glossy = materials[material].fresnel != 0u && is_glossy(roughness);
+            // mirror, as trace() decides; the G-buffer's roughness is 0 but on a glTF one).
+            glossy = is_glossy(textureLoad(g_reflectance, id.xy, 0).a);
         }
     }
     // One workgroup atomic for both lists: the pixels to trace in the low 16 bits, the glossy
