@@ -81,8 +81,8 @@ fn glossy_reflections_converge_to_the_monte_carlo_reference() {
     let raw = frame(false, 1);
     let first = frame(true, 1);
     let sixteen = frame(true, 16);
-    // Measured (BENCHMARKS.md, "Glossy reflections"): 320×180 0.076 → 0.062 → 0.031; 960×540
-    // 0.071 → 0.051 → 0.028 (the targets there: 0.05 and 0.02).
+    // Measured (BENCHMARKS.md, "Glossy reflections"): 320×180 0.075 → 0.065 → 0.029; 960×540
+    // 0.071 → 0.051 → 0.026 (the targets there: 0.05 and 0.02).
     assert!(
         first < 0.9 * raw,
         "the denoiser ({first}) is hardly better than the noise ({raw})"
