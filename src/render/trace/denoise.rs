@@ -1,6 +1,6 @@
 //! The glossy reflections' denoiser (`denoise.wgsl`): a temporal pass (the previous frame's
 //! accumulation, reprojected with its camera and clamped where the camera moved) and three
-//! edge-aware à-trous passes over the screen, on the glossy pixels' reflections divided by
+//! edge-aware à-trous passes (3×3 taps), on the glossy pixels' reflections divided by
 //! their lobe's albedo. The shade pass reads its output at glossy pixels and multiplies the
 //! albedo back (`--denoise on`, the default). Every pass runs over the glossy pixels the
 //! trace's compaction listed (an indirect dispatch), not over the screen; two frames'

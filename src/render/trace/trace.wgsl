@@ -34,7 +34,7 @@ struct TraceParams {
     glossy_rays: u32,
     frame: u32,
     // Where in pixel_list the glossy pixels' list starts (its count, then the pixels; the
-    // denoiser's), 0 where the scene has no glossy surface.
+    // denoiser's), 0 where none is listed (no glossy surface, or no denoiser).
     glossy_list: u32,
     _pad0: u32,
     _pad1: u32,
