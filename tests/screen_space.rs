@@ -25,9 +25,10 @@ fn render<'g>(
     (r, stats)
 }
 
-/// Level 0 is the depth buffer; level 1 holds the nearest (greatest: reversed depth) and
-/// farthest of each 2×2 of it, here against the CPU's projection of the G-buffer's positions,
-/// and every level above those of the texels below it, the last column and row of an odd level
+/// Level 0 holds the depth buffer (here against the CPU's projection of the G-buffer's
+/// positions) and, as its nearest, the depth of a neighbour that stands out nearer by a step
+/// (computed here from level 0's depths); every level above holds the nearest (greatest:
+/// reversed depth) and farthest of the texels below it, the last column and row of an odd level
 /// below included: 150×90 halves to 75×45, 37×22, 18×11, … (odd sizes at three levels).
 #[test]
 fn the_depth_pyramid_holds_each_cells_nearest_and_farthest() {
@@ -36,25 +37,55 @@ fn the_depth_pyramid_holds_each_cells_nearest_and_farthest() {
     let (w, h) = (150, 90);
     let (r, _) = render(&gpu, &scene, Scenario::Bvh, (w, h), true);
     let levels = r.read_depth_pyramid().unwrap();
-    assert_eq!(levels.len(), 7, "(150 →) 75 → 37 → 18 → 9 → 4 → 2 → 1");
+    assert_eq!(levels.len(), 8, "150 → 75 → 37 → 18 → 9 → 4 → 2 → 1");
     let g = r.read_gbuffer().unwrap();
     let view_proj = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds()).view_proj();
-    // Level 0 as the CPU projects the G-buffer's surfaces (0: none).
-    let depth: Vec<[f32; 2]> = g
-        .position_id
-        .iter()
-        .map(|p| {
-            let c = view_proj * glam::Vec4::new(p[0], p[1], p[2], 1.0);
-            let z = if p[3] < 0.0 { 0.0 } else { c.z / c.w };
-            [z, z]
-        })
-        .collect();
-    assert!(depth.iter().all(|d| d[0] > 0.0), "the teapot's room fills the view");
-    let mut below = (&depth[..], (w, h));
-    for (k, level) in levels.iter().enumerate() {
-        let (bw, bh) = below.1;
+    let level0 = &levels[0];
+    assert_eq!(level0.size, (w, h));
+    let depth_at = |x: i64, y: i64| {
+        let inside = x >= 0 && y >= 0 && x < w as i64 && y < h as i64;
+        if inside {
+            level0.depths[(y * w as i64 + x) as usize][1]
+        } else {
+            0.0
+        }
+    };
+    let mut edges = 0;
+    for (i, p) in g.position_id.iter().enumerate() {
+        let (x, y) = ((i as u32 % w) as i64, (i as u32 / w) as i64);
+        // The rasterizer's depth, the CPU's projection beside it (0: no surface).
+        let c = view_proj * glam::Vec4::new(p[0], p[1], p[2], 1.0);
+        let expected = if p[3] < 0.0 { 0.0 } else { c.z / c.w };
+        assert!(expected > 0.0, "the teapot's room fills the view");
+        let [nearest, z] = level0.depths[i];
+        assert!(
+            (z - expected).abs() <= 1e-4 * expected,
+            "level 0 pixel ({x}, {y}): depth {z}, expected {expected}"
+        );
+        // The nearer edge: a neighbour nearer by a step, not by the slope the opposite one shows.
+        let mut edge = 0.0f32;
+        for (dx, dy) in [(1, 0), (0, 1)] {
+            let (before, after) = (depth_at(x - dx, y - dy), depth_at(x + dx, y + dy));
+            let slope_tolerance = 1e-5 * z;
+            if before - z > 2.0 * (after - z).abs() + slope_tolerance {
+                edge = edge.max(before);
+            }
+            if after - z > 2.0 * (before - z).abs() + slope_tolerance {
+                edge = edge.max(after);
+            }
+        }
+        edges += (edge > z) as u32;
+        assert_eq!(nearest, z.max(edge), "level 0 pixel ({x}, {y}): nearest");
+    }
+    assert!(
+        edges > 100,
+        "the teapot's silhouette has nearer edges beside it: {edges} pixels"
+    );
+    for k in 1..levels.len() {
+        let (below, level) = (&levels[k - 1], &levels[k]);
+        let (bw, bh) = below.size;
         let (lw, lh) = level.size;
-        assert_eq!((lw, lh), ((w >> (k + 1)).max(1), (h >> (k + 1)).max(1)));
+        assert_eq!((lw, lh), ((w >> k).max(1), (h >> k).max(1)));
         for y in 0..lh {
             for x in 0..lw {
                 // 2×2 below, 3 wide (high) on the last column (row) over an odd size.
@@ -64,24 +95,16 @@ fn the_depth_pyramid_holds_each_cells_nearest_and_farthest() {
                     for dx in 0..span(x, lw - 1, bw) {
                         let (bx, by) = (2 * x + dx, 2 * y + dy);
                         if bx < bw && by < bh {
-                            let d = below.0[(by * bw + bx) as usize];
+                            let d = below.depths[(by * bw + bx) as usize];
                             near = near.max(d[0]);
                             far = far.min(d[1]);
                         }
                     }
                 }
                 let got = level.depths[(y * lw + x) as usize];
-                // Level 1 from the rasterizer's depths, the CPU's projection beside them.
-                let tolerance = if k == 0 { 1e-4 * near } else { 0.0 };
-                assert!(
-                    (got[0] - near).abs() <= tolerance && (got[1] - far).abs() <= tolerance,
-                    "level {} texel ({x}, {y}): {got:?}, expected {:?}",
-                    k + 1,
-                    [near, far]
-                );
+                assert_eq!(got, [near, far], "level {k} texel ({x}, {y})");
             }
         }
-        below = (&level.depths[..], level.size);
     }
 }
 

@@ -1,7 +1,8 @@
-//! The depth pyramid (`depth_pyramid.wgsl`): over the G-buffer's depth buffer (its level 0),
-//! level by level up to 1×1 the nearest and farthest depth of each 2×2, built every frame after
-//! the G-buffer for the trace's screen-space stage (`trace/screen_space.wgsl`), which skips a
-//! coarse cell only where the ray passes in front of every depth under it.
+//! The depth pyramid (`depth_pyramid.wgsl`): over the G-buffer's depth buffer (its level 0, with
+//! the nearer neighbours' edges), level by level up to 1×1 the nearest and farthest depth of
+//! each 2×2, built every frame after the G-buffer for the trace's screen-space stage
+//! (`trace/screen_space.wgsl`), which skips a coarse cell only where the ray passes in front of
+//! every depth under it.
 
 use crate::gpu::{Gpu, layout};
 use crate::render::deferred::gbuffer::GBuffer;
@@ -12,19 +13,20 @@ const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 pub struct DepthPyramid {
     from_depth: wgpu::ComputePipeline,
     from_below: wgpu::ComputePipeline,
-    /// Per level from 1: its group (the depth buffer, or the level below, and this level) and
-    /// its size.
+    /// Per level: its group (the depth buffer, or the level below, and this level) and its
+    /// size.
     levels: Vec<(wgpu::BindGroup, (u32, u32))>,
-    /// Levels 1 and up: its mip `k` is the pyramid's level `k + 1`.
+    /// Mip `k` is level `k`.
     pub texture: wgpu::Texture,
-    /// Every level from 1, for the trace's `textureLoad`s.
+    /// Every level, for the trace's `textureLoad`s.
     pub view: wgpu::TextureView,
 }
 
 /// One level of the pyramid as read back.
 pub struct PyramidLevel {
     pub size: (u32, u32),
-    /// Nearest (greatest: reversed depth) and farthest depth per texel, row-major.
+    /// Nearest (greatest: reversed depth) and farthest depth per texel, row-major (level 0:
+    /// the nearer edge's depth or the pixel's, and the pixel's).
     pub depths: Vec<[f32; 2]>,
 }
 
@@ -43,9 +45,8 @@ impl DepthPyramid {
     pub fn new(gpu: &Gpu, gbuffer: &GBuffer) -> DepthPyramid {
         let device = &gpu.device;
         let screen = (gbuffer.width, gbuffer.height);
-        // A 1-pixel-high (wide) screen still gets a level 1.
-        let levels = level_count(screen.0, screen.1).max(2) - 1;
-        let (width, height) = level_size(screen, 1);
+        let levels = level_count(screen.0, screen.1);
+        let (width, height) = screen;
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("depth pyramid"),
             size: wgpu::Extent3d {
@@ -119,7 +120,7 @@ impl DepthPyramid {
                         },
                     ],
                 });
-                (group, level_size(screen, mip as u32 + 1))
+                (group, level_size(screen, mip as u32))
             })
             .collect();
         DepthPyramid {
@@ -132,7 +133,7 @@ impl DepthPyramid {
     }
 
     #[cfg(not(target_arch = "wasm32"))]
-    /// Every level from 1, bottom first: its size and (nearest, farthest) per texel.
+    /// Every level, bottom first: its size and (nearest, farthest) per texel.
     pub fn read(&self, gpu: &Gpu) -> anyhow::Result<Vec<PyramidLevel>> {
         (0..self.levels.len() as u32)
             .map(|mip| {
@@ -145,7 +146,7 @@ impl DepthPyramid {
             .collect()
     }
 
-    /// Level 1 from the depth buffer, then each level from the one below.
+    /// Level 0 from the depth buffer, then each level from the one below.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("depth pyramid"),

@@ -112,7 +112,7 @@ impl GBuffer {
             })
             .collect();
         let views = targets.iter().map(|t| t.create_view(&Default::default())).collect();
-        // Also read: the depth pyramid's level 0 (`depth_pyramid.rs`).
+        // Also read: the depth pyramid's level 0 is built from it (`depth_pyramid.rs`).
         let depth = make(
             "depth",
             DEPTH_FORMAT,

@@ -317,7 +317,6 @@ impl TracePass {
                 count: None,
             },
             tex(16),
-            layout::depth_texture(17, c),
         ];
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("trace"),
@@ -433,10 +432,6 @@ impl TracePass {
             wgpu::BindGroupEntry {
                 binding: 16,
                 resource: wgpu::BindingResource::TextureView(&pyramid.view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 17,
-                resource: wgpu::BindingResource::TextureView(&gbuffer.depth),
             },
         ];
         let states = voxels.map(|v| entries::bind(2, &v.states));

@@ -1,20 +1,22 @@
 // The screen-space stage (issue 32): a first-bounce reflection ray is marched across the screen
 // over the depth pyramid (deferred/depth_pyramid.wgsl) before any world-space traversal. Where
 // the camera saw the way empty, the screen answers exactly: the march skips a pyramid cell only
-// when the ray passes in front of every depth sample under it, and at the first pixel whose
-// surface the ray reaches it meets that pixel's triangle (the G-buffer's id) with the
-// traversal's own exact test (`meet_triangle`). That hit is taken only when every sample passed
-// before it lay behind the ray, so no nearer surface can hide there (up to the pixels'
-// sampling; trace.wgsl checks the last stretch before it in world space). Everything else — the ray leaves the view or the scene box, passes behind a
-// surface, misses the pixel's triangle, meets a cut-out's hole, runs past the bound — goes on
-// in world space from the last point known free (`t_free`). Depths are the depth buffer's
-// (reversed: greater is nearer), which is linear along the ray's image as its screen position
-// is, so the ray's depth over a cell lies between its depths where it enters and leaves.
+// when the ray passes in front of every depth sample under it (and of the nearer edges beside
+// them, where space behind an edge is hidden), and at the first pixel whose surface the ray
+// reaches it meets that pixel's triangle (the G-buffer's id) with the traversal's own exact
+// test (`meet_triangle`). That hit is taken only when every sample passed before it lay behind
+// the ray, so no nearer surface can hide there (up to the pixels' sampling: trace.wgsl's
+// traversal checks the last stretch before it, and the hit's alpha test). Everything else —
+// the ray leaves the view or the scene box, passes behind a surface, misses the pixel's
+// triangle, runs past the bound — goes on in world space from the last point known free
+// (`t_free`). Depths are the depth buffer's (reversed: greater is nearer), which is linear
+// along the ray's image as its screen position is, so the ray's depth over a cell lies between
+// its depths where it enters and leaves.
 // Appended to trace.wgsl.
 
-// Level 0 of the pyramid, and levels 1 and up (mip k is level k + 1): nearest, farthest.
+// The pyramid's levels (mip k is level k): nearest, farthest. Level 0's farthest is the depth
+// buffer's; its nearest is a nearer neighbour's where one stands out (depth_pyramid.wgsl).
 @group(2) @binding(16) var depth_pyramid: texture_2d<f32>;
-@group(2) @binding(17) var g_depth: texture_depth_2d;
 
 // Pyramid lookups one ray may make: a bound, not a tuning (a ray that has not ended by then
 // goes on in world space from where it got to).
@@ -27,10 +29,9 @@ const NO_TRIANGLE: u32 = 0xffffffffu;
 var<private> work_screen_steps: u32;
 
 struct ScreenMarch {
-    // Whether the screen found the hit (then `hit`); else the world-space trace starts at
-    // `t_free` (texels along the ray).
-    resolved: bool,
-    hit: SurfaceHit,
+    // The hit the screen found, if it did (its surface's alpha test is the traversal's); the
+    // world-space trace starts at `t_free` (texels along the ray).
+    hit: Hit,
     t_free: f32,
 }
 
@@ -72,7 +73,7 @@ fn cell_exit(seg: ScreenSegment, cell: vec2<i32>, size: f32) -> f32 {
 // The depth at `pixel` (0: no surface, or off the screen).
 fn depth_at(pixel: vec2<i32>) -> f32 {
     let inside = all(pixel >= vec2<i32>(0)) && all(pixel < vec2<i32>(i32(params.width), i32(params.height)));
-    return select(0.0, textureLoad(g_depth, pixel, 0), inside);
+    return select(0.0, textureLoad(depth_pyramid, pixel, 0).y, inside);
 }
 
 // Whether the surface at `pixel` runs on evenly into its four neighbours: in each direction
@@ -91,43 +92,18 @@ fn even_at(pixel: vec2<i32>) -> bool {
     return even;
 }
 
-// The depth of the nearest neighbour (of four) of `pixel` that stands out of the surface at it:
-// nearer by a step, not by the slope the opposite neighbour shows; 0 if none. A ray that
-// passes such a pixel deeper than that might pass behind the nearer surface's edge, which can
-// reach over the pixel between the samples (a pillar's side seen edge-on).
-fn nearer_edge(pixel: vec2<i32>) -> f32 {
-    let z = depth_at(pixel);
-    var edge = 0.0;
-    for (var axis = 0; axis < 2; axis++) {
-        let step = select(vec2<i32>(0, 1), vec2<i32>(1, 0), axis == 0);
-        let before = depth_at(pixel - step);
-        let after = depth_at(pixel + step);
-        let slope_tolerance = 1e-5 * z;
-        if before - z > 2.0 * abs(after - z) + slope_tolerance {
-            edge = max(edge, before);
-        }
-        if after - z > 2.0 * abs(before - z) + slope_tolerance {
-            edge = max(edge, after);
-        }
-    }
-    return edge;
-}
-
 // The nearest and farthest depth under `cell` of `level` (a cell past a level's last texel is
 // under that texel: depth_pyramid.wgsl). Not textureDimensions at a varying level: lavapipe
 // answered some other level's size.
 fn cell_depths(cell: vec2<i32>, level: u32, screen: vec2<i32>) -> vec2<f32> {
-    if level == 0u {
-        return vec2<f32>(textureLoad(g_depth, cell, 0));
-    }
     let last = max(screen >> vec2<u32>(level), vec2<i32>(1)) - 1;
-    return textureLoad(depth_pyramid, min(cell, last), i32(level) - 1).xy;
+    return textureLoad(depth_pyramid, min(cell, last), i32(level)).xy;
 }
 
 // The first bounce's ray o + t·d (texels) leaving triangle `skip` at `pixel_xy`, on the screen.
 fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32) -> ScreenMarch {
     var result: ScreenMarch;
-    result.resolved = false;
+    result.hit = miss();
     result.t_free = 0.0;
     let origin = o / to_texels + params.grid.box_min;
     // The segment: inside the scene box (nothing lies past it)…
@@ -167,7 +143,7 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
     let pixel_u = 1.0 / max(max(abs(seg.delta.x), abs(seg.delta.y)), 1e-3);
     let nudge = 1e-3 * pixel_u;
     let screen = vec2<i32>(i32(params.width), i32(params.height));
-    let top = textureNumLevels(depth_pyramid);
+    let top = textureNumLevels(depth_pyramid) - 1u;
     // The origin's own pixel holds its own surface, which the ray leaves towards the camera's
     // side: where the surface runs on evenly, the ray is in space the pixel saw while it stays
     // in it. At a silhouette, space behind the sample's depth is hidden: there the ray may not
@@ -179,6 +155,9 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
     }
     var level = 0u;
     var climb = true;
+    // The pixel whose surface the ray reaches (x < 0: none), and where the ray leaves it.
+    var reached = vec2<i32>(-1);
+    var reached_exit = 1.0;
     for (var lookup = 0u; lookup < SCREEN_STEPS; lookup++) {
         if u >= 1.0 {
             break;
@@ -194,11 +173,8 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
         let z_enter = mix(seg.z0, seg.z1, u);
         let z_leave = mix(seg.z0, seg.z1, u_exit);
         if min(z_enter, z_leave) > surfaces.x {
-            // In front of every surface sample under the cell: empty, as the camera saw it;
-            // unless, beside a nearer surface's edge, the ray goes deeper than that surface.
-            if level == 0u && min(z_enter, z_leave) < nearer_edge(pixel) {
-                break;
-            }
+            // In front of every surface sample under the cell (and of the nearer edges beside
+            // its pixels): empty, as the camera saw it.
             u = u_exit;
             // Up a level, but only every other step after a cell that was not free (a ray
             // along a surface would go up and down at every step).
@@ -213,11 +189,18 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
             climb = false;
             continue;
         }
-        // The ray reaches this pixel's surface, or passed behind it since the last sample: the
-        // hit is the nearest of the triangles this pixel and its four neighbours show, met
+        // The ray reaches this pixel's surface, or passed behind it since the last sample.
+        reached = pixel;
+        reached_exit = u_exit;
+        break;
+    }
+    if reached.x >= 0 {
+        // The hit is the nearest of the triangles this pixel and its four neighbours show, met
         // exactly, if the ray meets it by the end of this pixel (a surface of many triangles:
-        // the ray may meet the neighbour's where it reaches this pixel's sample).
-        let t_by = t_at(seg, u_exit) * (1.0 + 1e-4) + MIN_T;
+        // the ray may meet the neighbour's where it reaches this pixel's sample). Outside the
+        // loop, so that the loop's lanes do not carry these loads and tests under their masks.
+        let pixel = reached;
+        let t_by = t_at(seg, reached_exit) * (1.0 + 1e-4) + MIN_T;
         var best = miss();
         var tested = array<u32, 5>(NO_TRIANGLE, NO_TRIANGLE, NO_TRIANGLE, NO_TRIANGLE, NO_TRIANGLE);
         for (var k = 0u; k < 5u; k++) {
@@ -240,12 +223,7 @@ fn screen_march(pixel_xy: vec2<u32>, o: vec3<f32>, d: vec3<f32>, skip: u32, to_t
                 best = h;
             }
         }
-        if best.found {
-            let s = surface_at(best, o, d, to_texels);
-            result.resolved = s.opaque;
-            result.hit = SurfaceHit(best, s);
-        }
-        break;
+        result.hit = best;
     }
     // Between samples a surface may come a pixel before the ray met it: back by a pixel and a
     // half of the ray's image.

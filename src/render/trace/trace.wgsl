@@ -305,22 +305,31 @@ struct SurfaceHit {
 // re-casts up to 64 times; a ray through 8 holes counts as a miss here).
 const ALPHA_RECASTS: u32 = 8u;
 
-// The first hit along o + t·d (texels), t past `t_start` and before `t_max` (the traversal's
-// bound: a hit past it may come back), that passes its alpha test, and its surface. An
-// A-buffer fragment of a cut-out surface (leaves, chains) was kept or dropped by the alpha at
-// one point of its texel; the hit's own alpha decides here, filtered as the reference filters
-// it, and a ray that met a hole goes on from there. The test reuses the hit's texture sample,
-// so opaque hits cost nothing more (testing every candidate in the texel search instead made
-// the trace 1.35× slower on lavapipe for the same result).
-fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32, t_start: f32, t_max: f32) -> SurfaceHit {
+// The first hit along o + t·d (texels), t past `t_start`, that passes its alpha test, and its
+// surface; `candidate`, if found, is a hit already known (the screen's): the traversal then
+// looks only before it, and it is the hit where nothing nearer is. An A-buffer fragment of a
+// cut-out surface (leaves, chains) was kept or dropped by the alpha at one point of its texel;
+// the hit's own alpha decides here, filtered as the reference filters it, and a ray that met a
+// hole goes on from there. The test reuses the hit's texture sample, so opaque hits cost
+// nothing more (testing every candidate in the texel search instead made the trace 1.35×
+// slower on lavapipe for the same result). One traversal and one surface for both kinds of
+// hit: llvmpipe runs a branch's texture lookups even where no lane takes it.
+fn first_opaque_hit(o: vec3<f32>, d: vec3<f32>, skip: u32, to_texels: f32, t_start: f32, candidate: Hit) -> SurfaceHit {
     var start = t_start;
     var past = skip;
+    var known = candidate;
     for (var i = 0u; i < ALPHA_RECASTS; i++) {
+        let t_max = select(NO_LIMIT, known.t - MIN_T, known.found);
         var h = trace_ray(o + d * start, d, past, t_max - start);
+        h.t += start;
+        // (The grid's walk may return a hit in its last voxel past the limit.)
+        if !h.found || h.t >= t_max {
+            h = known;
+            known.found = false;
+        }
         if !h.found {
             break;
         }
-        h.t += start;
         let s = surface_at(h, o, d, to_texels);
         if s.opaque {
             return SurfaceHit(h, s);
@@ -391,30 +400,21 @@ fn trace_path(xy: vec2<u32>, pixel: u32, sample_index: u32, surface: vec3<f32>, 
             // Below the surface: the lobe's sample brings nothing back.
             break;
         }
-        var found: SurfaceHit;
-        var screen_resolved = false;
+        // The first bounce asks the screen first; the world-space traversal then starts from
+        // where the screen last knew the way free, and where the screen found a hit it looks
+        // only over the last stretch before it, which the pixels' sampling cannot vouch for (a
+        // cut-out's leaf, a decal, a thin edge between the samples).
+        var screen = miss();
         var t_start = 0.0;
         if bounce == 0u && params.screen_space != 0u {
             let march = screen_march(xy, o, d, skip, to_texels);
-            screen_resolved = march.resolved;
-            found = march.hit;
+            screen = march.hit;
             // A texel back from the last point known free: the traversal's start is not
             // rounded past a surface there.
             t_start = max(march.t_free - 1.0, 0.0);
         }
-        if screen_resolved {
-            // The last stretch before the screen's hit, which the pixels' sampling cannot
-            // vouch for (a cut-out's leaf, a decal, a thin edge between the samples): the
-            // traversal from where the screen last knew the way free, up to the hit.
-            let nearer = first_opaque_hit(o, d, skip, to_texels, t_start, found.hit.t);
-            if nearer.hit.found && nearer.hit.t < found.hit.t - MIN_T {
-                found = nearer;
-                screen_resolved = false;
-            }
-            screen_hits += u32(screen_resolved);
-        } else {
-            found = first_opaque_hit(o, d, skip, to_texels, t_start, NO_LIMIT);
-        }
+        let found = first_opaque_hit(o, d, skip, to_texels, t_start, screen);
+        screen_hits += u32(screen.found && found.hit.found && found.hit.t == screen.t && found.hit.triangle_id == screen.triangle_id);
         let h = found.hit;
         if !h.found {
             colour += weight * lighting.background;
