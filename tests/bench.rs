@@ -103,6 +103,14 @@ fn quick_bench_writes_every_table_chart_and_the_report() {
         assert!(share > 0.0 && share <= 1.0, "{screen_row}");
     }
     assert!(fixed[0]["screen_space_share"].is_null());
+    // With the stage on, the memory counts the depth pyramid: every level over 320×180, two
+    // floats a texel.
+    let pyramid_texels: u32 = (0..9).map(|k| (320u32 >> k).max(1) * (180u32 >> k).max(1)).sum();
+    let mb = |row: &serde_json::Value| row["memory_mb"].as_f64().unwrap();
+    for (on, off) in [(&fixed[6], &fixed[0]), (&fixed[7], &fixed[4])] {
+        let pyramid = mb(on) - mb(off);
+        assert!((pyramid - 8e-6 * pyramid_texels as f64).abs() < 1e-6, "{on} {off}");
+    }
     for rows in [fixed[..6].to_vec(), [&flythrough[..5], &flythrough[6..]].concat()] {
         let rays: Vec<u64> = rows.iter().map(|r| r["rays"].as_u64().unwrap()).collect();
         assert!(

@@ -35,9 +35,11 @@ fn the_depth_pyramid_holds_each_cells_nearest_and_farthest() {
     let gpu = common::gpu();
     let scene = srrt::scene::load("teapot").unwrap();
     let (w, h) = (150, 90);
-    let (r, _) = render(&gpu, &scene, Scenario::Bvh, (w, h), true);
+    let (r, stats) = render(&gpu, &scene, Scenario::Bvh, (w, h), true);
     let levels = r.read_depth_pyramid().unwrap();
     assert_eq!(levels.len(), 8, "150 → 75 → 37 → 18 → 9 → 4 → 2 → 1");
+    let texels: usize = levels.iter().map(|l| l.depths.len()).sum();
+    assert_eq!(stats.depth_pyramid_bytes, 8 * texels as u64, "two floats a texel");
     let g = r.read_gbuffer().unwrap();
     let view_proj = Camera::new(scene.view(None).unwrap(), w, h, scene.bounds()).view_proj();
     let level0 = &levels[0];

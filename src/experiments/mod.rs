@@ -231,7 +231,8 @@ pub struct PeerRun {
     /// The whole frame (none for Embree, which only traces).
     pub total_ms: Option<f64>,
     pub rays: u64,
-    /// What the rays run through: voxels, A-buffers and offsets; the BVH (Embree does not say).
+    /// What the rays run through: voxels, A-buffers and offsets; the BVH (Embree does not say);
+    /// the depth pyramid where the screen-space stage ran.
     pub memory_bytes: Option<u64>,
     /// One build of the BVH (GPU BVH, Embree), whether or not a frame repeats it.
     pub build_ms: Option<f64>,
@@ -244,6 +245,16 @@ pub struct PeerRun {
 impl PeerRun {
     fn of_frame(peer: String, f: &FrameStats) -> PeerRun {
         let bvh = f.scenario == Scenario::Bvh;
+        let traversed = if bvh {
+            f.bvh.bytes
+        } else {
+            f.refresh.representation_bytes
+        };
+        // With the screen-space stage on, rays run through the depth pyramid too.
+        let pyramid = f
+            .timings_ms
+            .get(Pass::DepthPyramid.name())
+            .map_or(0, |_| f.depth_pyramid_bytes);
         PeerRun {
             peer,
             device: f.adapter.clone(),
@@ -251,11 +262,7 @@ impl PeerRun {
             trace_ms: f.table2_ms.ray_tracing,
             total_ms: Some(f.table2_ms.total),
             rays: f.traced_pixels,
-            memory_bytes: Some(if bvh {
-                f.bvh.bytes
-            } else {
-                f.refresh.representation_bytes
-            }),
+            memory_bytes: Some(traversed + pyramid),
             build_ms: bvh.then_some(f.bvh.build_ms),
             work: Some(f.trace.clone()),
             work_rays: f.traced_pixels,

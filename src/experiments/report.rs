@@ -31,7 +31,8 @@ fn peers_section(md: &mut String, r: &BenchResults, t: &Tables) {
          row of each scene (`selective`, main layout). Per ray: the trace's work as its counters \
          (`trace.*`) count it — voxels the 3D-DDA stepped through, texels searched and those of \
          them that held nothing, entries loaded, exact triangle tests, BVH nodes; with the \
-         screen-space stage on, the % of rays the screen answered (`trace.screen_space_hits`). \
+         screen-space stage on, the % of rays the screen answered (`trace.screen_space_hits`), \
+         and MB counts its depth pyramid too. \
          The last two rows of a static view switch the stage the other way from the run's \
          `--screen-space`.\n",
         r.settings.flythrough_frames

@@ -146,6 +146,16 @@ impl DepthPyramid {
             .collect()
     }
 
+    /// Bytes of every level. Allocated whether or not the stage runs, so that the viewer can
+    /// switch it on.
+    pub fn bytes(&self) -> u64 {
+        let texel = FORMAT.block_copy_size(None).unwrap_or(8) as u64;
+        self.levels
+            .iter()
+            .map(|(_, (w, h))| *w as u64 * *h as u64 * texel)
+            .sum()
+    }
+
     /// Level 0 from the depth buffer, then each level from the one below.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {

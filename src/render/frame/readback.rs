@@ -88,6 +88,7 @@ impl<'g> Renderer<'g> {
             table2_ms: Table2::from(&timings),
             timings_ms: timings,
             gbuffer_bytes: self.gbuffer.bytes(),
+            depth_pyramid_bytes: self.depth_pyramid.bytes(),
             abuffer,
             voxels,
             reflective_pixels,
