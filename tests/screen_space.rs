@@ -166,6 +166,48 @@ fn screen_space_first_changes_nothing_but_the_cost_teapot() {
     check_same_as_world_space(&scene, Scenario::Full);
 }
 
+/// A renderer made with the stage off has no pyramid; switched on after frames of `selective`
+/// and `bvh` (their traces made without it), it makes the pyramid and frames exactly like those
+/// of a renderer made with the stage on; switched off again, like its first.
+#[test]
+fn switching_the_stage_on_later_renders_as_starting_with_it() {
+    let gpu = common::gpu();
+    let scene = srrt::scene::load("teapot").unwrap();
+    let size = (320, 180);
+    let view = scene.view(None).unwrap();
+    let camera = Camera::new(view, size.0, size.1, scene.bounds());
+    let frame = |r: &mut Renderer, scenario| {
+        let stats = r.render(&camera, &view.name, scenario).unwrap();
+        (r.read_output().unwrap(), stats)
+    };
+    let (mut switched, _) = render(&gpu, &scene, Scenario::Bvh, size, false);
+    let scenarios = [Scenario::Bvh, Scenario::Selective];
+    let off = scenarios.map(|scenario| frame(&mut switched, scenario));
+    assert!(off.iter().all(|(_, stats)| stats.depth_pyramid_bytes == 0));
+    assert!(
+        switched.read_depth_pyramid().is_err(),
+        "no pyramid while the stage is off"
+    );
+    switched.set_screen_space(true);
+    for scenario in scenarios {
+        let (mut started_on, _) = render(&gpu, &scene, scenario, size, true);
+        let (expected, expected_stats) = frame(&mut started_on, scenario);
+        let (image, on) = frame(&mut switched, scenario);
+        assert!(image == expected, "{scenario}: the switched renderer's frame");
+        assert!(on.trace.screen_space_hits > 0, "{scenario}");
+        assert_eq!(on.trace, expected_stats.trace, "{scenario}");
+        assert_eq!(on.depth_pyramid_bytes, expected_stats.depth_pyramid_bytes);
+        assert!(on.depth_pyramid_bytes > 0);
+    }
+    switched.set_screen_space(false);
+    for (scenario, (off_image, off_stats)) in scenarios.into_iter().zip(&off) {
+        let (image, again) = frame(&mut switched, scenario);
+        assert!(&image == off_image, "{scenario}: switched off again");
+        assert_eq!(&again.trace, &off_stats.trace, "{scenario}");
+        assert!(again.depth_pyramid_bytes > 0, "the pyramid is kept");
+    }
+}
+
 /// A scene made to fool a thickness guess: thin pillars a little in front of a wall, seen
 /// reflected in a mirror floor (a screen march that took the wall behind them for a thick
 /// surface would show wall where the pillars stand, or pillars where their gaps are).

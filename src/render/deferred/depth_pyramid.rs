@@ -41,6 +41,27 @@ pub fn level_size((width, height): (u32, u32), k: u32) -> (u32, u32) {
     ((width >> k).max(1), (height >> k).max(1))
 }
 
+/// What the trace binds in the pyramid's place while the screen-space stage is off (it reads
+/// nothing there): one texel, so that the pyramid's 22 MB at 1080p are taken only once the stage
+/// first runs.
+pub fn stand_in(gpu: &Gpu) -> wgpu::TextureView {
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("depth pyramid's stand-in"),
+        size: wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    texture.create_view(&Default::default())
+}
+
 impl DepthPyramid {
     pub fn new(gpu: &Gpu, gbuffer: &GBuffer) -> DepthPyramid {
         let device = &gpu.device;
@@ -146,8 +167,7 @@ impl DepthPyramid {
             .collect()
     }
 
-    /// Bytes of every level. Allocated whether or not the stage runs, so that the viewer can
-    /// switch it on.
+    /// Bytes of every level.
     pub fn bytes(&self) -> u64 {
         let texel = FORMAT.block_copy_size(None).unwrap_or(8) as u64;
         self.levels

@@ -17,7 +17,7 @@
 
 use crate::gpu::Gpu;
 use crate::profiler::Profiler;
-use crate::render::deferred::depth_pyramid::DepthPyramid;
+use crate::render::deferred::depth_pyramid::{self, DepthPyramid};
 use crate::render::deferred::gbuffer::{GBuffer, GBufferPass};
 use crate::render::deferred::shade::{Output, Reflections, ShadePass};
 use crate::render::ggx::is_glossy;
@@ -105,8 +105,10 @@ pub struct Renderer<'g> {
     gbuffer: GBuffer,
     output: Output,
     gbuffer_pass: GBufferPass,
-    /// The G-buffer's depths for the trace's screen-space stage.
-    depth_pyramid: DepthPyramid,
+    /// The G-buffer's depths for the trace's screen-space stage: made when the stage is first
+    /// on, and kept; until then the trace binds `no_depth_pyramid`.
+    depth_pyramid: Option<DepthPyramid>,
+    no_depth_pyramid: wgpu::TextureView,
     shade_pass: ShadePass,
     /// The glossy reflections' denoiser: in a scene that may have glossy surfaces, with
     /// `denoise`.
@@ -162,7 +164,8 @@ impl<'g> Renderer<'g> {
             triangles: scene.triangle_count(),
             degenerate_triangles: scene.report.degenerate_triangles,
             fragments: FragmentEstimate::of(scene),
-            depth_pyramid: DepthPyramid::new(gpu, &gbuffer),
+            depth_pyramid: settings.screen_space.then(|| DepthPyramid::new(gpu, &gbuffer)),
+            no_depth_pyramid: depth_pyramid::stand_in(gpu),
             gbuffer,
             output: Output::new(gpu, width, height),
             gbuffer_pass: GBufferPass::new(gpu, &scene_gpu),
@@ -213,17 +216,10 @@ impl<'g> Renderer<'g> {
                     expected_entries: Some((3.0 * self.fragments.fragments(m, self.scene_box.size)).ceil() as u64),
                 },
             )?;
-            let trace = TracePass::new(
-                self.gpu,
-                &self.scene,
-                (&self.gbuffer, &self.depth_pyramid),
-                Traversal::Representation {
-                    voxels: &voxels,
-                    entries: abuffers.read_access(),
-                },
-                self.settings.trace_chunk,
-                self.may_be_glossy,
-            );
+            let trace = self.trace_pass(Traversal::Representation {
+                voxels: &voxels,
+                entries: abuffers.read_access(),
+            });
             self.representation = Some(Representation {
                 grid,
                 voxels,
@@ -250,9 +246,39 @@ impl<'g> Renderer<'g> {
         self.settings.refresh = refresh;
     }
 
-    /// Whether later frames march the first bounce on the screen first.
+    /// A trace through `traversal`, of this renderer's G-buffer, with its depth pyramid or the
+    /// stand-in.
+    fn trace_pass(&self, traversal: Traversal) -> TracePass {
+        let pyramid = self.depth_pyramid.as_ref().map_or(&self.no_depth_pyramid, |p| &p.view);
+        let screen = (&self.gbuffer, pyramid);
+        TracePass::new(
+            self.gpu,
+            &self.scene,
+            screen,
+            traversal,
+            self.settings.trace_chunk,
+            self.may_be_glossy,
+        )
+    }
+
+    /// Whether later frames march the first bounce on the screen first. Switched on the first
+    /// time, it makes the depth pyramid, and the traces made so far anew to bind it.
     pub fn set_screen_space(&mut self, on: bool) {
         self.settings.screen_space = on;
+        if on && self.depth_pyramid.is_none() {
+            self.depth_pyramid = Some(DepthPyramid::new(self.gpu, &self.gbuffer));
+            if let Some(r) = &self.representation {
+                let trace = self.trace_pass(Traversal::Representation {
+                    voxels: &r.voxels,
+                    entries: r.abuffers.read_access(),
+                });
+                self.representation.as_mut().expect("just read").trace = trace;
+            }
+            if let Some(b) = &self.bvh {
+                let trace = self.trace_pass(Traversal::Bvh(&b.bvh.layout));
+                self.bvh.as_mut().expect("just read").trace = trace;
+            }
+        }
     }
 
     /// Rays per glossy pixel, and whether the denoiser filters them, for later frames (turned
@@ -272,10 +298,7 @@ impl<'g> Renderer<'g> {
         if self.bvh.is_none() {
             let geometry = self.bvh_geometry.take().expect("the geometry until the BVH is made");
             let bvh = Bvh::new(self.gpu, geometry);
-            let traversal = Traversal::Bvh(&bvh.layout);
-            let chunk = self.settings.trace_chunk;
-            let screen = (&self.gbuffer, &self.depth_pyramid);
-            let trace = TracePass::new(self.gpu, &self.scene, screen, traversal, chunk, self.may_be_glossy);
+            let trace = self.trace_pass(Traversal::Bvh(&bvh.layout));
             self.bvh = Some(BvhTrace { bvh, trace });
         }
         self.bvh.as_mut().expect("just made")
@@ -640,7 +663,8 @@ impl<'g> Renderer<'g> {
             if screen_space {
                 self.profiler
                     .scope(gpu, &mut encoder, Pass::DepthPyramid.name(), |enc| {
-                        self.depth_pyramid.record(enc)
+                        let pyramid = self.depth_pyramid.as_ref();
+                        pyramid.expect("made when the stage was switched on").record(enc)
                     });
             }
             // 4. The pixels to trace: all covered ones (full) or the reflective ones (selective,

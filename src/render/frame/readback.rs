@@ -88,7 +88,7 @@ impl<'g> Renderer<'g> {
             table2_ms: Table2::from(&timings),
             timings_ms: timings,
             gbuffer_bytes: self.gbuffer.bytes(),
-            depth_pyramid_bytes: self.depth_pyramid.bytes(),
+            depth_pyramid_bytes: self.depth_pyramid.as_ref().map_or(0, |p| p.bytes()),
             abuffer,
             voxels,
             reflective_pixels,
@@ -192,7 +192,10 @@ impl<'g> Renderer<'g> {
     #[cfg(not(target_arch = "wasm32"))]
     /// The last frame's depth pyramid (the last frame that marched the screen built it).
     pub fn read_depth_pyramid(&self) -> Result<Vec<crate::render::deferred::depth_pyramid::PyramidLevel>> {
-        self.depth_pyramid.read(self.gpu)
+        match &self.depth_pyramid {
+            Some(pyramid) => pyramid.read(self.gpu),
+            None => anyhow::bail!("no depth pyramid: the screen-space stage has not been on"),
+        }
     }
 
     #[cfg(not(target_arch = "wasm32"))]

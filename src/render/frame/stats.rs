@@ -39,7 +39,7 @@ pub struct FrameStats {
     /// The passes grouped as the paper's Table 2.
     pub table2_ms: Table2,
     pub gbuffer_bytes: u64,
-    /// The screen-space stage's depth pyramid, every level (allocated with the stage off too).
+    /// The screen-space stage's depth pyramid, every level (0 until the stage is first on).
     pub depth_pyramid_bytes: u64,
     pub abuffer: AbufferStats,
     pub voxels: VoxelStats,

@@ -8,7 +8,6 @@ pub mod bvh;
 pub mod denoise;
 
 use crate::gpu::{Gpu, layout};
-use crate::render::deferred::depth_pyramid::DepthPyramid;
 use crate::render::deferred::gbuffer::{GBuffer, GBufferReadback, Target};
 use crate::render::deferred::shade::UNTRACED_WGSL;
 use crate::render::representation::abuffer::ReadAccess;
@@ -234,14 +233,15 @@ fn buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu:
 }
 
 impl TracePass {
-    /// The trace of the G-buffer's pixels through `traversal`, with `pyramid` (the G-buffer's)
-    /// for the screen-space stage; `chunk_rays`: rays per submission (clamped to
-    /// 64‥[`MAX_CHUNK_RAYS`], rounded up to whole dynamic-offset steps of the pixel list);
+    /// The trace of the G-buffer's pixels through `traversal`, with `pyramid` (every level of
+    /// the G-buffer's depth pyramid, or a stand-in while the screen-space stage is off);
+    /// `chunk_rays`: rays per submission (clamped to 64‥[`MAX_CHUNK_RAYS`], rounded up to whole
+    /// dynamic-offset steps of the pixel list);
     /// `list_glossy`: the compaction also lists the glossy pixels ([`TracePass::glossy_pixels`]).
     pub fn new(
         gpu: &Gpu,
         scene: &SceneGpu,
-        screen: (&GBuffer, &DepthPyramid),
+        screen: (&GBuffer, &wgpu::TextureView),
         traversal: Traversal,
         chunk_rays: u32,
         list_glossy: bool,
@@ -431,7 +431,7 @@ impl TracePass {
             },
             wgpu::BindGroupEntry {
                 binding: 16,
-                resource: wgpu::BindingResource::TextureView(&pyramid.view),
+                resource: wgpu::BindingResource::TextureView(pyramid),
             },
         ];
         let states = voxels.map(|v| entries::bind(2, &v.states));
