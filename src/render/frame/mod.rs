@@ -267,16 +267,16 @@ impl<'g> Renderer<'g> {
         self.settings.screen_space = on;
         if on && self.depth_pyramid.is_none() {
             self.depth_pyramid = Some(DepthPyramid::new(self.gpu, &self.gbuffer));
-            if let Some(r) = &self.representation {
-                let trace = self.trace_pass(Traversal::Representation {
+            if let Some(mut r) = self.representation.take() {
+                r.trace = self.trace_pass(Traversal::Representation {
                     voxels: &r.voxels,
                     entries: r.abuffers.read_access(),
                 });
-                self.representation.as_mut().expect("just read").trace = trace;
+                self.representation = Some(r);
             }
-            if let Some(b) = &self.bvh {
-                let trace = self.trace_pass(Traversal::Bvh(&b.bvh.layout));
-                self.bvh.as_mut().expect("just read").trace = trace;
+            if let Some(mut b) = self.bvh.take() {
+                b.trace = self.trace_pass(Traversal::Bvh(&b.bvh.layout));
+                self.bvh = Some(b);
             }
         }
     }
